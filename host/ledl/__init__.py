@@ -1,0 +1,2 @@
+"""ledl host tools."""
+__version__ = "0.1.0"
