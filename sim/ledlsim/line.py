@@ -1,0 +1,386 @@
+"""A paced serial line between two pseudo-terminals.
+
+A pty has no speed: it moves 200 kB in milliseconds whatever baud rate is set. The
+simulator therefore puts a `Line` between two pty masters, the host side (the pty whose
+slave the `ledl` command opens) and the logger side (the pty whose slave the firmware
+opens), and moves bytes between them at `baud` bits/s, 8N1, i.e. 10 bit times per byte,
+each direction independently, as on an RS-232 cable. Simulated time runs `speed` times
+faster than real time, so the line runs at `baud * speed` real bits/s.
+
+Each direction models a receiving UART FIFO of `FIFO_SIZE` (256) bytes, as on the board,
+not the pty's kilobytes: the line reads from a master only as many bytes as its FIFO has
+room for, so a reader that stops reading stops the writer after 256 bytes plus what the
+ptys themselves hold.
+
+Pacing follows a deadline schedule with no drift: while a direction is busy, byte n of
+a run of back-to-back bytes is delivered at `t0 + (n + 1) * 10 / baud / speed` (monotonic
+clock); a run starts when a byte arrives on an idle line. The thread sleeps in `poll`
+until the next delivery is due (at least `MIN_SLEEP_S`, so that fast lines move bytes in
+small bursts), never in a busy loop. `baud = 0` turns pacing off (pass-through).
+
+Faults: each direction has a list of `Fault` objects; every delivered chunk of bytes
+goes through them in order (`Fault.apply(data, t_sim) -> bytes`), so a fault can flip
+bits, drop, insert or swallow bytes. `BitErrors`, `DropBytes`, `InsertBytes`, `Bursts`
+and `Silence` are provided; all random faults take a seed.
+"""
+
+import errno
+import math
+import os
+import select
+import threading
+import time
+import tty
+
+import numpy as np
+
+FIFO_SIZE = 256
+BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
+MIN_SLEEP_S = 0.001
+_READ_ERRORS = (errno.EIO, errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR)
+
+
+def open_pty():
+    """Create a raw pty pair: `(master_fd, slave_fd, slave_path)`.
+
+    The slave is opened with O_NOCTTY so that no process gets it as its controlling
+    terminal (and a SIGHUP when the other end closes); the master is non-blocking.
+    """
+    master, slave = os.openpty()
+    path = os.ttyname(slave)
+    os.close(slave)
+    slave = os.open(path, os.O_RDWR | os.O_NOCTTY)
+    tty.setraw(master)
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    return master, slave, path
+
+
+# --- faults -------------------------------------------------------------------------
+
+
+class Fault:
+    """Transforms the bytes of one direction as they are delivered.
+
+    `apply(data, t_sim)` gets each delivered chunk and the simulated time (seconds since
+    the line started) and returns what the receiver gets instead.
+    """
+
+    def apply(self, data, t_sim):
+        return data
+
+
+class BitErrors(Fault):
+    """Flips each bit independently with probability `ber` (seeded)."""
+
+    def __init__(self, ber, seed=0):
+        self.ber = float(ber)
+        self.rng = np.random.default_rng(seed)
+        self.flipped = 0
+        self._skip = self._next_skip()  # bits to pass before the next flip
+
+    def _next_skip(self):
+        return int(self.rng.geometric(self.ber)) - 1 if self.ber > 0 else None
+
+    def apply(self, data, t_sim):
+        if self._skip is None:
+            return data
+        nbits = 8 * len(data)
+        if self._skip >= nbits:
+            self._skip -= nbits
+            return data
+        out = bytearray(data)
+        bit = self._skip
+        while bit < nbits:
+            out[bit >> 3] ^= 1 << (bit & 7)
+            self.flipped += 1
+            bit += 1 + self._next_skip()
+        self._skip = bit - nbits
+        return bytes(out)
+
+
+class Bursts(Fault):
+    """Error bursts: each byte starts a burst with probability `rate`; a burst replaces
+    `length` bytes with random ones (seeded)."""
+
+    def __init__(self, rate, length=8, seed=0):
+        self.rate, self.length = float(rate), int(length)
+        self.rng = np.random.default_rng(seed)
+        self._left = 0
+        self.bursts = 0
+
+    def apply(self, data, t_sim):
+        out = bytearray(data)
+        starts = self.rng.random(len(out)) < self.rate
+        for i in range(len(out)):
+            if self._left == 0 and starts[i]:
+                self._left = self.length
+                self.bursts += 1
+            if self._left:
+                out[i] = int(self.rng.integers(256))
+                self._left -= 1
+        return bytes(out)
+
+
+class DropBytes(Fault):
+    """Drops each byte with probability `rate` (seeded): a byte lost to a framing error."""
+
+    def __init__(self, rate, seed=0):
+        self.rate = float(rate)
+        self.rng = np.random.default_rng(seed)
+        self.dropped = 0
+
+    def apply(self, data, t_sim):
+        keep = self.rng.random(len(data)) >= self.rate
+        self.dropped += int(len(data) - keep.sum())
+        return bytes(np.frombuffer(data, np.uint8)[keep])
+
+
+class InsertBytes(Fault):
+    """After each byte, inserts a random byte with probability `rate` (seeded)."""
+
+    def __init__(self, rate, seed=0):
+        self.rate = float(rate)
+        self.rng = np.random.default_rng(seed)
+        self.inserted = 0
+
+    def apply(self, data, t_sim):
+        extra = self.rng.random(len(data)) < self.rate
+        if not extra.any():
+            return data
+        out = bytearray()
+        for byte, add in zip(data, extra):
+            out.append(byte)
+            if add:
+                out.append(int(self.rng.integers(256)))
+                self.inserted += 1
+        return bytes(out)
+
+
+class Silence(Fault):
+    """Swallows every byte delivered inside the windows `(start, duration)` of simulated
+    time (seconds). `open(t_sim, duration)` adds a window; `duration = None` (a
+    disconnect) lasts until `close(t_sim)`."""
+
+    def __init__(self, windows=()):
+        self.windows = [tuple(w) for w in windows]
+        self.swallowed = 0
+
+    def open(self, t_sim, duration=None):
+        self.windows.append((t_sim, float("inf") if duration is None else duration))
+
+    def close(self, t_sim):
+        self.windows = [(s, min(d, max(0.0, t_sim - s))) for s, d in self.windows]
+
+    def apply(self, data, t_sim):
+        if any(s <= t_sim < s + d for s, d in self.windows):
+            self.swallowed += len(data)
+            return b""
+        return data
+
+
+# --- one direction --------------------------------------------------------------------
+
+
+class Direction:
+    """One direction of the line: reads `src`, paces, applies faults, writes `dst`.
+
+    `fifo` holds scheduled bytes not yet delivered; `pending` holds delivered bytes the
+    destination has not taken yet. Together they never exceed FIFO_SIZE.
+    """
+
+    def __init__(self, name, src, dst, byte_s, faults=()):
+        self.name, self.src, self.dst = name, src, dst
+        self.byte_s = byte_s  # real seconds per byte; 0: no pacing
+        self.silence = Silence()  # Line.silence() and Line.reconnect() drive it
+        self.faults = list(faults) + [self.silence]
+        self.fifo = bytearray()
+        self.pending = bytearray()
+        self.run_t0 = 0.0  # start of the current run of back-to-back bytes
+        self.run_n = 0  # bytes of the current run delivered so far
+        self.bytes_in = 0  # read from src
+        self.bytes_out = 0  # written to dst (after faults)
+        self.enabled = True  # False: the receiver is powered off; bytes vanish
+
+    def room(self):
+        return FIFO_SIZE - len(self.fifo) - len(self.pending)
+
+    def take(self, data, now):
+        """Bytes read from src at `now` join the schedule (call `deliver(now)` first, so
+        that everything left in the FIFO is still due in the future)."""
+        if not self.fifo:
+            self.run_t0, self.run_n = now, 0  # the line was idle: a new run
+        self.fifo += data
+        self.bytes_in += len(data)
+
+    def _due(self, n):
+        """Delivery time of byte n of the current run (0-based)."""
+        return self.run_t0 + (n + 1) * self.byte_s
+
+    def deliver(self, now, t_sim):
+        """Move the bytes due by `now` through the faults into `pending`."""
+        if not self.fifo:
+            return
+        if self.byte_s:
+            n = min(len(self.fifo), int((now - self.run_t0) / self.byte_s) - self.run_n)
+            if n <= 0:
+                return
+        else:
+            n = len(self.fifo)
+        chunk = bytes(self.fifo[:n])
+        del self.fifo[:n]
+        self.run_n += n
+        for fault in self.faults:
+            chunk = fault.apply(chunk, t_sim)
+        if self.enabled:
+            self.pending += chunk
+
+    def next_due(self):
+        """Monotonic time the next byte is due, or None when nothing is scheduled."""
+        if not self.fifo:
+            return None
+        return self._due(self.run_n) if self.byte_s else 0.0
+
+    def flush(self):
+        """Write pending bytes to dst as far as it takes them."""
+        while self.pending:
+            try:
+                n = os.write(self.dst, self.pending)
+            except BlockingIOError:
+                return
+            except OSError as e:
+                if e.errno in _READ_ERRORS:
+                    return
+                raise
+            del self.pending[:n]
+            self.bytes_out += n
+
+
+# --- the line -------------------------------------------------------------------------
+
+
+class Line:
+    """Moves bytes between `host_fd` and `logger_fd` (pty masters) in a thread.
+
+    `to_logger` and `to_host` are the two `Direction`s (byte counts, faults).
+    `sim_elapsed()` is simulated seconds since `start()`.
+    """
+
+    def __init__(self, host_fd, logger_fd, baud=9600, speed=1.0,
+                 faults_to_logger=(), faults_to_host=()):
+        if baud < 0 or speed <= 0:
+            raise ValueError("baud must be >= 0 and speed > 0")
+        self.baud, self.speed = baud, speed
+        byte_s = BITS_PER_BYTE / baud / speed if baud else 0.0
+        for fd in (host_fd, logger_fd):
+            os.set_blocking(fd, False)
+        self.to_logger = Direction("to_logger", host_fd, logger_fd, byte_s, faults_to_logger)
+        self.to_host = Direction("to_host", logger_fd, host_fd, byte_s, faults_to_host)
+        self._wake_r, self._wake_w = os.pipe()
+        self._stop = threading.Event()
+        self._thread = None
+        self.t_start = None
+        self.error = None  # an unexpected exception that ended the thread
+
+    @property
+    def directions(self):
+        return (self.to_logger, self.to_host)
+
+    def sim_elapsed(self):
+        """Simulated seconds since the line started."""
+        if self.t_start is None:
+            return 0.0
+        return (time.monotonic() - self.t_start) * self.speed
+
+    def stats(self):
+        return {"bytes_to_logger": self.to_logger.bytes_out,
+                "bytes_to_host": self.to_host.bytes_out,
+                "sim_elapsed": self.sim_elapsed()}
+
+    def silence(self, duration=None):
+        """Silence both directions from now for `duration` simulated seconds
+        (None: until `reconnect()`), as a pulled cable."""
+        t_sim = self.sim_elapsed()
+        for d in self.directions:
+            d.silence.open(t_sim, duration)
+
+    def reconnect(self):
+        t_sim = self.sim_elapsed()
+        for d in self.directions:
+            d.silence.close(t_sim)
+
+    def start(self):
+        self.t_start = time.monotonic()
+        self._thread = threading.Thread(target=self._run, name="ledlsim-line", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self):
+        self._stop.set()
+        os.write(self._wake_w, b"x")
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+        os.close(self._wake_r)
+        os.close(self._wake_w)
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    def _run(self):
+        try:
+            while not self._stop.is_set():
+                self._step()
+        except Exception as e:  # reported by the owner; the line is dead
+            self.error = e
+
+    def _step(self):
+        poller = select.poll()
+        poller.register(self._wake_r, select.POLLIN)
+        masks = {}
+        for d in self.directions:
+            if d.room() > 0:
+                masks[d.src] = masks.get(d.src, 0) | select.POLLIN
+            if d.pending:
+                masks[d.dst] = masks.get(d.dst, 0) | select.POLLOUT
+        for fd, mask in masks.items():
+            poller.register(fd, mask)
+        timeout = self._timeout()
+        events = poller.poll(None if timeout is None else math.ceil(timeout * 1000))
+        now = time.monotonic()
+        t_sim = (now - self.t_start) * self.speed
+        ready = {fd: ev for fd, ev in events}
+        if self._wake_r in ready:
+            os.read(self._wake_r, 64)
+        for d in self.directions:
+            d.deliver(now, t_sim)
+            if ready.get(d.src, 0) & (select.POLLIN | select.POLLHUP) and d.room() > 0:
+                data = self._read(d.src, d.room())
+                if data:
+                    d.take(data, now)
+                    d.deliver(now, t_sim)  # pass-through delivers at once
+            d.flush()
+        if any(ready.get(d.src, 0) & select.POLLHUP and not ready[d.src] & select.POLLIN
+               for d in self.directions):
+            time.sleep(0.01)  # a master whose slave is closed: no spinning while it is
+
+    def _timeout(self):
+        """Seconds until the next delivery is due (None: wait for input only)."""
+        dues = [d.next_due() for d in self.directions]
+        dues = [t for t in dues if t is not None]
+        if any(d.pending for d in self.directions):
+            dues.append(time.monotonic() + 0.05)  # retry a blocked destination
+        if not dues:
+            return None
+        return max(MIN_SLEEP_S, min(dues) - time.monotonic())
+
+    @staticmethod
+    def _read(fd, n):
+        try:
+            return os.read(fd, n)
+        except OSError as e:
+            if e.errno in _READ_ERRORS:  # EIO: no slave open on this pty just now
+                return b""
+            raise

@@ -1,0 +1,180 @@
+"""The paced line: speed, independence of directions, back-pressure, pass-through."""
+
+import os
+import threading
+import time
+
+import pytest
+
+from ledlsim.line import FIFO_SIZE, BitErrors, DropBytes, InsertBytes, Bursts, Silence
+
+from simhelpers import read_exactly, wait_for
+
+
+PTY_HOLDS = 32 * 1024  # Linux ptys hold ~20 KiB before a writer blocks
+
+
+def _send_in_thread(fd, data):
+    def run():
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    return t
+
+
+def _rate(stamps, first_count):
+    """Bytes per second between the first and the last read."""
+    (t0, n0), (t1, n1) = stamps[0], stamps[-1]
+    assert n0 <= first_count
+    return (n1 - n0) / (t1 - t0)
+
+
+@pytest.mark.parametrize("baud,speed", [(9600, 10.0), (9600, 1.0), (115200, 1.0)])
+def test_pacing_matches_baud(ptys, baud, speed):
+    rate = baud / 10 * speed
+    n = int(rate * 0.5)  # half a second of line time
+    data = os.urandom(n)
+    with ptys.line(baud=baud, speed=speed) as line:
+        _send_in_thread(ptys.host_slave, data)
+        stamps = []
+        got = read_exactly(ptys.logger_slave, n, stamps=stamps)
+    assert got == data
+    assert _rate(stamps, 64) == pytest.approx(rate, rel=0.03)
+    assert line.to_logger.bytes_out == n
+    assert line.to_host.bytes_out == 0
+
+
+def test_directions_are_independent(ptys):
+    rate = 960 * 10.0
+    n = int(rate * 0.4)
+    up, down = os.urandom(n), os.urandom(n)
+    with ptys.line(baud=9600, speed=10.0) as line:
+        _send_in_thread(ptys.host_slave, up)
+        _send_in_thread(ptys.logger_slave, down)
+        stamps_up, stamps_down = [], []
+        t = threading.Thread(target=lambda: stamps_down.append(
+            read_exactly(ptys.host_slave, n, stamps=stamps_down)))
+        t.start()
+        got_up = read_exactly(ptys.logger_slave, n, stamps=stamps_up)
+        t.join()
+    assert got_up == up and stamps_down[-1] == down
+    assert _rate(stamps_up, 64) == pytest.approx(rate, rel=0.03)
+    assert _rate(stamps_down[:-1], 64) == pytest.approx(rate, rel=0.03)
+    assert line.stats()["bytes_to_host"] == n
+    assert line.stats()["sim_elapsed"] >= 0.4 * 0.97
+
+
+def test_sim_elapsed_scales_with_speed(ptys):
+    with ptys.line(baud=9600, speed=20.0) as line:
+        t0, s0 = time.monotonic(), line.sim_elapsed()
+        wait_for(lambda: time.monotonic() - t0 > 0.1)
+        ratio = (line.sim_elapsed() - s0) / (time.monotonic() - t0)
+    assert ratio == pytest.approx(20.0, rel=0.05)
+
+
+@pytest.mark.parametrize("baud", [0, 9600])
+def test_slow_reader_back_pressure(ptys, baud):
+    """A reader that reads nothing holds the line's buffer to the board's FIFO size."""
+    data = os.urandom(200_000)
+    with ptys.line(baud=baud, speed=200.0) as line:
+        d = line.to_logger
+        writer = _send_in_thread(ptys.host_slave, data)
+        last = [-1, time.monotonic()]
+
+        def stalled():
+            if d.bytes_in != last[0]:
+                last[:] = [d.bytes_in, time.monotonic()]
+            return time.monotonic() - last[1] > 0.3
+
+        wait_for(stalled)
+        assert writer.is_alive()  # the host's write is held back
+        assert d.bytes_in - d.bytes_out <= FIFO_SIZE
+        assert d.bytes_in <= FIFO_SIZE + PTY_HOLDS  # line FIFO + the logger's pty
+        got = read_exactly(ptys.logger_slave, len(data), timeout=30)
+    assert got == data
+
+
+def test_baud_zero_is_pass_through(ptys):
+    data = os.urandom(100_000)
+    with ptys.line(baud=0) as line:
+        t0 = time.monotonic()
+        _send_in_thread(ptys.host_slave, data)
+        got = read_exactly(ptys.logger_slave, len(data))
+        dt = time.monotonic() - t0
+    assert got == data
+    assert dt < 100_000 / 960 / 100  # far faster than any paced line
+    assert line.to_logger.bytes_out == len(data)
+
+
+def test_pty_is_raw(ptys):
+    data = bytes(range(256)) * 4  # CR, LF, XON/XOFF, ^C, ^D all pass untouched
+    with ptys.line(baud=0):
+        _send_in_thread(ptys.host_slave, data)
+        assert read_exactly(ptys.logger_slave, len(data)) == data
+
+
+def test_host_reopening_port_keeps_the_line(ptys):
+    with ptys.line(baud=0):
+        for _ in range(3):
+            fd = os.open(ptys.host_path, os.O_RDWR | os.O_NOCTTY)
+            os.write(ptys.logger_slave, b"hello")
+            assert read_exactly(fd, 5) == b"hello"
+            os.close(fd)
+
+
+# --- faults -----------------------------------------------------------------------
+
+
+def test_bit_errors_rate_and_seed():
+    data = bytes(100_000)
+    a = BitErrors(1e-3, seed=1)
+    out = b"".join(a.apply(data[i:i + 256], 0.0) for i in range(0, len(data), 256))
+    flipped = sum(bin(b).count("1") for b in out)
+    assert flipped == a.flipped
+    assert flipped == pytest.approx(800, rel=0.15)
+    b = BitErrors(1e-3, seed=1)
+    assert b.apply(data, 0.0) == out  # same seed, same errors, whatever the chunking
+
+
+def test_drop_and_insert():
+    data = os.urandom(20_000)
+    drop = DropBytes(0.01, seed=2)
+    out = drop.apply(data, 0.0)
+    assert len(out) == len(data) - drop.dropped
+    assert drop.dropped == pytest.approx(200, rel=0.3)
+    ins = InsertBytes(0.01, seed=3)
+    out = ins.apply(data, 0.0)
+    assert len(out) == len(data) + ins.inserted
+    assert ins.inserted == pytest.approx(200, rel=0.3)
+    bursts = Bursts(0.001, length=8, seed=4)
+    out = bursts.apply(data, 0.0)
+    assert len(out) == len(data) and bursts.bursts > 0 and out != data
+
+
+def test_silence_window():
+    s = Silence([(1.0, 0.5)])
+    assert s.apply(b"ab", 0.9) == b"ab"
+    assert s.apply(b"ab", 1.2) == b""
+    assert s.apply(b"ab", 1.6) == b"ab"
+    s.open(2.0)  # a disconnect
+    assert s.apply(b"ab", 100.0) == b""
+    s.close(100.0)
+    assert s.apply(b"ab", 100.1) == b"ab" and s.swallowed == 4
+
+
+def test_line_with_faults_and_silence(ptys):
+    with ptys.line(baud=0, faults_to_logger=[BitErrors(0.01, seed=5)]) as line:
+        os.write(ptys.host_slave, bytes(1000))
+        got = read_exactly(ptys.logger_slave, 1000)
+        assert got != bytes(1000)  # errors to the logger
+        os.write(ptys.logger_slave, bytes(1000))
+        assert read_exactly(ptys.host_slave, 1000) == bytes(1000)  # none to the host
+        line.silence()
+        os.write(ptys.logger_slave, b"lost")
+        wait_for(lambda: line.to_host.silence.swallowed == 4)
+        line.reconnect()
+        os.write(ptys.logger_slave, b"back")
+        assert read_exactly(ptys.host_slave, 4) == b"back"
