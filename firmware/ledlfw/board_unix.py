@@ -1,0 +1,255 @@
+# The unix-port board: what the simulator gives the logger in place of the hardware.
+# The only firmware module on the unix port that touches files, termios or time.
+#
+# - memory: a 512 KiB file, the FRAM image byte for byte (survives restarts like FRAM)
+# - uart:   a serial device path (a pty slave), raw, non-blocking, with a model of the
+#           board's 256-byte transmit FIFO draining at baud/10 bytes per second
+# - adc:    16 little-endian int16 counts per 200 Hz tick, one per ADC input, read from a
+#           FIFO or file the simulator feeds
+# - clock:  ticks that wrap at 2**30 as on the board; real time scaled by `speed`, or
+#           simulated time advanced explicitly while a flight is fast-forwarded
+import os
+import select
+import struct
+import termios
+import time
+import micropython
+from micropython import const
+
+MEMORY_SIZE = const(524288)
+TICKS_PERIOD = const(0x40000000)
+TICKS_HALF = const(0x20000000)
+TX_FIFO = const(256)
+N_INPUTS = const(16)
+
+
+class PowerCut(BaseException):
+    """Raised by the memory when a simulated power cut is due (test hook)."""
+
+
+class FileMemory:
+    def __init__(self, path, cut_after_bytes=-1):
+        self.size = MEMORY_SIZE
+        try:
+            have = os.stat(path)[6]
+        except OSError:
+            have = -1
+        if have < MEMORY_SIZE:
+            with open(path, "ab") as f:
+                f.write(bytes(MEMORY_SIZE - max(have, 0)))
+        self.f = open(path, "r+b")
+        self.budget = cut_after_bytes  # bytes that may still be written; -1: no cut
+
+    def read(self, addr, buf):
+        self.f.seek(addr)
+        self.f.readinto(buf)
+
+    def write(self, addr, data):
+        n = len(data)
+        if self.budget >= 0:
+            if n > self.budget:  # the cut falls inside this write: a torn write
+                self.f.seek(addr)
+                self.f.write(memoryview(data)[0:self.budget])
+                self.f.flush()
+                raise PowerCut()
+            self.budget -= n
+        self.f.seek(addr)
+        self.f.write(data)
+
+
+class Clock:
+    def __init__(self, speed):
+        self.speed = speed
+        self.sim_us = 0  # simulated microseconds since boot
+        self.simulated = False
+        self.offset_ms = 0  # forced tick offset, to test wrap-around
+        self._last = time.ticks_us()
+        self._carry = 0.0
+
+    def now_us(self):
+        if not self.simulated:
+            t = time.ticks_us()
+            self._carry += time.ticks_diff(t, self._last) * self.speed
+            self._last = t
+            whole = int(self._carry)
+            self.sim_us += whole
+            self._carry -= whole
+        return self.sim_us
+
+    def advance_us(self, us):
+        self.sim_us += us
+
+    def follow_real_time(self):
+        self._last = time.ticks_us()
+        self._carry = 0.0
+        self.simulated = False
+
+    def ticks_ms(self):
+        return (self.now_us() // 1000 + self.offset_ms) & (TICKS_PERIOD - 1)
+
+
+class FifoAdc:
+    """Ticks of 16 int16 counts from the simulator. A tick whose data are not there in
+    time is a failed read (a gap), except in simulated time, where time waits for data."""
+
+    def __init__(self, path, clock, fail_after=-1):
+        self.f = open(path, "rb")
+        self.poller = select.poll()
+        self.poller.register(self.f, select.POLLIN)
+        self.clock = clock
+        self.buf = bytearray(2 * N_INPUTS * 128)
+        self.mv = memoryview(self.buf)
+        self.pos = 0
+        self.fill = 0
+        self.inputs = bytearray(range(N_INPUTS))
+        self.n = N_INPUTS
+        self.fail_after = fail_after
+        self.count = 0
+
+    def configure(self, inputs):
+        self.inputs = bytearray(inputs)
+        self.n = len(inputs)
+
+    def _refill(self):
+        if self.pos:
+            rest = self.fill - self.pos
+            self.buf[0:rest] = self.mv[self.pos:self.fill]
+            self.fill = rest
+            self.pos = 0
+        wait = -1 if self.clock.simulated else 0
+        if not self.poller.poll(wait):
+            return
+        k = self.f.readinto(self.mv[self.fill:])
+        if k:
+            self.fill += k
+
+    def read(self, raw):
+        self.count += 1
+        if self.fill - self.pos < 2 * N_INPUTS:
+            self._refill()
+            if self.fill - self.pos < 2 * N_INPUTS:
+                return False
+        ok = self.fail_after < 0 or self.count <= self.fail_after
+        if ok:
+            _pick(raw, self.buf, self.pos, self.inputs, self.n)
+        self.pos += 2 * N_INPUTS
+        return ok
+
+
+@micropython.viper
+def _pick(raw: ptr16, buf: ptr8, pos: int, inputs: ptr8, n: int):
+    for i in range(n):
+        j = pos + 2 * int(inputs[i])
+        raw[i] = buf[j] | (buf[j + 1] << 8)
+
+
+class PtyUart:
+    def __init__(self, path, clock, baud):
+        self.f = open(path, "r+b")
+        fd = self.f.fileno()
+        termios.setraw(fd)
+        attrs = termios.tcgetattr(fd)
+        attrs[6][termios.VMIN if hasattr(termios, "VMIN") else 6] = 0
+        attrs[6][termios.VTIME if hasattr(termios, "VTIME") else 5] = 0
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        self.clock = clock
+        self.bytes_per_us = baud / 10 / 1e6 if baud else 0
+        self.level = 0.0  # bytes in the modelled transmit FIFO
+        self.t_us = clock.now_us()
+        self.poller = select.poll()
+        self.poller.register(self.f, select.POLLIN)
+
+    def _drain(self):
+        now = self.clock.now_us()
+        self.level = max(0.0, self.level - (now - self.t_us) * self.bytes_per_us)
+        self.t_us = now
+
+    def write(self, data):
+        n = len(data)
+        if self.bytes_per_us:
+            self._drain()
+            n = min(n, int(TX_FIFO - self.level))
+            if n <= 0:
+                return 0
+            self.level += n
+        try:
+            k = self.f.write(data[0:n] if n < len(data) else data)
+        except OSError:
+            return 0  # the other end is gone for now; the bytes are lost as on a wire
+        return k or 0
+
+    def tx_room_wait_us(self, want):
+        """Simulated µs until `want` bytes fit in the transmit FIFO."""
+        if not self.bytes_per_us:
+            return 0
+        self._drain()
+        short = self.level + want - TX_FIFO
+        return 0 if short <= 0 else int(short / self.bytes_per_us) + 1
+
+    def readinto(self, buf):
+        try:
+            return self.f.readinto(buf) or 0
+        except OSError:
+            return 0
+
+
+class UnixBoard:
+    board_id = 0
+
+    def __init__(self, memory, uart, adc, clock, logger_id):
+        self.memory = memory
+        self.uart = uart
+        self.adc = adc
+        self.clock = clock
+        self._logger_id = logger_id
+        self._timer = None
+        self._period_us = 0
+        self._next_us = 0
+        self.led_state = 0
+
+    # ticks that wrap as the board's do
+    def ticks_ms(self):
+        return self.clock.ticks_ms()
+
+    @staticmethod
+    def ticks_diff(a, b):
+        return ((a - b + TICKS_HALF) & (TICKS_PERIOD - 1)) - TICKS_HALF
+
+    def unique_id(self):
+        return self._logger_id
+
+    @staticmethod
+    def random32():
+        return struct.unpack("<I", os.urandom(4))[0]
+
+    def buttons(self):
+        return 0  # no buttons on the unix port; START/STOP/MARK come over the link
+
+    def led(self, state):
+        self.led_state = state
+
+    def start_timer(self, hz, callback):
+        self._timer = callback
+        self._period_us = 1000000 // hz
+        self._next_us = self.clock.now_us() + self._period_us
+
+    def run_due_ticks(self):
+        now = self.clock.now_us()
+        while self._timer is not None and now >= self._next_us:
+            self._timer()
+            self._next_us += self._period_us
+
+    def idle(self, max_ms):
+        """Wait up to max_ms (simulated) for UART input, running timer ticks when due."""
+        clock = self.clock
+        deadline = clock.now_us() + max_ms * 1000
+        while True:
+            self.run_due_ticks()
+            now = clock.now_us()
+            if now >= deadline:
+                return
+            until = min(deadline, self._next_us) if self._timer else deadline
+            real_ms = int((until - now) / clock.speed / 1000)
+            if self.uart.poller.poll(real_ms):
+                self.run_due_ticks()
+                return

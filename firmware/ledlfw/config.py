@@ -1,0 +1,165 @@
+# The configuration area (page 0, two slots; docs/FORMAT.md) and the default channel table.
+import json
+import struct
+import binascii
+from micropython import const
+
+SLOT_SIZE = const(1024)
+SLOT_HEADER = const(16)
+MAX_JSON = const(1008)
+MAX_NOTES = const(200)
+MAGIC = b"LECF"
+N_INPUTS = const(16)
+AXES = ("x", "y", "z")
+
+# name, ADC input, axis, description (docs/ARCHITECTURE.md, "The default channel table")
+DEFAULT_CHANNELS = (
+    ("rwing", 0, None, "Right wing spar bending at lift wire"),
+    ("lwing", 1, None, "Left wing spar bending at lift wire"),
+    ("tail_up", 2, None, "Tail-boom bending, up-down"),
+    ("tail_side", 3, None, "Tail-boom bending, sideways"),
+    ("gyro1", 4, "z", "Rate gyro 1 (rotatable mount)"),
+    ("gyro2", 5, "x", "Rate gyro 2 (rotatable mount)"),
+    ("accel1", 6, "y", "Accelerometer 1 (rotatable mount)"),
+    ("accel2", 7, "z", "Accelerometer 2 (rotatable mount)"),
+    ("elevator", 8, None, "Elevator position"),
+    ("rudder", 9, None, "Rudder position"),
+    ("aileron", 10, None, "Aileron position"),
+    ("alpha", 11, None, "Angle-of-attack vane"),
+    ("beta", 12, None, "Sideslip vane"),
+    ("airspeed", 13, None, "Airspeed"),
+    ("vref", 14, None, "ADC reference check (2.5 V)"),
+    ("spare", 15, None, "Spare"),
+)
+
+
+def defaults(logger_id):
+    return {
+        "logger_id": logger_id,
+        "channels": [{"name": n, "input": i, "axis": a, "desc": d}
+                     for n, i, a, d in DEFAULT_CHANNELS],
+        "ring": True,
+        "notes": "",
+        "commit_frames": 10,
+        "next_seq": 0,
+        "next_flight": 1,
+    }
+
+
+class ConfigError(Exception):
+    pass
+
+
+def _check_channel(ch):
+    if not isinstance(ch, dict):
+        raise ConfigError("channel entries are objects")
+    name = ch.get("name")
+    if not isinstance(name, str) or not 0 < len(name) <= 16:
+        raise ConfigError("channel name: 1-16 characters")
+    inp = ch.get("input")
+    if not isinstance(inp, int) or not 0 <= inp < N_INPUTS:
+        raise ConfigError("channel input: 0-15")
+    if ch.get("axis") not in (None,) + AXES:
+        raise ConfigError("channel axis: x, y, z or null")
+    if not isinstance(ch.get("desc", ""), str) or len(ch.get("desc", "")) > 48:
+        raise ConfigError("channel desc: at most 48 characters")
+
+
+def merge(cfg, changes):
+    """A new configuration: `cfg` with `changes` applied and checked. Raises ConfigError."""
+    if not isinstance(changes, dict):
+        raise ConfigError("configuration changes must be a JSON object")
+    new = dict(cfg)
+    for key, value in changes.items():
+        if key == "channels":
+            new["channels"] = _merge_channels(cfg["channels"], value)
+        elif key == "logger_id":
+            if not isinstance(value, int) or not 0 <= value <= 0xFFFFFFFF:
+                raise ConfigError("logger_id: 0..4294967295")
+            new[key] = value
+        elif key == "ring":
+            if not isinstance(value, bool):
+                raise ConfigError("ring: true or false")
+            new[key] = value
+        elif key == "notes":
+            if not isinstance(value, str) or len(value) > MAX_NOTES:
+                raise ConfigError("notes: text of at most 200 characters")
+            new[key] = value
+        elif key == "commit_frames":
+            if not isinstance(value, int) or not 1 <= value <= 60:
+                raise ConfigError("commit_frames: 1..60")
+            new[key] = value
+        else:
+            raise ConfigError("unknown configuration key: " + str(key))
+    if len(encode(new)) > MAX_JSON:
+        raise ConfigError("configuration too long")
+    return new
+
+
+def _merge_channels(old, value):
+    if not isinstance(value, list) or not 0 < len(value) <= N_INPUTS:
+        raise ConfigError("channels: a list of 1-16 entries")
+    out = []
+    for i, ch in enumerate(value):
+        base = dict(old[i]) if i < len(old) else {}
+        if ch is not None:
+            if not isinstance(ch, dict):
+                raise ConfigError("channel entries are objects or null")
+            base.update(ch)
+        _check_channel(base)
+        out.append(base)
+    names = [c["name"] for c in out]
+    for n in names:
+        if names.count(n) > 1:
+            raise ConfigError("channel names must be unique")
+    return out
+
+
+def encode(cfg):
+    return json.dumps(cfg, separators=(",", ":")).encode()
+
+
+def _read_slot(memory, at):
+    head = bytearray(SLOT_HEADER)
+    memory.read(at, head)
+    magic, version, _r, length, generation, crc = struct.unpack("<4sBBHII", head)
+    if magic != MAGIC or version != 1 or length > MAX_JSON:
+        return None
+    body = bytearray(length)
+    memory.read(at + SLOT_HEADER, body)
+    if binascii.crc32(body, binascii.crc32(head[0:12])) != crc:
+        return None
+    try:
+        return generation, json.loads(body)
+    except ValueError:
+        return None
+
+
+class ConfigStore:
+    """Keeps the configuration in page 0: read the newest valid slot, write the other."""
+
+    def __init__(self, memory, default_logger_id):
+        self.memory = memory
+        slots = [s for s in (_read_slot(memory, 0), _read_slot(memory, SLOT_SIZE)) if s]
+        if slots:
+            slots.sort(key=lambda s: s[0])
+            self.generation, stored = slots[-1]
+            self.config = defaults(stored.get("logger_id", default_logger_id))
+            self.config.update(stored)
+        else:
+            self.generation = 0
+            self.config = defaults(default_logger_id)
+        self.present = bool(slots)
+
+    def save(self, cfg):
+        body = encode(cfg)
+        gen = self.generation + 1
+        at = SLOT_SIZE if gen & 1 else 0  # always the slot not holding the current one
+        head = bytearray(SLOT_HEADER)
+        struct.pack_into("<4sBBHI", head, 0, MAGIC, 1, 0, len(body), gen)
+        struct.pack_into("<I", head, 12, binascii.crc32(body, binascii.crc32(head[0:12])))
+        self.memory.write(at + SLOT_HEADER, body)
+        self.memory.write(at, head)
+        self.generation = gen
+        self.config = cfg
+        self.present = True

@@ -1,0 +1,137 @@
+# Flights into pages: the flight header page, frames into data pages, events, commits.
+#
+# Power-cut contract (docs/FORMAT.md, "Commit slots"): a page's new payload bytes and
+# events are written to memory first, then one commit slot; the magic is written only
+# with a page's first commit, so a page cut before it is simply empty. At most the
+# frames since the last commit (`commit_frames`, 0.5 s by default) plus those still in
+# the frame queue are lost, and nothing committed before is touched.
+from ledlfw import pages
+from ledlfw.filter import copy_bytes
+from ledlfw.ring import page_address
+
+
+class RingFull(Exception):
+    pass
+
+
+class Recorder:
+    def __init__(self, memory, ring, n_channels, logger_id):
+        self.memory = memory
+        self.ring = ring
+        self.n_channels = n_channels
+        self.logger_id = logger_id
+        self.frame_bytes = 2 * n_channels
+        self.max_frames = pages.frames_per_page(n_channels)
+        self.page = bytearray(pages.PAGE_SIZE)
+        self.mv = memoryview(self.page)
+        self.flight = 0
+        self.overwrite = True
+        self.commit_frames = 10
+        self.is_open = False  # a data page is being filled
+        self.next_frame = 0  # frame index expected next
+        self.committed_end = 0  # one past the last committed frame of the flight
+
+    # --- flights -------------------------------------------------------------------
+    def begin_flight(self, flight, header_json, overwrite, commit_frames):
+        self.flight = flight
+        self.overwrite = overwrite
+        self.commit_frames = commit_frames
+        self.next_frame = 0
+        self.committed_end = 0
+        seq = self._claim(pages.KIND_HEADER)
+        page = self.page
+        pages.init_header(page, pages.KIND_HEADER, pages.ENC_JSON, self.n_channels,
+                          self.logger_id, flight, seq, 0)
+        n = len(header_json)
+        page[pages.HEADER_SIZE:pages.HEADER_SIZE + n] = header_json
+        for i in range(pages.HEADER_SIZE + n, pages.PAGE_SIZE):
+            page[i] = 0
+        pages.fill_slot(page, 0, 0, n, 0)
+        addr = page_address(seq)
+        self.memory.write(addr + 4, self.mv[4:])
+        self.memory.write(addr, self.mv[0:4])
+
+    def end_flight(self, frame_end):
+        """Close the flight with an END event at `frame_end` (one past its last frame)."""
+        self.add_event(frame_end, pages.EV_END, 0, 0)
+        self.close_page()
+
+    # --- frames --------------------------------------------------------------------
+    def add_frame(self, frame_index, samples, slot_base):
+        """Append one frame: n_channels uint16 at samples[slot_base:] (a frame-queue slot)."""
+        if frame_index != self.next_frame:
+            self._gap(frame_index)
+        if not self.is_open:
+            self._open(frame_index)
+        copy_bytes(self.page, pages.HEADER_SIZE + self.n_frames * self.frame_bytes,
+                   samples, 2 * slot_base, self.frame_bytes)
+        self.n_frames += 1
+        self.next_frame = frame_index + 1
+        if self.n_frames == self.max_frames:
+            self.close_page()
+        elif self.n_frames - self.c_frames >= self.commit_frames:
+            self.commit()
+
+    def add_event(self, frame, kind, source, value):
+        if not self.is_open:
+            self._open(self.next_frame)
+        pages.put_event(self.page, self.n_events, frame, kind, source, value)
+        self.n_events += 1
+        if self.n_events == pages.MAX_EVENTS:
+            self.close_page()
+
+    def _gap(self, frame_index):
+        missing = frame_index - self.next_frame
+        self.add_event(self.next_frame, pages.EV_GAP, 0, missing)
+        self.close_page()  # frames inside a page are consecutive
+        self.next_frame = frame_index
+
+    # --- pages ---------------------------------------------------------------------
+    def _claim(self, kind):
+        if not self.overwrite and self.ring.full():
+            raise RingFull()
+        return self.ring.claim(self.flight, kind)
+
+    def _open(self, first_frame):
+        self.seq = self._claim(pages.KIND_DATA)
+        pages.init_header(self.page, pages.KIND_DATA, pages.ENC_PLAIN, self.n_channels,
+                          self.logger_id, self.flight, self.seq, first_frame)
+        self.addr = page_address(self.seq)
+        self.memory.write(self.addr + 4, self.mv[4:pages.HEADER_SIZE])
+        self.first_frame = first_frame
+        self.n_frames = 0
+        self.n_events = 0
+        self.commits = 0
+        self.c_frames = 0  # frames covered by the last commit
+        self.c_events = 0
+        self.is_open = True
+
+    def commit(self):
+        """Write what is new since the last commit, then the next commit slot."""
+        if not self.is_open:
+            return
+        fb = self.frame_bytes
+        a = pages.HEADER_SIZE + self.c_frames * fb
+        b = pages.HEADER_SIZE + self.n_frames * fb
+        if b > a:
+            self.memory.write(self.addr + a, self.mv[a:b])
+        if self.n_events > self.c_events:
+            a = pages.EVENTS_AT + pages.EVENT_SIZE * self.c_events
+            b = pages.EVENTS_AT + pages.EVENT_SIZE * self.n_events
+            self.memory.write(self.addr + a, self.mv[a:b])
+        at = pages.fill_slot(self.page, self.commits, self.n_frames, self.n_frames * fb,
+                             self.n_events)
+        self.memory.write(self.addr + at, self.mv[at:at + pages.SLOT_SIZE])
+        if self.commits == 0:
+            self.memory.write(self.addr, self.mv[0:4])  # the page exists from now on
+        self.commits += 1
+        self.c_frames = self.n_frames
+        self.c_events = self.n_events
+        self.committed_end = self.first_frame + self.n_frames
+
+    def close_page(self):
+        if self.is_open:
+            if self.n_frames > self.c_frames or self.n_events > self.c_events \
+                    or self.commits == 0:
+                self.commit()
+            self.is_open = False

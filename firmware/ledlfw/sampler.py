@@ -1,0 +1,67 @@
+# The 200 Hz timer callback: read every channel, filter, and every `oversample` ticks
+# put one frame into the frame queue.
+#
+# Runs in interrupt context on the board: integers only, no allocation, no floats
+# (tests/firmware/test_sampler.py proves it under micropython.heap_lock()).
+# Frame k is the filter output at oversample tick oversample*k of the flight, so it
+# belongs to t0 + k / rate. A frame any of whose oversamples could not be read is not
+# queued: its index is skipped and the recorder writes a GAP event.
+import array
+from ledlfw.filter import filter_init, filter_step, decimate
+
+
+class Sampler:
+    def __init__(self, adc, n_channels, oversample, queue):
+        self.adc = adc
+        self.n = n_channels
+        self.oversample = oversample
+        self.queue = queue
+        self.raw = array.array("H", bytes(2 * n_channels))
+        self.state = array.array("i", bytes(4 * n_channels))
+        self.running = False
+        self.fresh = True
+        self.phase = 0  # oversample ticks since the last frame
+        self.frame = 0  # index of the next frame
+        self.failed = False  # an oversample of the current frame could not be read
+        self.gaps = 0  # frames not taken (ADC failures and a full queue)
+
+    def begin(self):
+        """Arm for a new flight; sampling starts at the next tick (frame 0)."""
+        self.fresh = True
+        self.phase = 0
+        self.frame = 0
+        self.failed = False
+        self.running = True
+
+    def end(self):
+        self.running = False
+
+    def tick(self, _timer=None):
+        if not self.running:
+            return
+        if self.adc.read(self.raw):
+            if self.fresh:
+                filter_init(self.state, self.raw, self.n)
+                self.fresh = False
+            else:
+                filter_step(self.state, self.raw, self.n)
+        else:
+            self.failed = True
+        if self.phase == 0:
+            self._emit()
+        self.phase += 1
+        if self.phase == self.oversample:
+            self.phase = 0
+
+    def _emit(self):
+        q = self.queue
+        slot = q.free_slot()
+        if self.failed or self.fresh or slot < 0:
+            self.gaps += 1
+            if slot < 0:
+                q.dropped += 1
+        else:
+            decimate(q.samples, slot * self.n, self.state, self.n)
+            q.commit(self.frame)
+        self.failed = False
+        self.frame += 1

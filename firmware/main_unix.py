@@ -1,0 +1,80 @@
+# Entry point on the MicroPython unix port (the simulator runs this; see
+# docs/ARCHITECTURE.md, "The unix board", for the options).
+import sys
+from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, Clock, PowerCut
+from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE
+
+USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
+        " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \
+        " [--cut-after-bytes N]"
+
+
+def parse(argv):
+    opts = {"baud": 9600, "speed": 1.0, "flight": [], "start-time": None,
+            "logger-id": 0x4C450001, "gap-after": -1, "cut-after-bytes": -1,
+            "flight-gap": 60.0}
+    i = 0
+    while i < len(argv):
+        key = argv[i]
+        if not key.startswith("--") or i + 1 >= len(argv):
+            raise ValueError(key)
+        key, value = key[2:], argv[i + 1]
+        if key == "flight":
+            opts[key].append(float(value))
+        elif key in ("memory", "uart", "adc"):
+            opts[key] = value
+        elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes"):
+            opts[key] = int(value)
+        elif key in ("speed", "start-time", "flight-gap"):
+            opts[key] = float(value)
+        else:
+            raise ValueError(key)
+        i += 2
+    for key in ("memory", "uart", "adc"):
+        if key not in opts:
+            raise ValueError("--" + key)
+    return opts
+
+
+def fast_forward(logger, board, seconds):
+    """Record one flight of `seconds` in simulated time: time advances with the data."""
+    period = 1000000 // (RATE_HZ * OVERSAMPLE)
+    logger.start()
+    tick = logger.sampler.tick
+    for i in range(int(seconds * RATE_HZ * OVERSAMPLE)):
+        board.clock.advance_us(period)
+        tick()
+        if i % OVERSAMPLE == OVERSAMPLE - 1:
+            logger.drain()
+    logger.stop()
+
+
+def main(argv):
+    try:
+        opts = parse(argv)
+    except ValueError as e:
+        print("main_unix.py: bad option", e, file=sys.stderr)
+        print(USAGE, file=sys.stderr)
+        sys.exit(2)
+    clock = Clock(opts["speed"])
+    clock.simulated = True
+    memory = FileMemory(opts["memory"], opts["cut-after-bytes"])
+    uart = PtyUart(opts["uart"], clock, opts["baud"])
+    adc = FifoAdc(opts["adc"], clock, opts["gap-after"])
+    board = UnixBoard(memory, uart, adc, clock, opts["logger-id"])
+    try:
+        logger = Logger(board)
+        if opts["start-time"] is not None:
+            logger.set_clock(int(opts["start-time"] * 1000))
+        for seconds in opts["flight"]:
+            fast_forward(logger, board, seconds)
+            clock.advance_us(int(opts["flight-gap"] * 1e6))
+        clock.follow_real_time()
+        print("ready")
+        logger.run()
+    except PowerCut:
+        print("power cut", file=sys.stderr)
+        sys.exit(99)
+
+
+main(sys.argv[1:])
