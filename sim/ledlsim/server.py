@@ -1,0 +1,208 @@
+"""`ledl sim`: the simulated logger on a pseudo-terminal.
+
+    firmware (MicroPython unix port)  <-pty->  Line (paced, faults)  <-pty->  ledl / you
+         ^ ADC FIFO <- signal source
+
+`SimLogger` puts the pieces together for tests and the demo; `main(argv)` is the
+command line (`ledl sim` calls it; so does `python -m ledlsim.server`). The first line
+on stdout is the host's pty path; everything else goes to stderr.
+"""
+
+import argparse
+import os
+import signal
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+from ledlsim import line as line_mod
+from ledlsim import signals
+from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
+
+
+class SimLogger:
+    """A running simulated logger: firmware, ADC feed and paced line.
+
+    Use as a context manager. `port` is the pty path to open as the logger's serial
+    port; `line` the `Line` (`line.stats()`: bytes each way, simulated elapsed);
+    `memory_path` the FRAM image; `logger` the `LoggerProcess`.
+    """
+
+    def __init__(self, baud=9600, speed=1.0, flights=(), memory=None, scenario="synthetic",
+                 seed=0, start_time=None, logger_id=None, link=None, truth=None,
+                 faults_to_host=(), faults_to_logger=(), source=None,
+                 firmware=FIRMWARE_MAIN, extra_args=(), ready_timeout=None):
+        self.baud, self.speed, self.flights = baud, speed, list(flights)
+        self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
+        self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
+        self.source = source or signals.get_source(scenario, seed, truth=truth)
+        self.link = Path(link) if link else None
+        self._logger_kw = dict(baud=baud, speed=speed, flights=flights, start_time=start_time,
+                               logger_id=logger_id, extra_args=extra_args, firmware=firmware,
+                               workdir=self._tmp.name, ready_timeout=ready_timeout)
+        self._faults = (faults_to_logger, faults_to_host)
+        self.logger = self.line = self.port = None
+        self._host_fds = ()
+        self.returncode = None
+
+    def start(self):
+        try:
+            self._start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def _start(self):
+        master, slave, self.port = line_mod.open_pty()
+        self._host_fds = (master, slave)  # the slave stays open: the host may come and go
+        self.logger = LoggerProcess(self.memory_path, self.source, **self._logger_kw)
+        self.logger.start()
+        self.line = line_mod.Line(master, self.logger.uart_fd, self.baud, self.speed,
+                                  *self._faults).start()
+        if self.link:
+            if self.link.is_symlink():
+                self.link.unlink()
+            self.link.symlink_to(self.port)
+
+    def check(self):
+        """Raise if the firmware or the line has failed."""
+        if self.logger is not None:
+            self.logger.check()
+        if self.line is not None and self.line.error is not None:
+            raise RuntimeError(f"line failed: {self.line.error!r}")
+
+    def power_cycle(self, off_s=0.0):
+        """Power the logger off and on: the firmware is killed (bytes sent to it while
+        it is off are lost) and boots again on the same memory."""
+        self.line.to_logger.enabled = False
+        try:
+            self.logger.power_cycle(off_s)
+        finally:
+            self.line.to_logger.enabled = True
+
+    def stop(self):
+        """Stop the line and the firmware (SIGTERM); returns the firmware's exit code.
+        Raises LoggerDied if the firmware had died on its own. Idempotent."""
+        if self._tmp is None:
+            return self.returncode
+        try:
+            if self.line is not None:
+                self.line.stop()
+            if self.logger is not None:
+                self.returncode = self.logger.stop()
+        finally:
+            for fd in self._host_fds:
+                os.close(fd)
+            self._host_fds = ()
+            if self.link and self.link.is_symlink():
+                self.link.unlink()
+            self._tmp.cleanup()
+            self._tmp = None
+        return self.returncode
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+# --- the command line -------------------------------------------------------------------
+
+
+def _rate(text):
+    value = float(text)
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError("a probability between 0 and 1")
+    return value
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog="ledl sim", description="Run the simulated logger on a pty. Prints the pty "
+        "path as the first line on stdout, then serves until SIGINT or SIGTERM.")
+    p.add_argument("--baud", type=int, default=9600, help="line and UART baud rate, 8N1; "
+                   "0: unpaced (default 9600)")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="simulated time runs this many times faster than real time")
+    p.add_argument("--flight", type=float, action="append", default=[], metavar="SECONDS",
+                   help="record a flight of this length before serving (repeatable)")
+    p.add_argument("--memory", metavar="FILE",
+                   help="the 512 KiB FRAM image (default: a temporary file, deleted at exit)")
+    p.add_argument("--scenario", default="synthetic",
+                   help="signal source; 'list' prints the names and exits")
+    p.add_argument("--seed", type=int, default=0, help="seed of the signal source")
+    p.add_argument("--start-time", type=float, metavar="UNIX",
+                   help="set the logger's clock to this Unix time at boot")
+    p.add_argument("--logger-id", type=int, metavar="N",
+                   help="logger id, if the memory has no configuration yet")
+    p.add_argument("--link", metavar="PATH", help="also make a symlink PATH to the pty")
+    p.add_argument("--truth", metavar="FILE",
+                   help="have the flight-model scenario write its true states here")
+    faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
+    for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
+                       ("insert", "probability of a spurious byte after a byte"),
+                       ("burst", "probability a byte starts an error burst")):
+        faults.add_argument(f"--{name}", type=_rate, default=0.0, metavar="P",
+                            help=f"{what}, both directions")
+        for d in ("to-host", "to-logger"):
+            faults.add_argument(f"--{name}-{d}", type=_rate, metavar="P",
+                                help=f"{what}, {d.replace('-', ' ')} only")
+    faults.add_argument("--burst-length", type=int, default=8, metavar="BYTES")
+    faults.add_argument("--fault-seed", type=int, default=1)
+    p.add_argument("--firmware", default=str(FIRMWARE_MAIN), help=argparse.SUPPRESS)
+    p.add_argument("--ready-timeout", type=float, help=argparse.SUPPRESS)
+    p.add_argument("--firmware-arg", action="append", default=[], help=argparse.SUPPRESS)
+    return p
+
+
+def faults_from_args(args, direction):
+    """The Fault list for one direction ('to_host' or 'to_logger') from parsed options."""
+    seed = args.fault_seed * 2 + (direction == "to_logger")
+    makers = {"ber": line_mod.BitErrors, "drop": line_mod.DropBytes,
+              "insert": line_mod.InsertBytes}
+    out = []
+    for i, name in enumerate(("ber", "drop", "insert", "burst")):
+        specific = getattr(args, f"{name}_{direction}")
+        rate = getattr(args, name) if specific is None else specific
+        if rate:
+            if name == "burst":
+                out.append(line_mod.Bursts(rate, args.burst_length, seed=seed * 10 + i))
+            else:
+                out.append(makers[name](rate, seed=seed * 10 + i))
+    return out
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    if args.scenario == "list":
+        print("\n".join(signals.scenario_names()))
+        return 0
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        sim = SimLogger(
+            baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
+            scenario=args.scenario, seed=args.seed, start_time=args.start_time,
+            logger_id=args.logger_id, link=args.link, truth=args.truth,
+            faults_to_host=faults_from_args(args, "to_host"),
+            faults_to_logger=faults_from_args(args, "to_logger"),
+            firmware=args.firmware, extra_args=args.firmware_arg,
+            ready_timeout=args.ready_timeout)
+        with sim:
+            print(sim.port, flush=True)
+            print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
+                  f"memory {sim.memory_path}", file=sys.stderr, flush=True)
+            while not stop.wait(0.2):
+                sim.check()
+    except (KeyError, ValueError, FileNotFoundError, LoggerDied, RuntimeError) as e:
+        print(f"ledl sim: {e.args[0] if isinstance(e, KeyError) else e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

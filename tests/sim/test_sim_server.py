@@ -1,0 +1,115 @@
+"""`ledl sim` as a process and SimLogger as an API, against a stand-in firmware
+(tests/sim/fake_main_unix.py, run by the real MicroPython unix port) that echoes."""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import serial
+
+from ledlsim.server import SimLogger, main
+
+FAKE = Path(__file__).with_name("fake_main_unix.py")
+
+
+def _start_server(*args):
+    cmd = [sys.executable, "-m", "ledlsim.server", "--firmware", str(FAKE), *args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _echo(port, data, baud=9600):
+    with serial.serial_for_url(port, baudrate=baud, timeout=5) as s:
+        s.reset_input_buffer()
+        s.write(data)
+        return s.read(len(data))
+
+
+def _memory_ticks(path):
+    m = Path(path).read_bytes()
+    return m[0], int.from_bytes(m[8:12], "little")
+
+
+def test_server_prints_port_serves_and_stops_on_sigterm(tmp_path):
+    memory = tmp_path / "memory.bin"
+    proc = _start_server("--flight", "1.5", "--memory", str(memory), "--speed", "10")
+    try:
+        port = proc.stdout.readline().strip()
+        assert port.startswith("/dev/pts/")
+        assert _echo(port, b"\xeb\x90 ping \r\n\x13\x11") == b"\xeb\x90 ping \r\n\x13\x11"
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert out == ""  # nothing but the port on stdout
+    assert _memory_ticks(memory) == (1, 300)  # one boot, 1.5 s of 200 Hz ticks recorded
+
+
+def test_server_sigint_and_link(tmp_path):
+    link = tmp_path / "ttyLEDL"
+    proc = _start_server("--link", str(link), "--baud", "0")
+    try:
+        port = proc.stdout.readline().strip()
+        assert os.path.realpath(link) == port
+        assert _echo(str(link), b"via the link") == b"via the link"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert not link.exists()
+
+
+def test_server_reports_a_firmware_that_fails(tmp_path):
+    proc = _start_server("--firmware-arg=--fail")
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 1 and out == ""
+    assert "exit code 2" in err and "asked to fail" in err
+
+
+def test_server_notices_the_firmware_dying(tmp_path):
+    proc = _start_server("--firmware-arg=--die-after-ready")
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 1 and out.startswith("/dev/pts/")
+    assert "exit code 3" in err
+
+
+def test_scenario_list(capsys):
+    assert main(["--scenario", "list"]) == 0
+    assert capsys.readouterr().out.splitlines()[:2] == ["synthetic", "synthetic-glide"]
+
+
+def test_unknown_scenario(capsys):
+    assert main(["--scenario", "nope", "--firmware", str(FAKE)]) == 1
+    assert "unknown scenario 'nope'" in capsys.readouterr().err
+
+
+def test_simlogger_api_and_power_cycle(tmp_path):
+    memory = tmp_path / "m.bin"
+    with SimLogger(flights=[0.5], memory=memory, speed=20, firmware=FAKE) as sim:
+        assert _echo(sim.port, b"before") == b"before"
+        stats = sim.line.stats()
+        assert stats["bytes_to_logger"] == 6 and stats["bytes_to_host"] == 6
+        assert stats["sim_elapsed"] > 0
+        sim.power_cycle()
+        assert sim.logger.boots == 2
+        assert "--flight" not in sim.logger.command(first_boot=False)
+        assert _echo(sim.port, b"after") == b"after"
+        assert sim.memory_path == memory
+    assert _memory_ticks(memory) == (2, 0)  # booted twice; the second boot recorded nothing
+    assert sim.returncode in (0, -signal.SIGTERM)
+
+
+def test_simlogger_default_memory_is_temporary():
+    with SimLogger(baud=0, firmware=FAKE) as sim:
+        path = sim.memory_path
+        assert path.exists()
+    assert not path.exists()
+
+
+def test_missing_firmware_is_reported(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        SimLogger(firmware=tmp_path / "nothing.py").start()
