@@ -1,0 +1,198 @@
+"""The `ledl` command: thin click commands over the library.
+
+Library errors (LedlError) and OS errors become one-line messages and a non-zero exit
+status here, and nowhere else.
+"""
+import sys
+from pathlib import Path
+
+import click
+
+from .errors import DeviceError, LedlError, LinkError
+
+EXIT_CODES = {LinkError: 3, DeviceError: 4}
+
+
+class _Failure(click.ClickException):
+    def __init__(self, message, exit_code=1):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+class _Group(click.Group):
+    """Turns library errors into one-line messages at the edge."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except LedlError as exc:
+            code = next((v for k, v in EXIT_CODES.items() if isinstance(exc, k)), 1)
+            raise _Failure(str(exc), code) from None
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            raise _Failure(f"{where}{exc.strerror or exc}") from None
+
+
+port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
+                           help="Serial port or pyserial URL (/dev/ttyUSB0, socket://h:p, "
+                                "spy:///dev/ttyUSB0). Env: LEDL_PORT.")
+baud_option = click.option("--baud", "-b", default=9600, show_default=True, type=int,
+                           help="Line speed in bits/s.")
+
+
+def _client(port, baud):
+    from .client import Client
+
+    return Client.open(port, baud)
+
+
+@click.group(cls=_Group, context_settings=dict(help_option_names=["-h", "--help"]))
+@click.version_option(package_name="ledl")
+def cli():
+    """ledl: download, convert and inspect flight-test data logger memories.
+
+    Example: ledl download --port /dev/ttyUSB0 --out flights/
+    """
+
+
+@cli.command()
+@port_option
+@baud_option
+@click.option("--out", "-o", default=".", show_default=True, type=click.Path(file_okay=False),
+              help="Output directory; files go to OUT/<logger-id>/.")
+@click.option("--all", "everything", is_flag=True,
+              help="Fetch every page, also those already verified in the dump.")
+@click.option("--force", is_flag=True, help="Overwrite existing HDF5 and HEX outputs.")
+@click.option("--chunk", default=0, type=click.IntRange(0, 4096),
+              help="Bytes per data packet (0: a whole page).")
+@click.option("--no-convert", is_flag=True, help="Only update the dump.")
+def download(port, baud, out, everything, force, chunk, no_convert):
+    """Download new pages into the dump, then convert it.
+
+    Example: ledl download --port /dev/ttyUSB0 --baud 9600 --out flights/
+    """
+    from .download import download as run_download
+
+    with _client(port, baud) as client, _ProgressBar() as bar:
+        report = run_download(client, out, everything=everything, chunk=chunk, progress=bar)
+    click.echo(
+        f"logger {report.logger_id}: {report.fetched} pages fetched, {report.skipped} already "
+        f"in the dump, {report.reread} re-read, {len(report.bad)} damaged, "
+        f"{len(report.unread)} unread; {report.bytes} B in {report.elapsed_s:.1f} s "
+        f"(efficiency {report.efficiency:.3f})"
+    )
+    click.echo(f"dump: {report.dump_path}")
+    if report.unread:
+        click.echo(f"pages not read (run download again): {report.unread}", err=True)
+    if not no_convert:
+        from .convert import KEEP, convert
+
+        _print_convert(convert(report.dump_path, force=force, existing=KEEP))
+
+
+class _ProgressBar:
+    """tqdm on stderr, fed by the download's progress callback."""
+
+    def __enter__(self):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=0, unit="B", unit_scale=True, file=sys.stderr, disable=None,
+                        desc="download")
+        return self
+
+    def __call__(self, progress):
+        self.bar.total = progress.total_bytes
+        self.bar.n = progress.done_bytes
+        self.bar.refresh()
+
+    def __exit__(self, *exc):
+        self.bar.close()
+
+
+@cli.command()
+@click.argument("dump", type=click.Path(dir_okay=False))
+@click.option("--out", "-o", type=click.Path(file_okay=False),
+              help="Output directory (files go to OUT/<logger-id>/); default: next to DUMP.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+def convert(dump, out, force):
+    """Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
+
+    Example: ledl convert flights/305419896/logger-305419896.dump
+    """
+    from .convert import convert as run_convert
+
+    _print_convert(run_convert(dump, out, force=force))
+
+
+def _print_convert(report):
+    for fl in report.flights:
+        state = "written" if fl.written else "kept (exists; --force overwrites)"
+        click.echo(f"flight {fl.number}: {fl.frames} frames, {fl.gaps} gaps, {fl.marks} marks"
+                   f" -> {fl.path} {state}")
+    click.echo(f"memory image -> {report.hex_path}"
+               f"{'' if report.hex_written else ' kept (exists)'}")
+    for note in ([report.torn] if report.torn else []) + report.problems:
+        click.echo(f"warning: {note}", err=True)
+    for page in report.damaged:
+        cost = f", cost frames {page.cost.start_frame}+{page.cost.frames}" if page.cost else ""
+        click.echo(f"warning: damaged page seq {page.seq} (flight {page.flight}{cost}):"
+                   f" {page.problem}", err=True)
+
+
+@cli.command()
+@click.argument("source")
+@baud_option
+def info(source, baud):
+    """Show the flights in a dump file or on a logger (SOURCE: a dump path or a port).
+
+    Example: ledl info flights/305419896/logger-305419896.dump
+    """
+    from . import info as show
+
+    if Path(source).is_file():
+        click.echo(show.dump_table(source))
+    else:
+        with _client(source, baud) as client:
+            click.echo(show.device_table(client))
+
+
+def _simple(name, doc, action):
+    @cli.command(name, help=doc)
+    @port_option
+    @baud_option
+    def command(port, baud):
+        with _client(port, baud) as client:
+            click.echo(action(client))
+
+    return command
+
+
+_simple("start", "Start a new flight.\n\nExample: ledl start --port /dev/ttyUSB0",
+        lambda c: f"recording flight {c.start()}")
+_simple("stop", "Stop recording.\n\nExample: ledl stop --port /dev/ttyUSB0",
+        lambda c: "stopped flight {} after {} frames".format(*c.stop()))
+_simple("mark", "Put a pilot mark on the current frame.\n\nExample: ledl mark --port /dev/ttyUSB0",
+        lambda c: "mark {1} at frame {0}".format(*c.mark()))
+
+
+@cli.command(context_settings=dict(ignore_unknown_options=True, allow_extra_args=True,
+                                   help_option_names=[]))
+@click.pass_context
+def sim(ctx):
+    """Run the simulated logger (options are those of ledlsim.server; try: ledl sim --help).
+
+    Example: ledl sim --baud 9600
+    """
+    try:
+        from ledlsim import server  # imported late: the host tools work without it
+    except ImportError as exc:
+        raise _Failure(f"the simulator is not available ({exc})") from None
+    return server.main(list(ctx.args))
+
+
+def main():
+    cli(prog_name="ledl")
+
+
+if __name__ == "__main__":
+    main()

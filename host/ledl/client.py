@@ -1,0 +1,146 @@
+"""One short method per logger command (docs/PROTOCOL.md "Commands and replies").
+
+Every command goes through `Link.command`; replies come back parsed with the
+structures of formats.py (construct Containers: attribute access, e.g. `.logger_id`).
+"""
+import json
+import time
+
+from . import formats as f
+from .errors import FormatError, LinkError
+from .link import Link, device_error
+
+R = f.Reply
+
+
+def _parse(struct, packet):
+    try:
+        return struct.parse(packet.payload)
+    except Exception as exc:  # construct raises many kinds; all mean "not the format"
+        raise FormatError(f"malformed {packet.name} reply: {exc}") from None
+
+
+def _json(packet):
+    try:
+        return json.loads(packet.payload.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FormatError(f"{packet.name} reply is not JSON: {exc}") from None
+
+
+class Client:
+    """Talks to one logger over a Link. Use `Client.open(url, baud)` or wrap a Link."""
+
+    def __init__(self, link):
+        self.link = link
+
+    @classmethod
+    def open(cls, url, baud=9600, trace=None):
+        return cls(Link.open(url, baud, trace))
+
+    def close(self):
+        self.link.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _call(self, cmd, payload=b"", expect=R.OK, reply_size=64, retries=2):
+        expect = expect if isinstance(expect, tuple) else (expect,)
+        return self.link.command(cmd, payload, expect, reply_size, retries)
+
+    # --- queries (idempotent: retried) -----------------------------------------------
+    def identify(self):
+        return _parse(f.Identity, self._call(f.Cmd.IDENTIFY, expect=R.IDENTITY))
+
+    def status(self):
+        return _parse(f.Status, self._call(f.Cmd.STATUS, expect=R.STATUS))
+
+    def list_flights(self):
+        """Flight entries (oldest first): .flight, .flags.header/.ended/.recording, ..."""
+        size = 2 + 20 * f.RING_PAGES
+        return _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, expect=R.FLIGHTS,
+                                            reply_size=size))
+
+    def get_config(self):
+        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=1024))
+
+    def set_config(self, changes):
+        """Merge `changes` (dict) into the configuration; returns the new configuration."""
+        body = json.dumps(changes, separators=(",", ":")).encode()
+        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=1024))
+
+    def ping(self, data=b"ledl"):
+        reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data))
+        if reply.payload != bytes(data):
+            raise LinkError("PING answered with different bytes")
+        return reply.payload
+
+    def abort(self):
+        self._call(f.Cmd.ABORT)
+
+    def set_clock(self, unix_s=None):
+        """Set the logger's clock to `unix_s` (default: now), rebuilt on every attempt."""
+        def payload():
+            now = time.time() if unix_s is None else unix_s
+            return f.SetClockArgs.build(dict(unix_ms=round(now * 1000)))
+        self._call(f.Cmd.SET_CLOCK, payload)
+
+    def erase_token(self):
+        return _parse(f.Token, self._call(f.Cmd.ERASE_TOKEN, expect=R.TOKEN)).token
+
+    # --- actions (not idempotent: a lost reply must not repeat them) ---------------
+    def start(self):
+        """Open a new flight; returns its number."""
+        return _parse(f.StartOk, self._call(f.Cmd.START, retries=0)).flight
+
+    def stop(self):
+        """Stop recording; returns (flight, frames)."""
+        ok = _parse(f.StopOk, self._call(f.Cmd.STOP, retries=0))
+        return ok.flight, ok.frames
+
+    def mark(self):
+        """Record a pilot mark; returns (frame, mark number)."""
+        ok = _parse(f.MarkOk, self._call(f.Cmd.MARK, retries=0))
+        return ok.frame, ok.mark
+
+    def erase(self, through_seq=f.ERASE_ALL, token=None):
+        """Erase pages with seq <= through_seq (fetching a token first); returns pages erased."""
+        token = self.erase_token() if token is None else token
+        body = f.EraseArgs.build(dict(token=token, through_seq=through_seq))
+        return _parse(f.EraseOk, self._call(f.Cmd.ERASE, body, retries=0)).pages
+
+    # --- streams -----------------------------------------------------------------------
+    def read_pages(self, first_seq, count, chunk=0):
+        """Yield (reply type, parsed payload) for PAGE_DATA / NO_PAGE, then READ_DONE."""
+        args = f.ReadPagesArgs.build(dict(first_seq=first_seq, count=count, chunk=chunk))
+        data = {R.PAGE_DATA: f.PageData, R.NO_PAGE: f.NoPage}
+        return self._stream(f.Cmd.READ_PAGES, args, data, chunk)
+
+    def read_memory(self, address, length, chunk=0):
+        """Yield (reply type, parsed payload) for MEMORY_DATA, then READ_DONE."""
+        args = f.ReadMemoryArgs.build(dict(address=address, length=length, chunk=chunk))
+        return self._stream(f.Cmd.READ_MEMORY, args, {R.MEMORY_DATA: f.MemoryData}, chunk)
+
+    def _stream(self, cmd, args, data_types, chunk):
+        """Stream packets of one read; ends at READ_DONE or after a silent gap.
+
+        The generator ends without READ_DONE when the line stays silent longer than
+        the stream-gap timeout (a lost READ_DONE, or a stream that died): callers find
+        what is missing and read it again.
+        """
+        link = self.link
+        seq = link.send(cmd, args)
+        deadline = time.monotonic() + link.reply_timeout(len(args), 0) + link.gap_timeout(chunk)
+        while (packet := link.receive(deadline)) is not None:
+            if packet.seq != seq:
+                continue
+            if packet.type == R.ERROR:
+                raise device_error(packet, cmd)
+            if packet.type == R.READ_DONE:
+                yield R.READ_DONE, _parse(f.ReadDone, packet)
+                return
+            if packet.type in data_types:
+                yield R(packet.type), _parse(data_types[packet.type], packet)
+            deadline = time.monotonic() + link.gap_timeout(chunk)

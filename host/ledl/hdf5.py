@@ -1,0 +1,182 @@
+"""One HDF5 file per flight, readable by xarray with a real time axis (REFERENCE.md §7).
+
+Layout (all 1-D, fletcher32-checksummed so a corrupted chunk fails loudly):
+  time             float64 seconds since the flight's frame 0, a dimension scale (CF attrs)
+  <channel> ...    int16 ADC counts on `time`, in channel-table order (track_order=True)
+  gap              index dimension scale; gap_start_frame, gap_frames, gap_start_time,
+                   gap_cause (CF flags) on it
+  mark             index dimension scale; mark_frame, mark_time, mark_source, mark_number
+"""
+import json
+import re
+
+import h5py
+import numpy as np
+
+from . import __version__
+from . import formats as f
+from .atomic import atomic_path
+from .decode import LOST, NOT_SAMPLED, iso_time
+
+RESERVED_NAMES = {"time", "gap", "mark"}
+GAP_CAUSES = {LOST: 1, NOT_SAMPLED: 2}
+_NAME_OK = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def channel_names(channels):
+    """Dataset names: the channel's name when usable and unique, else chNN."""
+    names, seen = [], set()
+    for i, ch in enumerate(channels):
+        name = str(ch.get("name") or "")
+        bad = not _NAME_OK.match(name) or name in seen or name.split("_")[0] in RESERVED_NAMES
+        name = f"ch{i:02d}" if bad else name
+        seen.add(name)
+        names.append(name)
+    return names
+
+
+def _dataset(parent, name, data, **kw):
+    data = np.asarray(data)
+    maxshape = (None,) if data.size == 0 else None  # chunking (for fletcher32) needs size
+    return parent.create_dataset(name, data=data, fletcher32=True, maxshape=maxshape, **kw)
+
+
+def _attrs(obj, **attrs):
+    for key, value in attrs.items():
+        if value is None:
+            continue
+        obj.attrs[key] = value
+
+
+def _write_time(h5, flight):
+    start = flight.start_time
+    t = _dataset(h5, "time", flight.times())
+    units = f"seconds since {iso_time(start)}" if start is not None else "s"
+    _attrs(t, units=units, standard_name="time", long_name="time since flight start",
+           axis="T", calendar="standard")
+    t.make_scale("time")
+    return t
+
+
+def _channel_attrs(flight, ch, column):
+    header = flight.header or {}
+    filt = header.get("filter") or {}
+    valid = column[column != f.FILL_VALUE]
+    delay = filt.get("delay_s")
+    oversample = header.get("oversample")
+    return dict(
+        units="count",
+        long_name=ch.get("desc") or ch.get("name") or "",
+        sensor_axis=ch.get("axis") or "none",
+        adc_input=ch.get("input"),
+        sample_rate_hz=float(flight.rate_hz),
+        filter_cutoff_hz=filt.get("cutoff_hz"),
+        filter_delay_s=delay,
+        TimeLag=None if delay is None else delay * 1000.0,  # NCAR: milliseconds
+        TimeLagUnits=None if delay is None else "milliseconds",
+        SampledRate=None if oversample is None else float(flight.rate_hz * oversample),
+        actual_range=np.array([valid.min(), valid.max()], np.int16) if valid.size else None,
+        _FillValue=np.int16(f.FILL_VALUE),
+    )
+
+
+def _write_channels(h5, flight, time_scale, calibration):
+    if calibration:
+        # Hook for engineering units: a mapping name -> calibration, to be designed
+        # (NCAR CalibrationCoefficients); counts stay the stored truth either way.
+        raise NotImplementedError("calibration to engineering units is not implemented yet")
+    names = channel_names(flight.channels)
+    for i, (name, ch) in enumerate(zip(names, flight.channels)):
+        column = np.ascontiguousarray(flight.samples[:, i])
+        d = _dataset(h5, name, column, fillvalue=np.int16(f.FILL_VALUE))
+        _attrs(d, **_channel_attrs(flight, ch, column))
+        d.dims[0].attach_scale(time_scale)
+
+
+def _index_table(h5, dim, columns, attrs):
+    n = len(next(iter(columns.values())))
+    scale = _dataset(h5, dim, np.arange(n, dtype=np.int32))
+    _attrs(scale, long_name=f"{dim} number")
+    scale.make_scale(dim)
+    for name, values in columns.items():
+        d = _dataset(h5, name, values)
+        _attrs(d, **attrs.get(name, {}))
+        d.dims[0].attach_scale(scale)
+
+
+def _write_gaps(h5, flight):
+    gaps = flight.gaps
+    columns = {
+        "gap_start_frame": np.array([g.start_frame for g in gaps], np.int64),
+        "gap_frames": np.array([g.frames for g in gaps], np.int64),
+        "gap_start_time": np.array([g.start_frame / flight.rate_hz for g in gaps], np.float64),
+        "gap_cause": np.array([GAP_CAUSES[g.cause] for g in gaps], np.int8),
+    }
+    attrs = {
+        "gap_start_frame": dict(long_name="first missing frame", units="1"),
+        "gap_frames": dict(long_name="frames missing", units="1"),
+        "gap_start_time": dict(long_name="time of first missing frame", units="s"),
+        "gap_cause": dict(long_name="why the frames are missing",
+                          flag_values=np.array([1, 2], np.int8),
+                          flag_meanings="lost not_sampled"),
+    }
+    _index_table(h5, "gap", columns, attrs)
+
+
+def _write_marks(h5, flight):
+    marks = flight.marks
+    columns = {
+        "mark_frame": np.array([m.frame for m in marks], np.int64),
+        "mark_time": np.array([m.frame / flight.rate_hz for m in marks], np.float64),
+        "mark_source": np.array([m.source for m in marks], np.int8),
+        "mark_number": np.array([m.number for m in marks], np.int32),
+    }
+    attrs = {
+        "mark_frame": dict(long_name="frame of the pilot mark", units="1"),
+        "mark_time": dict(long_name="time of the pilot mark", units="s"),
+        "mark_source": dict(long_name="who made the mark", flag_values=np.array([1, 2], np.int8),
+                            flag_meanings="board_button host_command"),
+        "mark_number": dict(long_name="mark number within the flight", units="1"),
+    }
+    _index_table(h5, "mark", columns, attrs)
+
+
+def _root_attrs(h5, flight, logger_id):
+    header = flight.header or {}
+    start = flight.start_time
+    _attrs(
+        h5,
+        Conventions="CF-1.8",
+        title=f"ledl logger {logger_id} flight {flight.number}",
+        source="ledl flight-test data logger",
+        history=f"converted by ledl {__version__}",
+        logger_id=int(logger_id),
+        firmware=header.get("fw", "unknown"),
+        format_version=int(header.get("format", f.FORMAT_VERSION)),
+        flight=int(flight.number),
+        notes=header.get("notes", ""),
+        start_time=iso_time(start) if start is not None else "unknown",
+        start_time_unix=float(start) if start is not None else None,
+        rate_hz=float(flight.rate_hz),
+        first_frame=int(flight.start_frame),
+        frames=int(flight.n_frames),
+        lost_frames=int(flight.lost_frames()),
+        ended_cleanly=int(flight.ended),
+        header_lost=int(flight.header_lost),
+        header_json=json.dumps(flight.header) if flight.header is not None else None,
+    )
+
+
+def write_flight(path, flight, logger_id, force=False, calibration=None):
+    """Write one flight to `path` atomically; refuses to overwrite unless force=True.
+
+    calibration: reserved for engineering-unit conversion (not implemented yet).
+    """
+    with atomic_path(path, force) as tmp:
+        with h5py.File(tmp, "w", track_order=True) as h5:
+            _root_attrs(h5, flight, logger_id)
+            scale = _write_time(h5, flight)
+            _write_channels(h5, flight, scale, calibration)
+            _write_gaps(h5, flight)
+            _write_marks(h5, flight)
+    return path

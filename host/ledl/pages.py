@@ -1,0 +1,180 @@
+"""Checking one ring page or the configuration area (docs/FORMAT.md).
+
+A page is EMPTY (no magic), DAMAGED (magic but no usable commit) or VALID. Its content
+is what its newest valid commit slot covers; bytes beyond that are ignored.
+"""
+import dataclasses
+import enum
+import json
+from typing import NamedTuple
+
+import construct as c
+
+from . import formats as f
+from .errors import FormatError
+
+# Compiled parsers: the same declarations, ~10x faster for the 255 pages of a dump.
+_header = f.PageHeader.compile()
+_slot = f.CommitSlot.compile()
+_event = f.Event.compile()
+_config_header = f.ConfigSlotHeader.compile()
+
+
+class PageStatus(enum.Enum):
+    EMPTY = "empty"
+    DAMAGED = "damaged"
+    VALID = "valid"
+
+
+class Event(NamedTuple):
+    frame: int
+    kind: int  # formats.EventKind
+    source: int
+    value: int
+
+
+@dataclasses.dataclass(frozen=True)
+class PageInfo:
+    """One checked page. For a DAMAGED page the header fields are unverified claims."""
+
+    status: PageStatus
+    seq: int = 0
+    flight: int = 0
+    kind: int = 0
+    encoding: int = 0
+    n_channels: int = 0
+    logger_id: int = 0
+    first_frame: int = 0
+    n_frames: int = 0
+    events: tuple = ()
+    payload: bytes = b""
+    commit: int = -1
+    problem: str = ""
+
+    @property
+    def valid(self):
+        return self.status is PageStatus.VALID
+
+    def has_event(self, kind):
+        return any(e.kind == kind for e in self.events)
+
+
+def _slot_is_valid(raw, offset, slot):
+    if slot.n_events > f.N_EVENT_SLOTS or slot.payload_len > f.PAYLOAD_SIZE:
+        return False
+    events_end = f.EVENTS_OFFSET + f.EVENT_SIZE * slot.n_events
+    payload_end = f.HEADER_SIZE + slot.payload_len
+    crc = f.crc32(
+        raw[: f.PAGE_HEADER_SIZE],
+        raw[offset : offset + 8],
+        raw[f.EVENTS_OFFSET : events_end],
+        raw[f.HEADER_SIZE : payload_end],
+    )
+    return crc == slot.crc
+
+
+def newest_slot(raw):
+    """The newest valid commit slot of a page (FORMAT.md rule), or None."""
+    offsets = (f.SLOT_A_OFFSET, f.SLOT_B_OFFSET)
+    slots = [_slot.parse(raw[o : o + f.SLOT_SIZE]) for o in offsets]
+    valid = [s for o, s in zip(offsets, slots) if _slot_is_valid(raw, o, s)]
+    if len(valid) < 2:
+        return valid[0] if valid else None
+    a, b = valid
+    if b.commit == (a.commit + 1) % 256:
+        return b
+    if a.commit == (b.commit + 1) % 256:
+        return a
+    # Not consecutive: cannot come from the firmware's alternation; keep the fuller one.
+    return max(valid, key=lambda s: (s.payload_len, s.n_events))
+
+
+def _content_problem(header, slot):
+    if header.version != f.FORMAT_VERSION:
+        return f"format version {header.version}"
+    if header.kind == f.PageKind.DATA and header.encoding == f.Encoding.PLAIN:
+        if slot.payload_len != 2 * header.n_channels * slot.n_frames:
+            return "payload_len does not match n_frames"
+    elif header.kind not in (f.PageKind.HEADER, f.PageKind.DATA):
+        return f"unknown page kind {header.kind}"
+    return ""
+
+
+def check_page(raw):
+    """Check one 2048-byte page; returns a PageInfo."""
+    if len(raw) != f.PAGE_SIZE:
+        raise FormatError(f"a page is {f.PAGE_SIZE} bytes, got {len(raw)}")
+    raw = bytes(raw)
+    if raw[:4] != f.PAGE_MAGIC:
+        return PageInfo(PageStatus.EMPTY)
+    header = _header.parse(raw[: f.PAGE_HEADER_SIZE])
+    claims = dict(
+        seq=header.seq,
+        flight=header.flight,
+        kind=header.kind,
+        encoding=header.encoding,
+        n_channels=header.n_channels,
+        logger_id=header.logger_id,
+        first_frame=header.first_frame,
+    )
+    slot = newest_slot(raw)
+    if slot is None:
+        return PageInfo(PageStatus.DAMAGED, problem="no valid commit slot", **claims)
+    problem = _content_problem(header, slot)
+    if problem:
+        return PageInfo(PageStatus.DAMAGED, problem=problem, **claims)
+    events = tuple(
+        Event(*_event_fields(raw, i)) for i in range(slot.n_events)
+    )
+    payload = raw[f.HEADER_SIZE : f.HEADER_SIZE + slot.payload_len]
+    return PageInfo(
+        PageStatus.VALID, n_frames=slot.n_frames, events=events, payload=payload,
+        commit=slot.commit, **claims,
+    )
+
+
+def _event_fields(raw, index):
+    start = f.EVENTS_OFFSET + f.EVENT_SIZE * index
+    e = _event.parse(raw[start : start + f.EVENT_SIZE])
+    return e.frame, e.kind, e.source, e.value
+
+
+def header_json(page):
+    """The JSON object of a valid flight header page; FormatError if it is not one."""
+    try:
+        obj = json.loads(page.payload.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FormatError(f"flight {page.flight}: header page is not JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise FormatError(f"flight {page.flight}: header JSON is not an object")
+    return obj
+
+
+def check_config_area(area):
+    """The configuration (dict) from the 2048-byte config area, or None if no valid slot.
+
+    The valid slot with the highest generation wins (FORMAT.md "Configuration area").
+    """
+    best = None
+    for start in range(0, min(len(area), 2 * f.CONFIG_SLOT_SIZE), f.CONFIG_SLOT_SIZE):
+        slot = bytes(area[start : start + f.CONFIG_SLOT_SIZE])
+        parsed = _config_slot(slot)
+        if parsed and (best is None or parsed[0] > best[0]):
+            best = parsed
+    return best[1] if best else None
+
+
+def _config_slot(slot):
+    try:
+        h = _config_header.parse(slot[: f.CONFIG_HEADER_SIZE])
+    except c.ConstructError:
+        return None
+    if h.length > f.CONFIG_JSON_MAX:
+        return None
+    text = slot[f.CONFIG_HEADER_SIZE : f.CONFIG_HEADER_SIZE + h.length]
+    if f.crc32(slot[:12], text) != h.crc:
+        return None
+    try:
+        return h.generation, json.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return None
