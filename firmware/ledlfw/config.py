@@ -115,8 +115,29 @@ def _merge_channels(old, value):
     return out
 
 
+_DEFAULT_DESC = {n: d for n, _i, _a, d in DEFAULT_CHANNELS}
+
+
 def encode(cfg):
-    return json.dumps(cfg, separators=(",", ":")).encode()
+    """The stored form: descriptions of the standard instruments are left out (the
+    firmware knows them by name), so that 16 channels and notes fit in one slot."""
+    stored = dict(cfg)
+    stored["channels"] = [_stored_channel(c) for c in cfg["channels"]]
+    return json.dumps(stored, separators=(",", ":")).encode()
+
+
+def _stored_channel(ch):
+    out = [ch["name"], ch["input"], ch.get("axis")]
+    desc = ch.get("desc", "")
+    if desc != _DEFAULT_DESC.get(ch["name"], ""):
+        out.append(desc)
+    return out
+
+
+def _loaded_channel(entry):
+    name, inp, axis = entry[0], entry[1], entry[2]
+    desc = entry[3] if len(entry) > 3 else _DEFAULT_DESC.get(name, "")
+    return {"name": name, "input": inp, "axis": axis, "desc": desc}
 
 
 def _read_slot(memory, at):
@@ -145,6 +166,8 @@ class ConfigStore:
             slots.sort(key=lambda s: s[0])
             self.generation, stored = slots[-1]
             self.config = defaults(stored.get("logger_id", default_logger_id))
+            if "channels" in stored:
+                stored["channels"] = [_loaded_channel(e) for e in stored["channels"]]
             self.config.update(stored)
         else:
             self.generation = 0
@@ -153,6 +176,8 @@ class ConfigStore:
 
     def save(self, cfg):
         body = encode(cfg)
+        if len(body) > MAX_JSON:
+            raise ConfigError("configuration too long")
         gen = self.generation + 1
         at = SLOT_SIZE if gen & 1 else 0  # always the slot not holding the current one
         head = bytearray(SLOT_HEADER)

@@ -61,15 +61,16 @@ class Recorder:
         """Append one frame: n_channels uint16 at samples[slot_base:] (a frame-queue slot)."""
         if frame_index != self.next_frame:
             self._gap(frame_index)
+        if self.is_open and self.n_frames == self.max_frames:
+            self.close_page()  # closed only now, so a full page still takes events
         if not self.is_open:
             self._open(frame_index)
         copy_bytes(self.page, pages.HEADER_SIZE + self.n_frames * self.frame_bytes,
                    samples, 2 * slot_base, self.frame_bytes)
         self.n_frames += 1
         self.next_frame = frame_index + 1
-        if self.n_frames == self.max_frames:
-            self.close_page()
-        elif self.n_frames - self.c_frames >= self.commit_frames:
+        if self.n_frames == self.max_frames or \
+                self.n_frames - self.c_frames >= self.commit_frames:
             self.commit()
 
     def add_event(self, frame, kind, source, value):
