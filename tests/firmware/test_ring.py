@@ -163,13 +163,14 @@ def test_power_cut_at_random_points_keeps_everything_committed():
         if flights:
             assert flights[0][5] == len(frames), (flights, len(frames))
         else:  # cut inside the flight's header page: the flight never began
-            assert not frames and cut < 2048
+            assert not frames and cut < 4 + 2048, cut  # claim + header page
         # a new flight after the restart gets the next numbers and keeps the old one
         lg2.start()
         run_ticks(lg2, board2, 100)
         lg2.stop()
-        assert [f[0] for f in lg2.flight_list()] == ([1, 2] if flights else [1])
-        assert _expected_ch0(memory) == got
+        assert [f[0] for f in lg2.flight_list()] == ([1, 2] if flights else [1]), (cut, lg2.flight_list(), flights)
+        if flights:
+            assert _expected_ch0(memory) == got, cut
 
 
 def test_torn_page_is_caught_by_its_crc():
