@@ -2,7 +2,7 @@
 #
 #   y += ((x << 12) - y) * 37 >> 8        (state y in Q12, alpha = 37/256)
 #
-# At 200 Hz oversampling this is a -3 dB point of 4.975 Hz and a low-frequency group
+# At 200 Hz oversampling this is a -3 dB point of 4.979 Hz and a low-frequency group
 # delay of (1 - alpha) / alpha = 5.92 samples = 29.6 ms (docs/FORMAT.md, "Sampling").
 # The products stay below 2**30, so the same code is exact on the board's 32-bit words.
 import micropython

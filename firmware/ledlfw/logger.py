@@ -87,11 +87,18 @@ class Logger:
             "filter": {"type": "single-pole IIR", "alpha": [ALPHA_NUM, 1 << ALPHA_SHIFT],
                        "cutoff_hz": round(cutoff_hz(RATE_HZ * OVERSAMPLE, ALPHA), 4),
                        "delay_s": round(group_delay_s(RATE_HZ * OVERSAMPLE, ALPHA), 5)},
-            "start_time": None if self.clock_ms0 is None else self.now_ms() / 1000,
+            "start_time": None,
             "ring": cfg["ring"], "commit_frames": cfg["commit_frames"],
             "notes": cfg["notes"], "channels": cfg["channels"],
         }
-        return json.dumps(header, separators=(",", ":")).encode()
+        text = json.dumps(header, separators=(",", ":")).encode()
+        if self.clock_ms0 is not None:
+            # Written from integers: the board's single-precision floats would round a
+            # Unix time to minutes.
+            ms = self.now_ms()
+            exact = b'"start_time":%d.%03d' % (ms // 1000, ms % 1000)
+            text = text.replace(b'"start_time":null', exact)
+        return text
 
     def start(self):
         if self.recording:
