@@ -1,0 +1,88 @@
+"""The demo: a simulated flight downloaded at 9600 baud and summarised.
+
+    python -m ledlsim.demo --out demo-out
+
+Starts a simulated logger that has recorded a 60-second flight, runs
+`ledl download --port <pty> --out OUT` against it at true 9600-baud speed (with the
+progress bar), then prints where the outputs are and the minimum, mean and maximum of
+every channel of every flight, read back from the HDF5 files.
+"""
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ledlsim.server import SimLogger
+
+START_TIME = 1765600000.0  # 2025-12-13 04:26:40 UTC, a dawn flight at Rogers Dry Lake
+LEDL = ["-c", "import sys; from ledl.cli import main; sys.exit(main())"]
+
+
+def run_ledl(*args):
+    """Run the host's `ledl` command in a child process; returns its exit code."""
+    return subprocess.call([sys.executable, *LEDL, *args])
+
+
+def summarise(h5_path, out=sys.stdout):
+    """Print min/mean/max per channel of one flight file."""
+    import h5py
+
+    with h5py.File(h5_path, "r") as h5:
+        n = len(h5["time"]) if "time" in h5 else None
+        print(f"\n{h5_path}: flight {h5.attrs.get('flight', '?')}, "
+              f"{h5.attrs.get('frames', n)} frames, start {h5.attrs.get('start_time', '?')}",
+              file=out)
+        print(f"  {'channel':<12}{'min':>8}{'mean':>10}{'max':>8}  units", file=out)
+        for name, d in h5.items():
+            if name == "time" or not hasattr(d, "shape") or d.shape != (n,):
+                continue
+            x = np.asarray(d[...], float)
+            units = d.attrs.get("units", "")
+            units = units.decode() if isinstance(units, bytes) else units
+            print(f"  {name:<12}{np.nanmin(x):>8.1f}{np.nanmean(x):>10.2f}"
+                  f"{np.nanmax(x):>8.1f}  {units}", file=out)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m ledlsim.demo", description=__doc__.split("\n")[0])
+    p.add_argument("--out", default="demo-out", help="output directory (default demo-out)")
+    p.add_argument("--flight", type=float, default=60.0, help="flight length, s (default 60)")
+    p.add_argument("--baud", type=int, default=9600)
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="simulated time speed-up (default 1: a true 9600-baud download)")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    memory = out / "logger-memory.bin"
+    if memory.exists():
+        memory.unlink()  # a fresh logger every run
+    print(f"simulated logger: recording a {args.flight:g} s flight ...", flush=True)
+    with SimLogger(baud=args.baud, speed=args.speed, flights=[args.flight], memory=memory,
+                   seed=args.seed, start_time=START_TIME) as sim:
+        print(f"logger on {sim.port} at {args.baud} baud; downloading ...", flush=True)
+        t0 = time.monotonic()
+        code = run_ledl("download", "--port", sim.port, "--baud", str(args.baud),
+                        "--out", str(out), "--force")
+        real_s = time.monotonic() - t0
+        stats = sim.line.stats()
+    if code != 0:
+        print(f"ledl download failed (exit code {code})", file=sys.stderr)
+        return code
+    print(f"\nline: {stats['bytes_to_host']} B to the host, {stats['bytes_to_logger']} B to "
+          f"the logger in {real_s:.1f} s real ({real_s * args.speed:.1f} s simulated)")
+    files = sorted(out.rglob("*.h5"))
+    print(f"outputs in {out}/:")
+    for path in sorted(p for p in out.rglob("*") if p.is_file()):
+        print(f"  {path}  ({path.stat().st_size} B)")
+    for path in files:
+        summarise(path)
+    return 0 if files else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
