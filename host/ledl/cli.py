@@ -187,7 +187,7 @@ def sim(ctx):
         from ledlsim import server  # imported late: the host tools work without it
     except ImportError as exc:
         raise _Failure(f"the simulator is not available ({exc})") from None
-    return server.main(list(ctx.args))
+    ctx.exit(server.main(list(ctx.args)) or 0)
 
 
 def main():

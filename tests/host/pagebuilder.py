@@ -22,7 +22,7 @@ def flight_header(flight, n_channels=16, start_time=1765600000.25, **extra):
     obj = {"format": 1, "fw": "0.1.0", "logger_id": LOGGER_ID, "flight": flight,
            "rate_hz": 20, "oversample": 10, "adc_bits": 12,
            "filter": {"type": "single-pole IIR", "alpha": [37, 256],
-                      "cutoff_hz": 4.975, "delay_s": 0.0296},
+                      "cutoff_hz": 4.979, "delay_s": 0.0296},
            "start_time": start_time, "ring": True, "commit_frames": 10,
            "notes": "test flight", "channels": channel_table(n_channels)}
     obj.update(extra)
@@ -82,3 +82,53 @@ def config_area(obj, generation=1, other=None):
 def packet(ptype, seq, payload=b""):
     body = struct.pack("<BBH", ptype, seq, len(payload)) + payload
     return b"\xeb\x90" + body + struct.pack("<I", zlib.crc32(body))
+
+
+def flight_pages(flight, first_seq, n_frames, n_channels=16, per_page=None, gap=None,
+                 marks=(), end=True, header=True, start_time=1765600000.25):
+    """[(seq, page bytes)] of a whole flight as the firmware would lay it out.
+
+    gap: (frame, frames) not sampled: a GAP event closes the page it interrupts and
+    the next page starts after it. marks: frames that get a MARK (source 2).
+    """
+    per_page = per_page or 1920 // (2 * n_channels)
+    pages, seq = [], first_seq
+    if header:
+        pages.append((seq, build_page(seq, flight, kind=1, n_channels=n_channels,
+                                      header=flight_header(flight, n_channels, start_time))))
+    seq += 1 if header else 0
+    frame, mark_no = 0, 0
+    total = n_frames + (gap[1] if gap else 0)
+    while frame < total or (end and frame == 0 and total == 0):
+        stop = min(frame + per_page, total)
+        if gap and frame < gap[0] < stop:
+            stop = gap[0]
+        events = []
+        for m in marks:
+            if frame <= m < stop:
+                mark_no += 1
+                events.append((m, MARK, 2, mark_no))
+        if gap and stop == gap[0]:
+            events.append((gap[0], GAP, 0, gap[1]))
+        if end and stop >= total:
+            events.append((total, END, 0, 0))
+        n = stop - frame
+        pages.append((seq, build_page(seq, flight, first_frame=frame,
+                                      samples=ramp(n, n_channels, frame), events=events,
+                                      n_channels=n_channels)))
+        seq += 1
+        frame = stop + (gap[1] if gap and stop == gap[0] else 0)
+        if total == 0:
+            break
+    return pages
+
+
+def memory_image(pages, config=None):
+    """The 512 KiB memory with `pages` [(seq, bytes)] at their ring addresses."""
+    mem = bytearray(524288)
+    if config is not None:
+        mem[0:2048] = config_area(config)
+    for seq, raw in pages:
+        address = 2048 * (1 + seq % 255)
+        mem[address:address + 2048] = raw
+    return mem
