@@ -123,12 +123,14 @@ class LoggerProcess:
 
     def __init__(self, memory, source, baud=9600, speed=1.0, flights=(), start_time=None,
                  logger_id=None, extra_args=(), firmware=FIRMWARE_MAIN,
-                 micropython=MICROPYTHON, workdir=None, ready_timeout=None):
+                 micropython=MICROPYTHON, micropython_args=(), workdir=None,
+                 ready_timeout=None):
         self.memory, self.source = Path(memory), source
         self.baud, self.speed = baud, speed
         self.flights, self.start_time, self.logger_id = list(flights), start_time, logger_id
         self.extra_args = list(extra_args)
         self.firmware, self.micropython = Path(firmware), Path(micropython)
+        self.micropython_args = list(micropython_args)  # e.g. ("-X", "heapsize=200K")
         self.ready_timeout = ready_timeout
         self._tmp = None
         if workdir is None:
@@ -149,7 +151,7 @@ class LoggerProcess:
     # --- life cycle -----------------------------------------------------------------
 
     def command(self, first_boot=True):
-        cmd = [str(self.micropython), str(self.firmware), "--memory", str(self.memory),
+        cmd = [str(self.micropython), *self.micropython_args, str(self.firmware), "--memory", str(self.memory),
                "--uart", self.uart_path, "--adc", str(self.adc_path),
                "--baud", str(self.baud), "--speed", repr(float(self.speed))]
         if first_boot:  # a power cycle neither re-records flights nor keeps the clock

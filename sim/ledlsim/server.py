@@ -119,6 +119,14 @@ def _rate(text):
     return value
 
 
+def _window(text):
+    try:
+        at, ms = text.split(":")
+        return float(at), float(ms) / 1000
+    except ValueError:
+        raise argparse.ArgumentTypeError("AT:MS, e.g. 12.5:300") from None
+
+
 def build_parser():
     p = argparse.ArgumentParser(
         prog="ledl sim", description="Run the simulated logger on a pty. Prints the pty "
@@ -151,6 +159,9 @@ def build_parser():
             faults.add_argument(f"--{name}-{d}", type=_rate, metavar="P",
                                 help=f"{what}, {d.replace('-', ' ')} only")
     faults.add_argument("--burst-length", type=int, default=8, metavar="BYTES")
+    faults.add_argument("--silence", type=_window, action="append", default=[],
+                        metavar="AT:MS", help="the line goes dead for MS milliseconds at "
+                        "AT simulated seconds after serving starts (repeatable)")
     faults.add_argument("--fault-seed", type=int, default=1)
     p.add_argument("--firmware", default=str(FIRMWARE_MAIN), help=argparse.SUPPRESS)
     p.add_argument("--ready-timeout", type=float, help=argparse.SUPPRESS)
@@ -172,6 +183,8 @@ def faults_from_args(args, direction):
                 out.append(line_mod.Bursts(rate, args.burst_length, seed=seed * 10 + i))
             else:
                 out.append(makers[name](rate, seed=seed * 10 + i))
+    if args.silence:
+        out.append(line_mod.Silence(args.silence))
     return out
 
 

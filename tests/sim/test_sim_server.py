@@ -113,3 +113,19 @@ def test_simlogger_default_memory_is_temporary():
 def test_missing_firmware_is_reported(tmp_path):
     with pytest.raises(FileNotFoundError):
         SimLogger(firmware=tmp_path / "nothing.py").start()
+
+
+def test_fault_options_reach_the_line(tmp_path):
+    from ledlsim.server import build_parser, faults_from_args
+    from ledlsim.line import BitErrors, DropBytes, Silence
+
+    args = build_parser().parse_args(["--ber", "1e-4", "--drop-to-host", "0.01",
+                                      "--silence", "2.5:300"])
+    to_host = faults_from_args(args, "to_host")
+    to_logger = faults_from_args(args, "to_logger")
+    assert [type(f) for f in to_host] == [BitErrors, DropBytes, Silence]
+    assert [type(f) for f in to_logger] == [BitErrors, Silence]
+    assert to_host[-1].windows == [(2.5, 0.3)]
+    with SimLogger(baud=0, firmware=FAKE, faults_to_host=[BitErrors(0.05, seed=1)]) as sim:
+        echoed = _echo(sim.port, bytes(500))
+    assert len(echoed) == 500 and echoed != bytes(500)
