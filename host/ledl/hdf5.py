@@ -13,7 +13,6 @@ import re
 import h5py
 import numpy as np
 
-from . import __version__
 from . import formats as f
 from .atomic import atomic_path
 from .decode import LOST, NOT_SAMPLED, iso_time
@@ -141,6 +140,15 @@ def _write_marks(h5, flight):
     _index_table(h5, "mark", columns, attrs)
 
 
+def _version():
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ledl")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def _root_attrs(h5, flight, logger_id):
     header = flight.header or {}
     start = flight.start_time
@@ -149,7 +157,7 @@ def _root_attrs(h5, flight, logger_id):
         Conventions="CF-1.8",
         title=f"ledl logger {logger_id} flight {flight.number}",
         source="ledl flight-test data logger",
-        history=f"converted by ledl {__version__}",
+        history=f"converted by ledl {_version()}",
         logger_id=int(logger_id),
         firmware=header.get("fw", "unknown"),
         format_version=int(header.get("format", f.FORMAT_VERSION)),
