@@ -45,6 +45,7 @@ class SimLogger:
         self.logger = self.line = self.port = None
         self._host_fds = ()
         self.returncode = None
+        self.disconnected = False
 
     def start(self):
         try:
@@ -81,6 +82,15 @@ class SimLogger:
             self.logger.power_cycle(off_s)
         finally:
             self.line.to_logger.enabled = True
+
+    def disconnect(self):
+        """Pull the cable: nothing passes either way until `reconnect()`."""
+        self.line.silence()
+        self.disconnected = True
+
+    def reconnect(self):
+        self.line.reconnect()
+        self.disconnected = False
 
     def stop(self):
         """Stop the line and the firmware (SIGTERM); returns the firmware's exit code.
@@ -188,14 +198,35 @@ def faults_from_args(args, direction):
     return out
 
 
+def _handle_request(sim, signum):
+    """SIGUSR1: power-cycle the logger. SIGUSR2: pull the cable / plug it back in."""
+    if signum == signal.SIGUSR1:
+        print("ledl sim: power cycle", file=sys.stderr, flush=True)
+        sim.power_cycle()
+    elif sim.disconnected:
+        print("ledl sim: line reconnected", file=sys.stderr, flush=True)
+        sim.reconnect()
+    else:
+        print("ledl sim: line disconnected", file=sys.stderr, flush=True)
+        sim.disconnect()
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     if args.scenario == "list":
         print("\n".join(signals.scenario_names()))
         return 0
-    stop = threading.Event()
+    stop, wake = threading.Event(), threading.Event()
+    requests = []  # signals asking for a power cycle or a (dis)connect, in order
+
+    def on_request(signum, _frame):
+        requests.append(signum)
+        wake.set()
+
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, lambda *_: (stop.set(), wake.set()))
+    for sig in (signal.SIGUSR1, signal.SIGUSR2):
+        signal.signal(sig, on_request)
     try:
         sim = SimLogger(
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
@@ -209,7 +240,11 @@ def main(argv=None):
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
                   f"memory {sim.memory_path}", file=sys.stderr, flush=True)
-            while not stop.wait(0.2):
+            while not stop.is_set():
+                wake.wait(0.2)
+                wake.clear()
+                while requests and not stop.is_set():
+                    _handle_request(sim, requests.pop(0))
                 sim.check()
     except (KeyError, ValueError, FileNotFoundError, LoggerDied, RuntimeError) as e:
         print(f"ledl sim: {e.args[0] if isinstance(e, KeyError) else e}", file=sys.stderr)

@@ -5,12 +5,14 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 import serial
 
 from ledlsim.server import SimLogger, main
+from simhelpers import wait_for
 
 FAKE = Path(__file__).with_name("fake_main_unix.py")
 
@@ -20,8 +22,8 @@ def _start_server(*args):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _echo(port, data, baud=9600):
-    with serial.serial_for_url(port, baudrate=baud, timeout=5) as s:
+def _echo(port, data, baud=9600, timeout=5):
+    with serial.serial_for_url(port, baudrate=baud, timeout=timeout) as s:
         s.reset_input_buffer()
         s.write(data)
         return s.read(len(data))
@@ -129,3 +131,25 @@ def test_fault_options_reach_the_line(tmp_path):
     with SimLogger(baud=0, firmware=FAKE, faults_to_host=[BitErrors(0.05, seed=1)]) as sim:
         echoed = _echo(sim.port, bytes(500))
     assert len(echoed) == 500 and echoed != bytes(500)
+
+
+def test_server_signals_power_cycle_and_disconnect(tmp_path):
+    memory = tmp_path / "memory.bin"
+    proc = _start_server("--memory", str(memory), "--baud", "0")
+    try:
+        port = proc.stdout.readline().strip()
+        with serial.serial_for_url(port, baudrate=9600, timeout=0.3) as s:
+            proc.send_signal(signal.SIGUSR2)  # cable out
+            deadline = time.monotonic() + 10
+            while s.write(b"x") and s.read(1):  # wait until the echo stops
+                assert time.monotonic() < deadline
+            proc.send_signal(signal.SIGUSR2)  # cable in
+            proc.send_signal(signal.SIGUSR1)  # and a power cycle
+            wait_for(lambda: _memory_ticks(memory)[0] == 2)  # booted again
+            wait_for(lambda: _echo(port, b"back", timeout=0.3) == b"back")  # and serving
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert "disconnected" in err and "reconnected" in err and "power cycle" in err
