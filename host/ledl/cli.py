@@ -40,10 +40,11 @@ baud_option = click.option("--baud", "-b", default=9600, show_default=True, type
                            help="Line speed in bits/s.")
 
 
-def _client(port, baud):
+def _client(port, baud, trace=None):
     from .client import Client
+    from .link import TraceLog
 
-    return Client.open(port, baud)
+    return Client.open(port, baud, TraceLog(trace) if trace else None)
 
 
 @click.group(cls=_Group, context_settings=dict(help_option_names=["-h", "--help"]))
@@ -66,14 +67,15 @@ def cli():
 @click.option("--chunk", default=0, type=click.IntRange(0, 4096),
               help="Bytes per data packet (0: a whole page).")
 @click.option("--no-convert", is_flag=True, help="Only update the dump.")
-def download(port, baud, out, everything, force, chunk, no_convert):
+@click.option("--trace", type=click.File("w"), help="Write a log of every packet to this file.")
+def download(port, baud, out, everything, force, chunk, no_convert, trace):
     """Download new pages into the dump, then convert it.
 
     Example: ledl download --port /dev/ttyUSB0 --baud 9600 --out flights/
     """
     from .download import download as run_download
 
-    with _client(port, baud) as client, _ProgressBar() as bar:
+    with _client(port, baud, trace) as client, _ProgressBar() as bar:
         report = run_download(client, out, everything=everything, chunk=chunk, progress=bar)
     click.echo(
         f"logger {report.logger_id}: {report.fetched} pages fetched, {report.skipped} already "

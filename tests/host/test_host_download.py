@@ -1,0 +1,110 @@
+"""Download through a pty to the fake logger: plan, stream, verify, re-read, resume."""
+import pytest
+
+import pagebuilder as pb
+from ledl import formats as f
+from ledl.client import Client
+from ledl.convert import load
+from ledl.download import download, plan, runs
+from ledl.dump import dump_path, read_dump
+from ledl.errors import DeviceError
+
+BAUD = 115200  # a pty has no speed; the baud only sets the timeouts
+
+
+@pytest.fixture
+def client(fake_logger):
+    with Client.open(fake_logger.port, BAUD) as c:
+        yield c
+
+
+def test_identify_and_list(client, pages):
+    ident = client.identify()
+    assert ident.logger_id == pb.LOGGER_ID and ident.page_size == 2048
+    flights = client.list_flights()
+    assert [(fl.flight, fl.first_seq, fl.last_seq) for fl in flights] == [(1, 10, 13), (2, 14, 17)]
+    assert flights[0].flags.header
+
+
+def test_commands(client):
+    assert client.start() == 7
+    assert client.stop() == (7, 1234)
+    with pytest.raises(DeviceError) as err:
+        client.mark()
+    assert err.value.code == f.ErrorCode.NOT_RECORDING
+    assert client.ping(b"abc") == b"abc"
+    with pytest.raises(DeviceError, match="UNKNOWN"):
+        client.status()  # the fake does not implement STATUS
+
+
+def test_read_pages_stream(client):
+    items = list(client.read_pages(10, 3, chunk=512))
+    kinds = [t for t, _ in items]
+    assert kinds.count(f.Reply.PAGE_DATA) == 12 and kinds[-1] == f.Reply.READ_DONE
+    items = list(client.read_pages(300, 2))
+    assert [t for t, _ in items] == [f.Reply.NO_PAGE, f.Reply.NO_PAGE, f.Reply.READ_DONE]
+
+
+def test_full_download(client, tmp_path, pages):
+    seen = []
+    report = download(client, tmp_path, progress=seen.append)
+    assert report.fetched == len(pages) and report.reread == 0 and not report.bad
+    assert report.config_read and report.dump_path == dump_path(tmp_path, pb.LOGGER_ID)
+    dump = read_dump(report.dump_path)
+    assert dump.config() == {"logger_id": pb.LOGGER_ID}
+    assert [rec.data for rec in dump.page_records()] == [raw for _, raw in pages]
+    assert seen[-1].done_bytes == 2048 * (len(pages) + 1) and seen[-1].eta_s == 0
+    assert 0 < report.efficiency
+
+
+def test_corrupted_packet_is_reread_with_smaller_chunks(client, fake_logger, tmp_path, pages):
+    fake_logger.corrupt_once = {12, 15}
+    report = download(client, tmp_path)
+    assert report.fetched == len(pages) and report.reread == 2 and not report.unread
+    reads = [p for t, p in fake_logger.commands if t == f.Cmd.READ_PAGES]
+    second = f.ReadPagesArgs.parse(reads[-1])
+    assert second.chunk == 512 and (second.first_seq, second.count) in [(12, 1), (15, 1)]
+
+
+def test_lost_read_done_ends_stream_by_timeout(client, fake_logger, tmp_path, pages):
+    fake_logger.lose_done_once = True
+    report = download(client, tmp_path, read_config=False)
+    assert report.fetched == len(pages)
+
+
+def test_damaged_page_recorded_once_reread(client, fake_logger, tmp_path, pages):
+    address = f.page_address(11)
+    fake_logger.memory[address + 24 + 11] ^= 0xFF  # tear seq 11's only commit
+    report = download(client, tmp_path)
+    assert report.bad == [11] and report.fetched == len(pages) - 1
+    assert report.reread == 1  # identical bytes twice: damaged in memory, stop
+    statuses = [rec.status for rec in read_dump(report.dump_path).page_records()]
+    assert statuses.count(f.RecordStatus.DAMAGED) == 1
+    _dump, flights, damaged = load(report.dump_path)
+    assert damaged[0].seq == 11 and damaged[0].cost.frames == 60
+
+
+def test_incremental_download_fetches_only_new_and_last_pages(client, fake_logger, tmp_path):
+    download(client, tmp_path)
+    more = pb.flight_pages(3, 18, 100)
+    for seq, raw in more:
+        a = f.page_address(seq)
+        fake_logger.memory[a:a + 2048] = raw
+    report = download(client, tmp_path)
+    # Flight 1 ended (END) so nothing is refetched there; flight 2 was cut: its last
+    # page may have grown and is read again; flight 3 is new.
+    assert report.fetched == 1 + len(more) and report.skipped == 7
+    _dump, flights, _ = load(report.dump_path)
+    assert [fl.number for fl in flights] == [1, 2, 3]
+    again = download(client, tmp_path, everything=True)
+    assert again.fetched == 8 + len(more)
+
+
+def test_plan_and_runs():
+    class Fl:
+        def __init__(self, a, b):
+            self.first_seq, self.last_seq = a, b
+
+    assert plan([Fl(1, 3), Fl(4, 6)], have={2, 3}) == [1, 4, 5, 6]
+    assert plan([Fl(1, 3)], have={1, 2, 3}, everything=True) == [1, 2, 3]
+    assert runs([1, 4, 5, 6, 9]) == [(1, 1), (4, 3), (9, 1)]
