@@ -1,7 +1,8 @@
 # Entry point on the MicroPython unix port (the simulator runs this; see
 # docs/ARCHITECTURE.md, "The unix board", for the options).
 import sys
-from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, Clock, PowerCut
+from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, FailingFifoAdc, \
+    Clock, PowerCut
 from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
@@ -60,7 +61,10 @@ def main(argv):
     clock.simulated = True
     memory = FileMemory(opts["memory"], opts["cut-after-bytes"])
     uart = PtyUart(opts["uart"], clock, opts["baud"])
-    adc = FifoAdc(opts["adc"], clock, opts["gap-after"])
+    if opts["gap-after"] >= 0:
+        adc = FailingFifoAdc(opts["adc"], clock, opts["gap-after"])
+    else:
+        adc = FifoAdc(opts["adc"], clock)
     board = UnixBoard(memory, uart, adc, clock, opts["logger-id"])
     try:
         logger = Logger(board)

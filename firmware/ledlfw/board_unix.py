@@ -92,7 +92,7 @@ class FifoAdc:
     """Ticks of 16 int16 counts from the simulator. A tick whose data are not there in
     time is a failed read (a gap), except in simulated time, where time waits for data."""
 
-    def __init__(self, path, clock, fail_after=-1):
+    def __init__(self, path, clock):
         self.f = open(path, "rb")
         self.poller = select.poll()
         self.poller.register(self.f, select.POLLIN)
@@ -103,8 +103,6 @@ class FifoAdc:
         self.fill = 0
         self.inputs = bytearray(range(N_INPUTS))
         self.n = N_INPUTS
-        self.fail_after = fail_after
-        self.count = 0
 
     def configure(self, inputs):
         self.inputs = bytearray(inputs)
@@ -123,17 +121,30 @@ class FifoAdc:
         if k:
             self.fill += k
 
+    @micropython.native
     def read(self, raw):
-        self.count += 1
-        if self.fill - self.pos < 2 * N_INPUTS:
+        pos = self.pos
+        if self.fill - pos < 32:
             self._refill()
-            if self.fill - self.pos < 2 * N_INPUTS:
+            pos = 0
+            if self.fill < 32:
                 return False
-        ok = self.fail_after < 0 or self.count <= self.fail_after
-        if ok:
-            _pick(raw, self.buf, self.pos, self.inputs, self.n)
-        self.pos += 2 * N_INPUTS
-        return ok
+        _pick(raw, self.buf, pos, self.inputs, self.n)
+        self.pos = pos + 32
+        return True
+
+
+class FailingFifoAdc(FifoAdc):
+    """Test hook (--gap-after N): every read after the first N fails."""
+
+    def __init__(self, path, clock, fail_after):
+        super().__init__(path, clock)
+        self.left = fail_after
+
+    def read(self, raw):
+        ok = super().read(raw)
+        self.left -= 1
+        return ok and self.left >= 0
 
 
 @micropython.viper

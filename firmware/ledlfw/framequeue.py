@@ -4,6 +4,7 @@
 # loop). The writer only advances `head`, the reader only advances `tail`; slots are
 # preallocated, so pushing allocates nothing. When the queue is full the newest frame is
 # dropped and counted; the reader sees the jump in frame indices and records a gap.
+import micropython
 import array
 
 
@@ -20,6 +21,7 @@ class FrameQueue:
     def clear(self):
         self.tail = self.head
 
+    @micropython.native
     def free_slot(self):
         """Slot index the writer may fill, or -1 when full."""
         nxt = self.head + 1
@@ -29,6 +31,7 @@ class FrameQueue:
             return -1
         return self.head
 
+    @micropython.native
     def commit(self, frame_index):
         h = self.head
         self.frame[h] = frame_index

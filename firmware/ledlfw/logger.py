@@ -3,6 +3,7 @@
 # hardware; everything here receives it as an object.
 import json
 import struct
+import micropython
 from micropython import const
 from ledlfw import VERSION, pages
 from ledlfw.config import ConfigStore, merge
@@ -150,16 +151,16 @@ class Logger:
         self.recorder.add_event(frame, pages.EV_MARK, source, self.marks)
         return frame, self.marks
 
+    @micropython.native
     def drain(self):
         """Move queued frames into pages (the main loop's share of recording)."""
         q = self.queue
         rec = self.recorder
-        while True:
-            slot = q.pop()
-            if slot < 0:
-                return
+        n = self.n_channels
+        while q.tail != q.head:
+            slot = q.tail
             try:
-                rec.add_frame(q.frame[slot], q.samples, slot * self.n_channels)
+                rec.add_frame(q.frame[slot], q.samples, slot * n)
             except RingFull:
                 self.full = True
                 self.sampler.end()

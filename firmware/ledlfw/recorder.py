@@ -1,3 +1,4 @@
+import micropython
 # Flights into pages: the flight header page, frames into data pages, events, commits.
 #
 # Power-cut contract (docs/FORMAT.md, "Commit slots"): a page's new payload bytes and
@@ -57,6 +58,7 @@ class Recorder:
         self.close_page()
 
     # --- frames --------------------------------------------------------------------
+    @micropython.native
     def add_frame(self, frame_index, samples, slot_base):
         """Append one frame: n_channels uint16 at samples[slot_base:] (a frame-queue slot)."""
         if frame_index != self.next_frame:

@@ -6,6 +6,7 @@
 # Frame k is the filter output at oversample tick oversample*k of the flight, so it
 # belongs to t0 + k / rate. A frame any of whose oversamples could not be read is not
 # queued: its index is skipped and the recorder writes a GAP event.
+import micropython
 import array
 from ledlfw.filter import filter_init, filter_step, decimate
 
@@ -13,6 +14,7 @@ from ledlfw.filter import filter_init, filter_step, decimate
 class Sampler:
     def __init__(self, adc, n_channels, oversample, queue):
         self.adc = adc
+        self.read = adc.read  # bound once: the callback runs 200 times a second
         self.n = n_channels
         self.oversample = oversample
         self.queue = queue
@@ -36,10 +38,11 @@ class Sampler:
     def end(self):
         self.running = False
 
+    @micropython.native
     def tick(self, _timer=None):
         if not self.running:
             return
-        if self.adc.read(self.raw):
+        if self.read(self.raw):
             if self.fresh:
                 filter_init(self.state, self.raw, self.n)
                 self.fresh = False
@@ -47,12 +50,13 @@ class Sampler:
                 filter_step(self.state, self.raw, self.n)
         else:
             self.failed = True
-        if self.phase == 0:
+        phase = self.phase
+        if phase == 0:
             self._emit()
-        self.phase += 1
-        if self.phase == self.oversample:
-            self.phase = 0
+        phase += 1
+        self.phase = 0 if phase == self.oversample else phase
 
+    @micropython.native
     def _emit(self):
         q = self.queue
         slot = q.free_slot()

@@ -1,0 +1,63 @@
+# MicroPython side of bench_firmware.py: µs per 20 Hz frame (16 channels: 10 oversamples,
+# filter, decimation, frame queue, page write and commits), on RAM and on the file memory.
+import sys
+import time
+import array
+import micropython
+from ledlfw.logger import Logger
+from ledlfw.board_unix import FileMemory, _pick
+sys.path.append("tests/firmware")
+from fakeboard import FakeBoard, RamMemory
+
+
+class BufferAdc:
+    """16 inputs from a preallocated buffer, picked by the same viper code as the unix
+    board: what the sampler costs without the simulator's FIFO I/O."""
+
+    def __init__(self):
+        self.buf = bytearray(32 * 200)
+        for i in range(len(self.buf) // 2):
+            v = (i * 37) % 4096
+            self.buf[2 * i] = v & 255
+            self.buf[2 * i + 1] = v >> 8
+        self.pos = 0
+        self.inputs = bytearray(range(16))
+        self.n = 16
+
+    def configure(self, inputs):
+        self.inputs = bytearray(inputs)
+        self.n = len(inputs)
+
+    @micropython.native
+    def read(self, raw):
+        _pick(raw, self.buf, self.pos, self.inputs, self.n)
+        self.pos += 32
+        if self.pos == len(self.buf):
+            self.pos = 0
+        return True
+
+
+def bench(memory, frames):
+    board = FakeBoard(memory)
+    board.adc = BufferAdc()
+    lg = Logger(board)
+    lg.start()
+    tick = lg.sampler.tick
+    drain = lg.drain
+    t0 = time.ticks_us()
+    for _ in range(frames):
+        for _ in range(10):
+            tick()
+        drain()
+    dt = time.ticks_diff(time.ticks_us(), t0)
+    lg.stop()
+    return dt / frames
+
+
+frames = 60 * 20 * 2  # two minutes of flight a run; the best of 7 runs is reported, as
+# timeit does, because other processes on the machine only ever add time
+ram = sorted(bench(RamMemory(), frames) for _ in range(7))
+f = sorted(bench(FileMemory(sys.argv[1]), frames) for _ in range(7))
+print("us_per_frame_ram %.2f" % ram[0])
+print("us_per_frame_ram_median %.2f" % ram[3])
+print("us_per_frame_file %.2f" % f[0])
