@@ -12,7 +12,7 @@ import time
 import binascii
 import micropython
 from micropython import const
-from machine import Pin, SPI, UART, Timer, ADC, unique_id
+from machine import Pin, SPI, UART, Timer, ADC, unique_id, disable_irq, enable_irq
 
 _SPI_ID = const(0)
 _PIN_SCK = const(18)
@@ -56,10 +56,18 @@ class SharedSpi:
         self.busy = True
 
     def release(self):
-        self.busy = False
-        while self.deferred:  # run the ticks that waited, in order
-            self.deferred -= 1
-            self.tick()
+        # Run the ticks that waited, in order, still holding the bus so that a timer
+        # interrupt meanwhile queues behind them instead of running alongside.
+        while True:
+            while self.deferred:
+                state = disable_irq()
+                self.deferred -= 1
+                enable_irq(state)
+                self.tick()
+            self.busy = False
+            if not self.deferred:
+                return
+            self.busy = True
 
 
 class Fram:

@@ -147,6 +147,7 @@ class LoggerProcess:
         self._ready = threading.Event()
         self.boots = 0
         self._stopping = False
+        self._readers = []
 
     # --- life cycle -----------------------------------------------------------------
 
@@ -175,9 +176,11 @@ class LoggerProcess:
             self.command(first_boot=self.boots == 0), stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
         self.boots += 1
-        for target, stream in ((self._read_stdout, self.proc.stdout),
-                               (self._read_stderr, self.proc.stderr)):
-            threading.Thread(target=target, args=(stream,), daemon=True).start()
+        self._readers = [threading.Thread(target=target, args=(stream,), daemon=True)
+                         for target, stream in ((self._read_stdout, self.proc.stdout),
+                                                (self._read_stderr, self.proc.stderr))]
+        for t in self._readers:
+            t.start()
         self._wait_ready()
         return self
 
@@ -188,14 +191,18 @@ class LoggerProcess:
         deadline = time.monotonic() + timeout
         while not self._ready.wait(0.05):
             if self.proc.poll() is not None:
-                self.proc.wait()
-                time.sleep(0.05)  # let the reader threads collect the last output
+                self._join_readers()
                 raise LoggerDied("firmware exited before it was ready",
                                  self.proc.returncode, self.stderr)
             if time.monotonic() > deadline:
                 self._kill()
                 raise LoggerDied(f"firmware not ready within {timeout:.0f} s",
                                  self.proc.returncode, self.stderr)
+
+    def _join_readers(self):
+        """After the process has exited: let the readers collect its last output."""
+        for t in self._readers:
+            t.join(timeout=2)
 
     def _read_stdout(self, stream):
         for raw in stream:
@@ -210,7 +217,11 @@ class LoggerProcess:
 
     @property
     def stderr(self):
-        return b"".join(self.stderr_chunks).decode("utf-8", "replace")
+        """What the firmware said on stderr and, after it, what else it printed on
+        stdout (the unix port prints an uncaught exception's traceback on stdout)."""
+        err = b"".join(self.stderr_chunks).decode("utf-8", "replace")
+        out = [line for line in self.stdout_lines if line.strip() != READY]
+        return err + "".join(line + "\n" for line in out[-40:])
 
     @property
     def alive(self):
@@ -219,6 +230,7 @@ class LoggerProcess:
     def check(self):
         """Raise LoggerDied if the firmware has exited (or a helper thread failed)."""
         if self.proc is not None and not self._stopping and self.proc.poll() is not None:
+            self._join_readers()
             raise LoggerDied("firmware exited", self.proc.returncode, self.stderr)
         if self.feeder.error is not None:
             raise RuntimeError(f"ADC feeder failed: {self.feeder.error!r}")
@@ -255,6 +267,8 @@ class LoggerProcess:
         died = self.proc is not None and self.proc.poll() is not None
         self._stopping = True
         code = self.terminate()
+        if self.proc is not None:
+            self._join_readers()
         self.feeder.stop()
         for fd in (self.uart_fd, self._uart_slave):
             try:

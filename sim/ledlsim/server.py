@@ -32,7 +32,8 @@ class SimLogger:
     def __init__(self, baud=9600, speed=1.0, flights=(), memory=None, scenario="synthetic",
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
-                 firmware=FIRMWARE_MAIN, extra_args=(), ready_timeout=None):
+                 firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
+                 ready_timeout=None):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
@@ -40,6 +41,7 @@ class SimLogger:
         self.link = Path(link) if link else None
         self._logger_kw = dict(baud=baud, speed=speed, flights=flights, start_time=start_time,
                                logger_id=logger_id, extra_args=extra_args, firmware=firmware,
+                               micropython_args=micropython_args,
                                workdir=self._tmp.name, ready_timeout=ready_timeout)
         self._faults = (faults_to_logger, faults_to_host)
         self.logger = self.line = self.port = None
@@ -51,7 +53,10 @@ class SimLogger:
         try:
             self._start()
         except BaseException:
-            self.stop()
+            try:
+                self.stop()
+            except LoggerDied:
+                pass  # already being reported by the exception that stopped the start
             raise
         return self
 
