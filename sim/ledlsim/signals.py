@@ -175,7 +175,9 @@ def synthetic(seed=0, powered=True):
 def _flightmodel():
     try:
         from ledlsim import flightmodel
-    except ImportError:
+    except ModuleNotFoundError as e:
+        if e.name != "ledlsim.flightmodel":
+            raise  # the flight model is there but broken: say so
         return None
     if hasattr(flightmodel, "scenario_source") and hasattr(flightmodel, "scenario_names"):
         return flightmodel
