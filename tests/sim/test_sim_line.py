@@ -54,15 +54,15 @@ def test_directions_are_independent(ptys):
     with ptys.line(baud=9600, speed=10.0) as line:
         _send_in_thread(ptys.host_slave, up)
         _send_in_thread(ptys.logger_slave, down)
-        stamps_up, stamps_down = [], []
-        t = threading.Thread(target=lambda: stamps_down.append(
+        stamps_up, stamps_down, got_down = [], [], []
+        t = threading.Thread(target=lambda: got_down.append(
             read_exactly(ptys.host_slave, n, stamps=stamps_down)))
         t.start()
         got_up = read_exactly(ptys.logger_slave, n, stamps=stamps_up)
         t.join()
-    assert got_up == up and stamps_down[-1] == down
+    assert got_up == up and got_down == [down]
     assert _rate(stamps_up, 64) == pytest.approx(rate, rel=0.03)
-    assert _rate(stamps_down[:-1], 64) == pytest.approx(rate, rel=0.03)
+    assert _rate(stamps_down, 64) == pytest.approx(rate, rel=0.03)
     assert line.stats()["bytes_to_host"] == n
     assert line.stats()["sim_elapsed"] >= 0.4 * 0.97
 
