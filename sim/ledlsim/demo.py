@@ -27,10 +27,11 @@ def run_ledl(*args):
     return subprocess.call([sys.executable, *LEDL, *args])
 
 
-def summarise(h5_path, out=sys.stdout):
+def summarise(h5_path, out=None):
     """Print min/mean/max per channel of one flight file."""
     import h5py
 
+    out = out or sys.stdout
     with h5py.File(h5_path, "r") as h5:
         n = len(h5["time"]) if "time" in h5 else None
         print(f"\n{h5_path}: flight {h5.attrs.get('flight', '?')}, "

@@ -13,10 +13,10 @@ pytestmark = pytest.mark.skipif(
     reason="needs the firmware and the host tools")
 
 
-def test_demo_downloads_and_summarises(tmp_path, capsys):
+def test_demo_downloads_and_summarises(tmp_path, capfd):
     out = tmp_path / "demo-out"
     assert demo.main(["--out", str(out), "--flight", "10", "--speed", "20"]) == 0
-    text = capsys.readouterr().out
+    text = capfd.readouterr().out
     files = list(out.rglob("*.h5"))
     assert len(files) == 1
     assert "rwing" in text and "airspeed" in text and "200 frames" in text
