@@ -27,6 +27,13 @@ def _json(packet):
         raise FormatError(f"{packet.name} reply is not JSON: {exc}") from None
 
 
+def _overhead(nbytes, chunk):
+    """Framing bytes around `nbytes` of data sent in chunks of `chunk` (0: a page)."""
+    chunk = min(chunk or f.PAGE_SIZE, f.PAGE_SIZE)
+    packets = -(-nbytes // chunk)
+    return packets * (f.PACKET_OVERHEAD + f.PAGE_DATA_OVERHEAD)
+
+
 class Client:
     """Talks to one logger over a Link. Use `Client.open(url, baud)` or wrap a Link."""
 
@@ -116,26 +123,32 @@ class Client:
         """Yield (reply type, parsed payload) for PAGE_DATA / NO_PAGE, then READ_DONE."""
         args = f.ReadPagesArgs.build(dict(first_seq=first_seq, count=count, chunk=chunk))
         data = {R.PAGE_DATA: f.PageData, R.NO_PAGE: f.NoPage}
-        return self._stream(f.Cmd.READ_PAGES, args, data, chunk)
+        size = count * (f.PAGE_SIZE + _overhead(f.PAGE_SIZE, chunk))
+        return self._stream(f.Cmd.READ_PAGES, args, data, chunk, size)
 
     def read_memory(self, address, length, chunk=0):
         """Yield (reply type, parsed payload) for MEMORY_DATA, then READ_DONE."""
         args = f.ReadMemoryArgs.build(dict(address=address, length=length, chunk=chunk))
-        return self._stream(f.Cmd.READ_MEMORY, args, {R.MEMORY_DATA: f.MemoryData}, chunk)
+        size = length + _overhead(length, chunk)
+        return self._stream(f.Cmd.READ_MEMORY, args, {R.MEMORY_DATA: f.MemoryData}, chunk, size)
 
-    def _stream(self, cmd, args, data_types, chunk):
-        """Stream packets of one read; ends at READ_DONE or after a silent gap.
+    def _stream(self, cmd, args, data_types, chunk, expected_bytes):
+        """Stream packets of one read; ends at READ_DONE or when the line falls silent.
 
-        The generator ends without READ_DONE when the line stays silent longer than
-        the stream-gap timeout (a lost READ_DONE, or a stream that died): callers find
-        what is missing and read it again.
+        The generator ends without READ_DONE when no byte arrives for the stream-gap
+        timeout (a lost READ_DONE, or a stream that died), or when the stream runs far
+        past its expected length: callers find what is missing and read it again.
         """
         link = self.link
+        gap = link.gap_timeout(chunk)
         seq = link.send(cmd, args)
-        deadline = time.monotonic() + link.reply_timeout(len(args), 0) + link.gap_timeout(chunk)
-        while (packet := link.receive(deadline)) is not None:
+        first_wait = link.reply_timeout(len(args), 0) + gap
+        deadline = time.monotonic() + first_wait + 2 * expected_bytes * link.byte_time + 5
+        idle = first_wait
+        while (packet := link.receive(deadline, idle)) is not None:
             if packet.seq != seq:
-                continue
+                continue  # e.g. the last packet of a stream this read replaced
+            idle = gap
             if packet.type == R.ERROR:
                 raise device_error(packet, cmd)
             if packet.type == R.READ_DONE:
@@ -143,4 +156,3 @@ class Client:
                 return
             if packet.type in data_types:
                 yield R(packet.type), _parse(data_types[packet.type], packet)
-            deadline = time.monotonic() + link.gap_timeout(chunk)

@@ -167,9 +167,17 @@ class Link:
             self.trace("send", packet)
         return self._seq
 
-    def receive(self, deadline):
-        """The next good packet, or None once time.monotonic() passes `deadline`."""
+    def receive(self, deadline, idle=None):
+        """The next good packet, or None.
+
+        None once time.monotonic() passes `deadline`, or, with `idle`, once the line
+        has carried no byte at all for `idle` seconds (counted from this call at the
+        earliest). Streams wait on silence, not on good packets: after a corrupted
+        packet the next good one is two packet-times away, and when a new read
+        replaces a stream the packet already on the wire must drain first.
+        """
         silence = self.gap_timeout()
+        called = time.monotonic()
         while True:
             packet = self.rx.next_packet()
             if packet is not None:
@@ -182,7 +190,20 @@ class Link:
                 continue
             if now >= deadline:
                 return None
+            if idle is not None and now - max(self._last_rx, called) > idle:
+                return self._flush()
             self._read(self.rx.missing())
+
+    def _flush(self):
+        """The line is silent: what is buffered will not grow; salvage any packet in it."""
+        while self.rx.partial:
+            self.rx.drop_first()
+            packet = self.rx.next_packet()
+            if packet is not None:
+                if self.trace:
+                    self.trace("recv", packet)
+                return packet
+        return None
 
     def _read(self, wanted):
         try:
