@@ -37,7 +37,10 @@ class SimLogger:
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
-        self.source = source or signals.get_source(scenario, seed, truth=truth)
+        self.source = source or signals.get_source(scenario, seed)
+        self.truth = Path(truth) if truth else None
+        if self.truth and not signals.supports_truth(self.source):
+            raise ValueError(f"scenario {scenario!r} cannot write a truth file")
         self.link = Path(link) if link else None
         self._logger_kw = dict(baud=baud, speed=speed, flights=flights, start_time=start_time,
                                logger_id=logger_id, extra_args=extra_args, firmware=firmware,
@@ -108,6 +111,8 @@ class SimLogger:
             if self.logger is not None:
                 self.returncode = self.logger.stop()
         finally:
+            if self.truth and self.logger is not None:
+                self.source.write_truth(self.truth)  # every tick the feeder handed out
             for fd in self._host_fds:
                 os.close(fd)
             self._host_fds = ()

@@ -9,10 +9,10 @@ writes `next_ticks(...).tobytes()` into the firmware's ADC FIFO.
 slow rigid-body motion, the structural modes of the seed's Table 4 as lightly damped
 narrow-band responses to turbulence, the pilot's ~2 Hz pedalling in powered flight,
 sensor noise and 12-bit quantisation. `get_source(name, seed)` returns it for
-"synthetic" (and "synthetic-glide") and hands other names to `ledlsim.flightmodel`.
+"synthetic" (and "synthetic-glide") and hands other names to `ledlsim.flightmodel`
+(`scenario_names()`, `scenario_source(name, seed)`); a source that has
+`write_truth(path)` can record the true states behind its ticks (`ledl sim --truth`).
 """
-
-import inspect
 
 import numpy as np
 
@@ -190,26 +190,18 @@ def scenario_names():
     return list(SYNTHETIC) + (list(model.scenario_names()) if model else [])
 
 
-def supports_truth(name):
-    """Whether the scenario can write a truth file (`get_source(..., truth=PATH)`)."""
-    model = _flightmodel()
-    if name in SYNTHETIC or model is None:
-        return False
-    params = inspect.signature(model.scenario_source).parameters
-    return "truth" in params or any(p.kind == p.VAR_KEYWORD for p in params.values())
+def supports_truth(source):
+    """Whether a source can write a truth file (the flight model's `write_truth(path)`:
+    the true states behind every tick handed out so far)."""
+    return callable(getattr(source, "write_truth", None))
 
 
-def get_source(name="synthetic", seed=0, truth=None):
-    """The signal source for scenario `name`; KeyError if there is no such scenario."""
+def get_source(name="synthetic", seed=0, **kw):
+    """The signal source for scenario `name`; KeyError if there is no such scenario.
+    Keyword arguments go to the flight model's `scenario_source`."""
     if name in SYNTHETIC:
-        if truth is not None:
-            raise ValueError(f"scenario {name!r} writes no truth file")
-        return synthetic(seed, powered=(name == "synthetic"))
+        return synthetic(seed, powered=(name == "synthetic"), **kw)
     model = _flightmodel()
     if model is None or name not in model.scenario_names():
         raise KeyError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}")
-    if truth is not None:
-        if not supports_truth(name):
-            raise ValueError(f"scenario {name!r} writes no truth file")
-        return model.scenario_source(name, seed, truth=truth)
-    return model.scenario_source(name, seed)
+    return model.scenario_source(name, seed, **kw)

@@ -92,3 +92,21 @@ def test_server_with_firmware_exits_zero_on_sigterm(tmp_path):
         proc.kill()
     assert proc.returncode == 0, err
     assert memory.stat().st_size == MEMORY_SIZE
+
+
+def test_flight_model_scenario_with_truth(tmp_path):
+    from ledlsim import signals
+
+    if "rudder-doublet" not in signals.scenario_names():
+        pytest.skip("no flight model yet")
+    truth = tmp_path / "truth.h5"
+    with SimLogger(flights=[5], speed=20, scenario="rudder-doublet", seed=3, truth=truth) as sim:
+        with serial.serial_for_url(sim.port, baudrate=9600, timeout=0.05) as port:
+            assert [f[-1] for f in flights(port)] == [100]
+        fed = sim.logger.feeder.ticks_written
+    assert truth.stat().st_size > 0 and fed >= 1000
+
+
+def test_truth_needs_a_scenario_that_writes_one(tmp_path):
+    with pytest.raises(ValueError, match="truth"):
+        SimLogger(truth=tmp_path / "t.h5")

@@ -57,21 +57,20 @@ def test_scenarios_and_unknown_names():
     assert names[:2] == ["synthetic", "synthetic-glide"]
     with pytest.raises(KeyError):
         signals.get_source("no-such-scenario")
-    with pytest.raises(ValueError):
-        signals.get_source("synthetic", truth="x.json")
 
 
 class _StandInModel:
-    """A flight model offering one scenario, with and without a truth file."""
+    """A flight model offering one scenario whose source writes a truth file."""
 
     @staticmethod
     def scenario_names():
         return ["rudder-doublet"]
 
     @staticmethod
-    def scenario_source(name, seed, truth=None):
+    def scenario_source(name, seed, **kw):
         source = signals.synthetic(seed, powered=False)
-        source.truth = truth
+        source.write_truth = lambda path: None
+        source.kw = kw
         return source
 
 
@@ -81,8 +80,9 @@ def test_other_scenarios_go_to_the_flight_model(monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "ledlsim.flightmodel", _StandInModel)
     monkeypatch.setattr(ledlsim, "flightmodel", _StandInModel, raising=False)
     assert signals.scenario_names() == ["synthetic", "synthetic-glide", "rudder-doublet"]
-    assert signals.supports_truth("rudder-doublet")
-    source = signals.get_source("rudder-doublet", 5, truth="t.h5")
-    assert source.truth == "t.h5" and source.next_ticks(3).shape == (3, 16)
+    source = signals.get_source("rudder-doublet", 5, axes="lateral")
+    assert source.kw == {"axes": "lateral"} and source.next_ticks(3).shape == (3, 16)
+    assert signals.supports_truth(source)
+    assert not signals.supports_truth(signals.get_source("synthetic"))
     with pytest.raises(KeyError):
         signals.get_source("spin", 5)
