@@ -23,6 +23,7 @@ class FakeLogger:
         self.logger_id = logger_id
         self.corrupt_once = set()  # page seqs whose first PAGE_DATA packet is corrupted
         self.lose_done_once = False  # swallow the next READ_DONE
+        self.corrupt_offset = 20  # byte of the packet flipped by corrupt_once (5: length)
         self.commands = []  # (type, payload) received, for assertions
         self.master, slave = os.openpty()
         tty.setraw(slave)
@@ -128,7 +129,8 @@ class FakeLogger:
                 data = packet(0x84, s, struct.pack("<IH", seq, offset) + raw[offset:offset + chunk])
                 if seq in self.corrupt_once:
                     self.corrupt_once.discard(seq)
-                    data = data[:20] + bytes([data[20] ^ 0x55]) + data[21:]
+                    k = self.corrupt_offset
+                    data = data[:k] + bytes([data[k] ^ 0x01]) + data[k + 1:]
                 self._write(data)
                 packets += 1
         if self.lose_done_once:

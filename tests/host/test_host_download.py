@@ -66,6 +66,15 @@ def test_corrupted_packet_is_reread_with_smaller_chunks(client, fake_logger, tmp
     assert second.chunk == 512 and (second.first_seq, second.count) in [(12, 1), (15, 1)]
 
 
+def test_corrupted_length_of_the_last_page_still_finds_read_done(client, fake_logger, tmp_path,
+                                                                 pages):
+    # The last page's length field grows by 256: the receiver waits for bytes that never
+    # come; when the line goes quiet it drops that start and finds READ_DONE behind it.
+    fake_logger.corrupt_once, fake_logger.corrupt_offset = {17}, 5
+    report = download(client, tmp_path, read_config=False)
+    assert report.fetched == len(pages) and report.reread == 1
+
+
 def test_lost_read_done_ends_stream_by_timeout(client, fake_logger, tmp_path, pages):
     fake_logger.lose_done_once = True
     report = download(client, tmp_path, read_config=False)
