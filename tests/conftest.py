@@ -24,3 +24,6 @@ def micropython_env():
 @pytest.fixture
 def root():
     return ROOT
+
+# tests/firmware/ holds MicroPython scripts; test_firmware.py runs them on the unix port
+collect_ignore_glob = ["firmware/*"]
