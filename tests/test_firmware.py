@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, micropython_cmd, micropython_env
+from micropython_runner import ROOT, micropython_cmd, micropython_env
 
 FIRMWARE_TESTS = sorted((ROOT / "tests" / "firmware").glob("test_*.py"))
 

@@ -6,7 +6,7 @@ docs/PROTOCOL.md, the host decoder, and regenerate with
 """
 import subprocess
 
-from conftest import ROOT, micropython_cmd, micropython_env
+from micropython_runner import ROOT, micropython_cmd, micropython_env
 
 GOLDEN = ROOT / "tests" / "golden"
 
