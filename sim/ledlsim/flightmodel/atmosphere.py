@@ -1,0 +1,95 @@
+"""Calm dawn air: Dryden turbulence, and optional late-morning thermals.
+
+Dryden forming filters (MIL-F-8785C), driven by white noise of intensity pi so that each
+output has the stated standard deviation (one-sided spectra in rad/s):
+
+    u_g: sigma_u sqrt(2 L_u / (pi V)) / (1 + T_u s),            T = L / V
+    v_g: sigma_v sqrt(L_v / (pi V)) (1 + sqrt(3) T_v s) / (1 + T_v s)^2
+    w_g: sigma_w sqrt(L_w / (pi V)) (1 + sqrt(3) T_w s) / (1 + T_w s)^2
+    p_g: sigma_p sqrt(2 T_p / pi) / (1 + T_p s),  sigma_p = sigma_w sqrt(3 L_w / (b/2)^3),
+         T_p = L_w / V
+
+MIL-F-8785C's roll gust (break at pi V / 4b) assumes a span small beside L_w; here the
+span is ten vertical scales, so p_g is the least-squares roll rate of a spanwise field of
+w-gusts each correlated over ~L_w: variance 3 sigma_w^2 L_w / (b/2)^3 (0.26 deg/s at
+sigma_w = 0.1 m/s, close to the MIL value) but correlated only over L_w / V (0.45 s, not
+5.7 s). The MIL form would put twenty times more power below 0.1 Hz and walk the bank
+angle and sideslip by degrees.
+
+The second-order filters are two cascaded lags z1 = n / (1 + T s), z2 = z1 / (1 + T s)
+with output K (sqrt(3) z1 + (1 - sqrt(3)) z2). At 3.5 m the scales are L_w = h and
+L_u = L_v = h / (0.177 + 0.000823 h)^1.2 (h in ft), about 26 m: vertical gusts are short
+(T_w = 0.45 s), horizontal ones long (3.3 s). The defaults are low intensity (sigma_w
+0.1 m/s) for the still, overcast mornings the seed's best data came from.
+
+Thermals: the lakebed heats after ~10:00 and "contaminates mostly the angle-of-attack
+data". ``thermals=True`` adds Gaussian updrafts met along the flight path (an
+exogenous input w_th, m/s up, generated in ``thermal_updraft``) and raises sigma_w.
+"""
+
+import math
+
+import numpy as np
+
+from .linsys import sig
+
+NOISES = ("n_u", "n_v", "n_w", "n_p")
+
+
+def build(sys, P):
+    """Add the gust filter states; returns Sigs for u, v, w (m/s, body axes, w down), p."""
+    at, V, b = P.atmosphere, P.airframe.speed, P.airframe.span
+    sw = at.thermal_sigma_w if at.thermals else at.sigma_w
+    suv = at.sigma_uv * (sw / at.sigma_w)
+    sys.input(*NOISES, "w_th")
+    out = {}
+
+    T = at.L_uv / V
+    sys.state("ug")
+    sys.add("ug", "ug", -1.0 / T)
+    sys.add("ug", "n_u", suv * math.sqrt(2 * at.L_uv / (math.pi * V)) / T)
+    out["u"] = sig("ug")
+
+    for axis, sigma, L in (("v", suv, at.L_uv), ("w", sw, at.L_w)):
+        T = L / V
+        z1, z2 = f"{axis}g1", f"{axis}g2"
+        sys.state(z1, z2)
+        sys.add(z1, z1, -1.0 / T)
+        sys.add(z1, "n_" + axis, 1.0 / T)
+        sys.add(z2, z2, -1.0 / T)
+        sys.add(z2, z1, 1.0 / T)
+        K = sigma * math.sqrt(L / (math.pi * V))
+        out[axis] = sig(z1, K * math.sqrt(3.0)) + sig(z2, K * (1.0 - math.sqrt(3.0)))
+    out["w"] = out["w"] - sig("w_th")       # updraft is -w (w positive down)
+
+    T = at.L_w / V
+    sigma_p = sw * math.sqrt(3 * at.L_w / (b / 2) ** 3)
+    K = sigma_p * math.sqrt(2 * T / math.pi)
+    sys.state("pg")
+    sys.add("pg", "pg", -1.0 / T)
+    sys.add("pg", "n_p", K / T)
+    out["p"] = sig("pg")
+    return out
+
+
+def noise(rng, n, dt):
+    """White-noise inputs for the filters: intensity pi, held over each step."""
+    return rng.standard_normal((n, len(NOISES))) * math.sqrt(math.pi / dt)
+
+
+def thermal_updraft(P, t, rng_seed):
+    """Updraft (m/s, up) met at times t (s): Gaussian cores at random spacing.
+
+    Deterministic in rng_seed and absolute time, so any block of t gives the same field.
+    """
+    at, V = P.atmosphere, P.airframe.speed
+    if not at.thermals:
+        return np.zeros_like(t)
+    span = float(np.max(t)) * V + 4 * at.thermal_spacing
+    n = int(span / at.thermal_spacing) + 2
+    # separate streams: a longer draw only appends, so every block sees the same field
+    centres = np.cumsum(np.random.default_rng([rng_seed, 7]).exponential(
+        at.thermal_spacing, n))
+    peaks = at.thermal_updraft * np.random.default_rng([rng_seed, 8]).uniform(0.5, 1.0, n)
+    x = np.asarray(t)[:, None] * V
+    return (peaks * np.exp(-0.5 * ((x - centres) / (0.5 * at.thermal_width)) ** 2)).sum(1)

@@ -1,0 +1,130 @@
+"""The streaming signal source the simulator server reads ADC ticks from.
+
+A flight is generated in fixed segments of ``SEGMENT`` ticks, whatever block sizes the
+caller asks for, so the same seed gives the same ticks however they are read. Each
+segment: scenario inputs (zero after the scenario's end: trimmed flight goes on),
+gust noise, thermals and pedalling -> one exact discrete-time run of the linear model,
+carrying its state -> sensor values -> analog filter -> counts.
+"""
+
+import numpy as np
+
+from . import atmosphere, pilot, sensors, truth
+from .linsys import run
+from .model import CONTROLS, Model
+from .params import DEG, Params
+from .scenarios import plan as get_plan
+
+TICK_HZ = 200
+SEGMENT = 4000                   # ticks (20 s)
+MAX_TRUTH_SECONDS = 3600.0       # truth is kept for the first hour (~230 MB)
+
+
+class FlightSource:
+    n_channels = 16
+    tick_hz = TICK_HZ
+
+    def __init__(self, name, seed=0, seconds=None, axes=None, params=None,
+                 sensor_config=None):
+        self.plan = get_plan(name)
+        self.seed = seed
+        self.seconds = float(self.plan.seconds if seconds is None else seconds)
+        P = params or Params()
+        if self.plan.powered != P.pilot.powered:
+            P = P.with_(pilot=dict(powered=self.plan.powered))
+        if self.plan.thermals and not P.atmosphere.thermals:
+            P = P.with_(atmosphere=dict(thermals=True))
+        self.P = P
+        self.model = Model(P)
+        self.cfg = sensor_config or sensors.SensorConfig()
+        self.cfg.axes = sensors.resolve_axes(axes if axes is not None else self.cfg.axes)
+        self.dt = 1.0 / TICK_HZ
+        self.Ad, self.Bd = self.model.discrete(self.dt)
+        self._K = pilot.regulator(self.model)
+        ci = [self.model.input_index(c) for c in CONTROLS]
+        self._ci = ci
+        self.Ad_pilot = self.Ad + self.Bd[:, ci] @ self._K
+        self.event_marks = [int(round(t * TICK_HZ)) for t in self.plan.starts()
+                            if t < self.seconds]
+        self._x = np.zeros(self.model.n_states)
+        self._rng_gust = np.random.default_rng([seed, 1])
+        self._conv = sensors.Converter(self.cfg, self.dt, np.random.default_rng([seed, 2]))
+        self._made = 0               # ticks generated
+        self._sent = 0               # ticks handed out
+        self._pending = []
+        self._truth = {"t": [], "U": [], "X": [], "eng": [], "counts": []}
+
+    # -- the signal-source interface ---------------------------------------------------
+    def next_ticks(self, n):
+        """The next n ticks of ADC counts, shape (n, 16), dtype '<i2'."""
+        while sum(len(p) for p in self._pending) < n:
+            self._pending.append(self._segment())
+        buf = np.concatenate(self._pending) if len(self._pending) > 1 else self._pending[0]
+        out, rest = buf[:n], buf[n:]
+        self._pending = [rest] if len(rest) else []
+        self._sent += n
+        return np.ascontiguousarray(out, dtype="<i2")
+
+    def write_truth(self, path):
+        """Write the truth of the ticks handed out so far to an HDF5 file."""
+        truth.write(path, self, self.truth())
+
+    # -- generation ---------------------------------------------------------------------
+    def _inputs(self, t):
+        m = self.model
+        U = np.zeros((len(t), len(m.sys.inputs)))
+        ctl = self.plan.inputs(t) * DEG
+        ctl[t >= self.seconds] = 0.0
+        for i, c in enumerate(CONTROLS):
+            U[:, m.input_index(c)] = ctl[:, i]
+        noise = atmosphere.noise(self._rng_gust, len(t), self.dt)
+        for i, name in enumerate(atmosphere.NOISES):
+            U[:, m.input_index(name)] = noise[:, i]
+        U[:, m.input_index("w_th")] = atmosphere.thermal_updraft(self.P, t, self.seed)
+        ped = pilot.pedal_inputs(self.P, t, self.seed)
+        for i, name in enumerate(pilot.INPUTS):
+            U[:, m.input_index(name)] = ped[:, i]
+        return U
+
+    def _segment(self):
+        t = (self._made + np.arange(SEGMENT)) * self.dt
+        U = self._inputs(t)
+        on = pilot.hands_on(self.P, self.plan, t, self.seconds)
+        X, self._x = run(self.Ad, self.Bd, self._x, U, self.Ad_pilot, on)
+        U[:, self._ci] += (X @ self._K.T) * on[:, None]     # what the pots see
+        sig = self.model.signals(X, U)
+        eng = sensors.engineering(sig, self.P, self.cfg)
+        crank = pilot.crank_phase(self.P, t, self.seed) if self.P.pilot.powered else None
+        counts = self._conv.counts(self._conv.volts(eng, crank))
+        self._made += SEGMENT
+        if t[0] < MAX_TRUTH_SECONDS:
+            for k, v in (("t", t), ("U", U), ("X", X), ("eng", eng), ("counts", counts)):
+                self._truth[k].append(v.astype(np.float32) if k in ("U", "X", "eng") else v)
+        return counts
+
+    def truth(self):
+        """Truth arrays for the ticks handed out so far (dict of numpy arrays)."""
+        n = self._sent
+        out = {}
+        for k, parts in self._truth.items():
+            a = np.concatenate(parts) if parts else np.zeros((0,))
+            out[k] = a[:n]
+        sig = self.model.signals(out["X"].astype(float), out["U"].astype(float)) \
+            if len(out["X"]) else {}
+        out["signals"] = sig
+        return out
+
+
+def scenario_source(name, seed=0, seconds=None, axes=None, **kw):
+    """A FlightSource for the named scenario (see ``scenario_names()``)."""
+    return FlightSource(name, seed=seed, seconds=seconds, axes=axes, **kw)
+
+
+def seconds_per_flight(name, seconds=300.0, seed=0):
+    """Wall-clock seconds to generate a flight of the given length (for the benchmark)."""
+    import time
+    t0 = time.perf_counter()
+    src = scenario_source(name, seed=seed)
+    src.next_ticks(int(seconds * TICK_HZ))
+    return time.perf_counter() - t0
+
