@@ -54,7 +54,8 @@ E_RECORDING = const(8)
 
 TOKEN_LIFE_MS = const(30000)
 RX_SILENCE_MS = const(200)  # a partial packet older than this is dropped
-_REPLY_MAX = const(2800)  # FLIGHTS for 127 flights, CONFIG up to 1008 bytes
+FLIGHTS_PER_REPLY = const(128)  # LIST_FLIGHTS pages through more with its start index
+_REPLY_MAX = const(2 + 20 * FLIGHTS_PER_REPLY)  # also holds CONFIG (up to ~1.5 KB)
 
 
 class CommandError(Exception):
@@ -178,8 +179,8 @@ class Server:
         self.send(R_STATUS, seq, self.logger.status_bytes())
 
     def list_flights(self, seq, payload):
-        self._args(payload, "")
-        entries = self.logger.flight_list()
+        start, = self._args(payload, "<H") if len(payload) else (0,)
+        entries = self.logger.flight_list()[start:start + FLIGHTS_PER_REPLY]
         out = bytearray(2 + 20 * len(entries))
         struct.pack_into("<H", out, 0, len(entries))
         for i, e in enumerate(entries):

@@ -4,6 +4,7 @@ Every command goes through `Link.command`; replies come back parsed with the
 structures of formats.py (construct Containers: attribute access, e.g. `.logger_id`).
 """
 import json
+import struct
 import time
 
 from . import formats as f
@@ -32,6 +33,9 @@ def _overhead(nbytes, chunk):
     chunk = min(chunk or f.PAGE_SIZE, f.PAGE_SIZE)
     packets = -(-nbytes // chunk)
     return packets * (f.PACKET_OVERHEAD + f.PAGE_DATA_OVERHEAD)
+
+
+FLIGHTS_PER_REPLY = 128  # PROTOCOL.md, 0x83 FLIGHTS
 
 
 class Client:
@@ -65,10 +69,17 @@ class Client:
         return _parse(f.Status, self._call(f.Cmd.STATUS, expect=R.STATUS))
 
     def list_flights(self):
-        """Flight entries (oldest first): .flight, .flags.header/.ended/.recording, ..."""
-        size = 2 + 20 * f.RING_PAGES
-        return _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, expect=R.FLIGHTS,
-                                            reply_size=size))
+        """Flight entries (oldest first): .flight, .flags.header/.ended/.recording, ...
+
+        A reply holds at most FLIGHTS_PER_REPLY entries; more are fetched by start index."""
+        out = []
+        while True:
+            arg = struct.pack("<H", len(out)) if out else b""
+            page = _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, arg, expect=R.FLIGHTS,
+                                                reply_size=2 + 20 * FLIGHTS_PER_REPLY))
+            out.extend(page)
+            if len(page) < FLIGHTS_PER_REPLY:
+                return out
 
     def get_config(self):
         return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=1024))

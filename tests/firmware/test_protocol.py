@@ -65,6 +65,20 @@ def test_status_and_list_flights():
     assert struct.unpack("<HBBIIHHI", p[2:22]) == (1, 3, 0, 0, 4, 5, 0, 200)
 
 
+def test_list_flights_pages_through_many_flights():
+    board, lg = _logger()
+    for _ in range(140):  # header-only flights, as power cuts right after START leave
+        lg.start()
+        lg.sampler.end()
+        lg.recording = False
+    t, p = _one(board, lg, 0x03)
+    assert struct.unpack("<H", p[:2]) == (128,) and len(p) == 2 + 20 * 128
+    t, p = _one(board, lg, 0x03, struct.pack("<H", 128))
+    assert struct.unpack("<H", p[:2]) == (12,)
+    assert struct.unpack("<HBBIIHHI", p[2:22])[0] == 129
+    assert _error_code(_one(board, lg, 0x03, b"x")) == 2
+
+
 def test_read_pages_streams_memory_bytes_and_no_page():
     board, lg = _with_flight()
     got = _ask(board, lg, 0x04, 7, struct.pack("<IHH", 3, 4, 512))
