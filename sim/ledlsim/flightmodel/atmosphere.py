@@ -40,7 +40,9 @@ def build(sys, P):
     """Add the gust filter states; returns Sigs for u, v, w (m/s, body axes, w down), p."""
     at, V, b = P.atmosphere, P.airframe.speed, P.airframe.span
     sw = at.thermal_sigma_w if at.thermals else at.sigma_w
-    suv = at.sigma_uv * (sw / at.sigma_w)
+    suv = at.sigma_uv
+    if at.thermals and at.sigma_w > 0:
+        suv *= sw / at.sigma_w
     sys.input(*NOISES, "w_th")
     out = {}
 

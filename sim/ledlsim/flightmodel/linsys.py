@@ -119,22 +119,71 @@ def discretize(A, B, dt):
     return E[:n, :n], E[:n, n:]
 
 
-def run(Ad, Bd, x0, U, Ad_alt=None, use_alt=None):
-    """x[k+1] = Ad x[k] + Bd u[k]; returns (X with X[k] = x[k], x[N]).
-
-    With Ad_alt and a boolean array use_alt, ticks where use_alt is true step with
-    Ad_alt instead (a feedback loop closed over part of the run).
-    """
-    Bu = U @ Bd.T
-    N = len(U)
-    X = np.empty((N, len(x0)))
+def run_loop(Ad, Bd, x0, U):
+    """Reference stepper: x[k+1] = Ad x[k] + Bd u[k]; returns (X, x[N]), X[k] = x[k]."""
+    X = np.empty((len(U), len(x0)))
     x = np.array(x0, dtype=float)
-    mats = [np.ascontiguousarray(Ad.T)]
-    which = np.zeros(N, dtype=np.intp)
-    if Ad_alt is not None:
-        mats.append(np.ascontiguousarray(Ad_alt.T))
-        which[np.asarray(use_alt, dtype=bool)] = 1
-    for k, w in enumerate(which.tolist()):
+    for k, u in enumerate(U):
         X[k] = x
-        x = x @ mats[w] + Bu[k]
+        x = Ad @ x + Bd @ u
     return X, x
+
+
+class Stepper:
+    """The same recursion, L ticks at a time ("lifted"), for speed.
+
+    Within a block of L ticks starting at state x_b,
+        x[b L + i] = M^i x_b + sum_{j < i} M^(i-1-j) Bd u[b L + j],
+    so all blocks' forced parts are one matrix product of the inputs with a block-
+    Toeplitz matrix, and only the L-th state of each block is carried in a Python loop.
+    Several state matrices may be given (feedback loops closed over parts of a run);
+    ``which`` picks one per block. Exact to rounding (checked against ``run_loop``).
+    """
+
+    def __init__(self, mats, Bd, L=20):
+        self.L, self.Bd = L, Bd
+        self._lift = [self._lifted(M) for M in mats]
+
+    def _lifted(self, M):
+        n, m = self.Bd.shape
+        L = self.L
+        P = np.empty((L + 1, n, n))
+        P[0] = np.eye(n)
+        for i in range(1, L + 1):
+            P[i] = M @ P[i - 1]
+        PB = P[:L] @ self.Bd                       # M^k Bd, k = 0..L-1
+        T = np.zeros((L * m, L * n))
+        for i in range(1, L):
+            for j in range(i):
+                T[j * m:(j + 1) * m, i * n:(i + 1) * n] = PB[i - 1 - j].T
+        E = np.concatenate([PB[L - 1 - j].T for j in range(L)])   # (L m, n)
+        n = M.shape[0]
+        H = P[:L].transpose(2, 0, 1).reshape(n, L * n)   # starts @ H: all M^i x_b
+        return H, P[L].T.copy(), T, E
+
+    def run(self, x0, U, which=None):
+        """U: (N, m) with N a multiple of L; which: (N / L,) matrix index per block."""
+        L = self.L
+        N, m = U.shape
+        nb = N // L
+        if nb * L != N:
+            raise ValueError("run length must be a multiple of the block length")
+        which = np.zeros(nb, np.intp) if which is None else np.asarray(which, np.intp)
+        Ub = U.reshape(nb, L * m)
+        n = self.Bd.shape[0]
+        forced = np.empty((nb, L * n))
+        ends = np.empty((nb, n))
+        for w in np.unique(which):
+            sel = which == w
+            _, _, T, E = self._lift[w]
+            forced[sel] = Ub[sel] @ T
+            ends[sel] = Ub[sel] @ E
+        starts = np.empty((nb, n))
+        x = np.array(x0, dtype=float)
+        for b, w in enumerate(which.tolist()):
+            starts[b] = x
+            x = x @ self._lift[w][1] + ends[b]
+        for w in np.unique(which):
+            sel = which == w
+            forced[sel] += starts[sel] @ self._lift[w][0]
+        return forced.reshape(N, n), x

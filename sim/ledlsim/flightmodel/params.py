@@ -118,11 +118,11 @@ class Lateral:
     Clr: float = -TABLE6["Clr"][2]
     Cldr: float = 0.0             # [estimate] fin roughly on the roll axis
     Cnbeta: float = TABLE6["Cnbeta"][2]
-    Cnp: float = -0.12            # [estimate] wing adverse yaw, about -CL/8
-    Cnr: float = -0.0555          # [calibrated Fig. 5] 3 deg rudder -> 3 deg/s turn
+    Cnp: float = 0.0              # not estimated in the seed (held fixed in pEst)
+    Cnr: float = -0.0511          # [calibrated Fig. 5] 3 deg rudder -> 3 deg/s turn
     Cndr: float = TABLE6["Cndr"][2]
-    Clda: float = 0.0021          # per deg [calibrated Fig. 6]
-    Cnda: float = -0.00062        # per deg, adverse [calibrated Fig. 6]
+    Clda: float = 0.00294         # per deg [calibrated Fig. 6]
+    Cnda: float = -0.00147        # per deg, adverse [calibrated Fig. 6]
     Cy0: float = 0.0              # Table 6 biases absorb instrument offsets: 0 here
     Cl0: float = 0.0
     Cn0: float = 0.0
@@ -209,7 +209,7 @@ class Pilot:
     # (deg) per deg of pitch attitude and per deg/s of pitch rate [estimate].
     hold_phi: float = 1.5
     hold_r: float = 1.0
-    hold_psi: float = 0.15
+    hold_psi: float = 0.0     # heading is not held (it would undo every turn)
     hold_theta: float = 1.0
     hold_q: float = 0.1
     hands_off_after: float = 6.0  # s a manoeuvre's response is left alone after it ends

@@ -73,11 +73,25 @@ def regulator(model):
     return K
 
 
-def hands_on(P, plan, t, seconds):
-    """True where the regulator flies (outside manoeuvres), at times t."""
-    on = np.ones(len(t), dtype=bool)
-    for t0, m in plan.items:
+def tracking(model, track):
+    """Feedback matrix for a manoeuvre flown closed loop: ((control, state, gain), ...)."""
+    st = model.sys.states
+    K = np.zeros((3, len(st)))
+    for control, state, gain in track:
+        K["de dr da".split().index(control), st.index(state)] += gain
+    return K
+
+
+def schedule(P, plan, t, seconds):
+    """Who flies at each tick: 0 controls held (manoeuvre), 1 the regulator, 2 + j the
+    tracking loop of plan item j (while that manoeuvre's inputs run and ramp out)."""
+    who = np.ones(len(t), dtype=np.intp)
+    for j, (t0, m) in enumerate(plan.items):
         if t0 < seconds:
-            end = min(t0 + m.length, seconds) + P.pilot.hands_off_after
-            on &= ~((t >= t0 - 0.5) & (t < end))
-    return on
+            end = min(t0 + m.length, seconds)
+            if m.track:        # flown closed loop, through the 2 s ramp out, then trim
+                who[(t >= t0 - 0.5) & (t < t0)] = 0
+                who[(t >= t0) & (t < end + 2.0)] = 2 + j
+            else:
+                who[(t >= t0 - 0.5) & (t < end + P.pilot.hands_off_after)] = 0
+    return who

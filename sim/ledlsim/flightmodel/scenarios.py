@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 SLEW = 0.1      # s
+TURN_GAIN = 2.0  # deg rudder per deg/s of yaw-rate error in the steady turn [estimate]
 
 
 def _ramp(t, t0, rise=SLEW):
@@ -48,6 +49,7 @@ class Manoeuvre:
     lead: float = 5.0             # s of trimmed flight before, when flown alone
     tail: float = 15.0            # s of recovery after, when flown alone
     description: str = ""
+    track: tuple = ()             # flown closed loop: ((control, state, gain), ...)
 
     def inputs(self, t):
         """(n, 3) deflections in degrees (elevator, rudder, aileron) at t from start."""
@@ -64,7 +66,10 @@ class Manoeuvre:
         elif n == "elevator-sweep":
             z[:, 0] = sweep(t, 0.0, self.length, 0.1, 3.0, 1.5)
         elif n == "steady-turn":
-            z[:, 1] = -3.0 * (np.clip(t / 2.0, 0, 1) - np.clip((t - self.length) / 2.0, 0, 1))
+            # rudder 3 deg into the turn plus the pilot's yaw-rate tracking of 3 deg/s:
+            # total rudder = -3 + K (r - 3 deg/s), the K r part is the feedback loop
+            hold = np.clip(t / 2.0, 0, 1) - np.clip((t - self.length) / 2.0, 0, 1)
+            z[:, 1] = hold * (-3.0 - TURN_GAIN * 3.0)
         elif n == "dutch-roll":
             z[:, 1] = doublet(t, 0.0, 6.0, 0.5)
             z[:, 2] = doublet(t, 0.0, 6.0, 0.5)
@@ -79,8 +84,9 @@ MANOEUVRES = {m.name: m for m in (
     Manoeuvre("rudder-sweep", 40.0, lead=10.0, description="rudder sweep 0.1-3 Hz, +-4 deg"),
     Manoeuvre("elevator-sweep", 40.0, lead=10.0,
               description="elevator sweep 0.1-3 Hz, +-1.5 deg"),
-    Manoeuvre("steady-turn", 40.0, lead=4.0, description="rudder-only turn: 3 deg rudder "
-              "into a right turn from 4 s (seed Fig. 5), held 40 s"),
+    Manoeuvre("steady-turn", 40.0, lead=4.0, description="rudder-only turn from 4 s (seed "
+              "Fig. 5): the pilot holds 3 deg/s of right yaw rate with the rudder, which "
+              "settles at 3 deg into the turn; 40 s", track=(("dr", "r", TURN_GAIN),)),
     Manoeuvre("dutch-roll", 1.0, description="rudder and aileron doublet together at "
               "1 Hz, +-6 deg"),
 )}

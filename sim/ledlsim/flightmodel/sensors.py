@@ -19,21 +19,23 @@ The analog filter (decision, for the lead to review)
 The seed's data system had one single-pole 5 Hz filter in front of an ADC sampling at
 20 Hz. ledl's firmware reproduces that response digitally: it oversamples at 200 Hz and
 applies a single-pole 5 Hz filter before decimating to 20 Hz. A further *5 Hz* analog
-pole here would make the recorded response two 5 Hz poles (-6 dB and -90 deg at 5 Hz,
-64 ms of low-frequency delay instead of 32 ms), which is not the seed's system. So the
+pole here would make the recorded response two 5 Hz poles (-6 dB and -86 deg at 5 Hz,
+61 ms of low-frequency delay instead of 30 ms), which is not the seed's system. So the
 analog filter in front of the simulated ADC is the anti-alias filter the 200 Hz
 oversampling needs, single-pole at ``ANALOG_CUTOFF_HZ = 50`` Hz (configurable;
-``analog_cutoff_hz=5.0`` gives the issue's literal reading). Combined response of analog
-50 Hz and firmware 5 Hz, before decimation:
+``analog_cutoff_hz=5.0`` gives the issue's literal reading). Responses (firmware filter
+y += (x - y) * 37/256 at 200 Hz, firmware/ledlfw/filter.py):
 
-    1 Hz  -0.17 dB  -12.4 deg      (5 Hz alone: -0.17 dB, -11.3 deg)
-    2 Hz  -0.64 dB  -24.1 deg      (                -0.64 dB, -21.8 deg)
-    5 Hz  -3.05 dB  -50.7 deg      (                -3.01 dB, -45.0 deg)
-    low-frequency delay 35 ms      (                31.8 ms)
+            firmware alone     50 Hz analog + firmware    seed: one analog 5 Hz pole
+    1 Hz    -0.17 dB -10.4 deg    -0.17 dB -11.6 deg          -0.17 dB -11.3 deg
+    2 Hz    -0.64 dB -20.0 deg    -0.65 dB -22.3 deg          -0.64 dB -21.8 deg
+    5 Hz    -3.00 dB -40.6 deg    -3.04 dB -46.3 deg          -3.01 dB -45.0 deg
+    delay   29.6 ms               32.8 ms                     31.8 ms
 
-i.e. within 0.05 dB and 6 deg of the seed's single 5 Hz pole over the band of the
-aircraft's modes (< 4.2 Hz). The filter is simulated exactly for inputs held over each
-5 ms tick (the ADC samples the filter output at the end of the tick).
+So with the 50 Hz anti-alias pole the logged response is within 0.05 dB and 1.3 deg of
+the seed's single 5 Hz analog pole up to 5 Hz (a literal 5 Hz analog pole here would
+double it: -6 dB, -86 deg at 5 Hz). The filter is simulated exactly for inputs held over
+each 5 ms tick (the ADC samples the filter output at the end of the tick).
 """
 
 from dataclasses import dataclass, field
@@ -41,7 +43,7 @@ import math
 
 import numpy as np
 
-from .linsys import run
+from .linsys import Stepper
 
 ANALOG_CUTOFF_HZ = 50.0
 VREF = 3.3
@@ -162,6 +164,8 @@ class Converter:
         # white noise before the filter sized to give noise_u rms after it
         self.pre = math.sqrt((1 + self.a) / (1 - self.a))
         self.y = None
+        k = len(NAMES)
+        self._step = Stepper([np.eye(k) * self.a], np.eye(k) * (1 - self.a))
         self.pick_phase = np.random.default_rng([0, 5]).uniform(0, 2 * np.pi, len(NAMES))
 
     def volts(self, eng, crank=None):
@@ -177,7 +181,7 @@ class Converter:
         a = self.a
         if self.y is None:
             self.y = volts[0].copy()
-        X, self.y = run(np.eye(len(NAMES)) * a, np.eye(len(NAMES)) * (1 - a), self.y, volts)
+        X, self.y = self._step.run(self.y, volts)
         filtered = X * a + volts * (1 - a)        # sample at the end of each tick
         c = filtered * (FULL / VREF)
         if self.cfg.noise:

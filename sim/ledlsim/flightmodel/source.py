@@ -10,13 +10,14 @@ carrying its state -> sensor values -> analog filter -> counts.
 import numpy as np
 
 from . import atmosphere, pilot, sensors, truth
-from .linsys import run
+from .linsys import Stepper
 from .model import CONTROLS, Model
 from .params import DEG, Params
 from .scenarios import plan as get_plan
 
 TICK_HZ = 200
 SEGMENT = 4000                   # ticks (20 s)
+BLOCK = 20                       # ticks per lifted step (0.1 s), divides SEGMENT
 MAX_TRUTH_SECONDS = 3600.0       # truth is kept for the first hour (~230 MB)
 
 
@@ -40,10 +41,12 @@ class FlightSource:
         self.cfg.axes = sensors.resolve_axes(axes if axes is not None else self.cfg.axes)
         self.dt = 1.0 / TICK_HZ
         self.Ad, self.Bd = self.model.discrete(self.dt)
-        self._K = pilot.regulator(self.model)
-        ci = [self.model.input_index(c) for c in CONTROLS]
-        self._ci = ci
-        self.Ad_pilot = self.Ad + self.Bd[:, ci] @ self._K
+        # feedback loops: 0 none (controls held), 1 regulator, 2 + j item j's tracking
+        self._ci = [self.model.input_index(c) for c in CONTROLS]
+        self._K = [np.zeros((3, self.model.n_states)), pilot.regulator(self.model)]
+        self._K += [pilot.tracking(self.model, m.track) for _, m in self.plan.items]
+        closed = [self.Ad + self.Bd[:, self._ci] @ K for K in self._K[1:]]
+        self._step = Stepper([self.Ad] + closed, self.Bd, BLOCK)
         self.event_marks = [int(round(t * TICK_HZ)) for t in self.plan.starts()
                             if t < self.seconds]
         self._x = np.zeros(self.model.n_states)
@@ -89,9 +92,13 @@ class FlightSource:
     def _segment(self):
         t = (self._made + np.arange(SEGMENT)) * self.dt
         U = self._inputs(t)
-        on = pilot.hands_on(self.P, self.plan, t, self.seconds)
-        X, self._x = run(self.Ad, self.Bd, self._x, U, self.Ad_pilot, on)
-        U[:, self._ci] += (X @ self._K.T) * on[:, None]     # what the pots see
+        # the pilot takes or leaves the controls on a 0.1 s grid (BLOCK ticks)
+        who_b = pilot.schedule(self.P, self.plan, t[::BLOCK], self.seconds)
+        who = np.repeat(who_b, BLOCK)
+        X, self._x = self._step.run(self._x, U, who_b)
+        for w in np.unique(who[who > 0]):                    # what the pots see
+            sel = who == w
+            U[np.ix_(sel, self._ci)] += X[sel] @ self._K[w].T
         sig = self.model.signals(X, U)
         eng = sensors.engineering(sig, self.P, self.cfg)
         crank = pilot.crank_phase(self.P, t, self.seed) if self.P.pilot.powered else None
