@@ -200,6 +200,7 @@ class Direction:
         self.run_n = 0  # bytes of the current run delivered so far
         self.bytes_in = 0  # read from src
         self.bytes_out = 0  # written to dst (after faults)
+        self.last_out = None  # monotonic time the last byte was written to dst
         self.enabled = True  # False: the receiver is powered off; bytes vanish
 
     def room(self):
@@ -254,6 +255,7 @@ class Direction:
                 raise
             del self.pending[:n]
             self.bytes_out += n
+            self.last_out = time.monotonic()
 
 
 # --- the line -------------------------------------------------------------------------
@@ -292,10 +294,16 @@ class Line:
             return 0.0
         return (time.monotonic() - self.t_start) * self.speed
 
+    def _sim_at(self, t):
+        return None if t is None or self.t_start is None else (t - self.t_start) * self.speed
+
     def stats(self):
+        """Byte counts; simulated seconds since start, and at the last byte each way."""
         return {"bytes_to_logger": self.to_logger.bytes_out,
                 "bytes_to_host": self.to_host.bytes_out,
-                "sim_elapsed": self.sim_elapsed()}
+                "sim_elapsed": self.sim_elapsed(),
+                "last_to_host": self._sim_at(self.to_host.last_out),
+                "last_to_logger": self._sim_at(self.to_logger.last_out)}
 
     def silence(self, duration=None):
         """Silence both directions from now for `duration` simulated seconds
