@@ -16,6 +16,16 @@ sigma_w = 0.1 m/s, close to the MIL value) but correlated only over L_w / V (0.4
 5.7 s). The MIL form would put twenty times more power below 0.1 Hz and walk the bank
 angle and sideslip by degrees.
 
+The aircraft's lift answers the spanwise average of the vertical gusts, not the point
+value: over a span of b >> L_w that average has variance sigma_w^2 * 2 L_w / b, so w_g
+is scaled by sqrt(2 L_w / b) (0.45). sigma_w stays the point intensity, as in the
+standards. Without this the 37 N/m^2 wing loading (0.8 g of load factor per m/s of
+vertical gust) turns calm dawn air into 0.1 g of vertical acceleration.
+
+Gust penetration: a wing entering a gust builds its lift over a few chords of travel
+(Kuessner's function); a first-order lag of 2 c / V (0.23 s) on the vertical gust
+stands for it, and keeps the load factor from following every roughness of the field.
+
 The second-order filters are two cascaded lags z1 = n / (1 + T s), z2 = z1 / (1 + T s)
 with output K (sqrt(3) z1 + (1 - sqrt(3)) z2). At 3.5 m the scales are L_w = h and
 L_u = L_v = h / (0.177 + 0.000823 h)^1.2 (h in ft), about 26 m: vertical gusts are short
@@ -52,7 +62,9 @@ def build(sys, P):
     sys.add("ug", "n_u", suv * math.sqrt(2 * at.L_uv / (math.pi * V)) / T)
     out["u"] = sig("ug")
 
-    for axis, sigma, L in (("v", suv, at.L_uv), ("w", sw, at.L_w)):
+    # the wing meets the spanwise average of the vertical gusts (b >> L_w)
+    sw_span = sw * min(1.0, math.sqrt(2 * at.L_w / b))
+    for axis, sigma, L in (("v", suv, at.L_uv), ("w", sw_span, at.L_w)):
         T = L / V
         z1, z2 = f"{axis}g1", f"{axis}g2"
         sys.state(z1, z2)
@@ -62,7 +74,12 @@ def build(sys, P):
         sys.add(z2, z1, 1.0 / T)
         K = sigma * math.sqrt(L / (math.pi * V))
         out[axis] = sig(z1, K * math.sqrt(3.0)) + sig(z2, K * (1.0 - math.sqrt(3.0)))
-    out["w"] = out["w"] - sig("w_th")       # updraft is -w (w positive down)
+    # gust penetration (Kuessner): lift builds over ~2 chords of travel
+    tk = 2.0 * P.airframe.chord / V
+    sys.state("wk")
+    sys.add("wk", "wk", -1.0 / tk)
+    sys.add("wk", out["w"], 1.0 / tk)
+    out["w"] = sig("wk") - sig("w_th")       # updraft is -w (w positive down)
 
     T = at.L_w / V
     sigma_p = sw * math.sqrt(3 * at.L_w / (b / 2) ** 3)

@@ -197,9 +197,9 @@ class Pilot:
     cadence_hz: float = 2.0       # [seed II]
     cadence_wander: float = 0.03  # relative, slow [estimate]
     # Each leg: 10.5 kg * 0.2 m * (4 pi)^2 = 330 N peak; the legs move in anti-phase so
-    # the net heave force is their imbalance (~10 %) [estimate]; the couple gives roll.
-    heave_force: float = 33.0     # N at the cadence
-    heave_force_2: float = 15.0   # N at twice the cadence (crank kinematics)
+    # the net heave force is their imbalance (~20 %) [estimate]; the couple gives roll.
+    heave_force: float = 66.0     # N at the cadence
+    heave_force_2: float = 25.0   # N at twice the cadence (crank kinematics)
     roll_moment: float = 25.0     # N m at the cadence
     pitch_moment: float = 12.0    # N m at twice the cadence
     thrust_ripple: float = 9.0    # N at twice the cadence (two power strokes per turn)

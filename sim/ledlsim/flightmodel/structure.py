@@ -38,8 +38,8 @@ SHARES = {
 # (group, mode, sensed quantity, "acc" (x eta'') or "rate" (x eta'), coefficient)
 PICKUPS = (
     ("sym", 7, "az", "acc", 0.20),        # m of seat heave per g of mode-7 load
-    ("sym", 13, "az", "acc", 0.05),
-    ("sym", 16, "az", "acc", 0.02),
+    ("sym", 13, "az", "acc", 0.02),
+    ("sym", 16, "az", "acc", 0.005),
     ("asym", 9, "p", "rate", 1.0e-5),     # rad of fuselage roll per N m
     ("asym", 14, "p", "rate", 0.5e-5),
     ("tail_up", 12, "q", "rate", 1.0e-5),
