@@ -20,6 +20,7 @@ import xarray as xr
 from click.testing import CliRunner
 
 from ledl.cli import cli
+from ledl.client import Client
 from ledl.dump import read_dump
 from ledl.pages import check_page
 from ledlsim.server import SimLogger
@@ -31,6 +32,17 @@ START = 1765600000.0
 def _ledl(*args):
     result = CliRunner().invoke(cli, [str(a) for a in args])
     return result
+
+
+def _wait_frames(port, frames, timeout=30.0):
+    """Poll STATUS until the current flight has `frames` committed (bounded wait)."""
+    with Client.open(port) as client:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            status = client.status()
+            if status.recording and status.frames >= frames:
+                return status
+        raise AssertionError(f"logger did not reach {frames} frames in {timeout} s")
 
 
 def _memory(sim):
@@ -101,14 +113,7 @@ def test_second_download_fetches_only_what_is_new(tmp_path):
         r1 = _ledl("download", "--port", sim.port, "--out", tmp_path)
         assert r1.exit_code == 0, r1.output
         assert _ledl("start", "--port", sim.port).exit_code == 0
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:  # ~8 simulated seconds of recording
-            r = _ledl("info", "--port", sim.port)
-            if r.exit_code == 0 and "recording" in r.output.lower():
-                break
-        t_end = time.monotonic() + 8 / SPEED * 3
-        while time.monotonic() < t_end:
-            time.sleep(0.05)  # the logger records meanwhile; this is not a sync point
+        _wait_frames(sim.port, 160)  # 8 s of flight 2 committed
         assert _ledl("mark", "--port", sim.port).exit_code == 0
         assert _ledl("stop", "--port", sim.port).exit_code == 0
         r2 = _ledl("download", "--port", sim.port, "--out", tmp_path)
