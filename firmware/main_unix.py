@@ -3,15 +3,15 @@
 import sys
 from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, FailingFifoAdc, \
     Clock, PowerCut
-from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE
+from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE, BUTTON_MARK
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
         " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \
-        " [--cut-after-bytes N]"
+        " [--cut-after-bytes N] [--mark-tick N]..."
 
 
 def parse(argv):
-    opts = {"baud": 9600, "speed": 1.0, "flight": [], "start-time": None,
+    opts = {"baud": 9600, "speed": 1.0, "flight": [], "mark-tick": [], "start-time": None,
             "logger-id": 0x4C450001, "gap-after": -1, "cut-after-bytes": -1,
             "flight-gap": 60.0}
     i = 0
@@ -22,6 +22,8 @@ def parse(argv):
         key, value = key[2:], argv[i + 1]
         if key == "flight":
             opts[key].append(float(value))
+        elif key == "mark-tick":
+            opts[key].append(int(value))
         elif key in ("memory", "uart", "adc"):
             opts[key] = value
         elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes"):
@@ -37,17 +39,25 @@ def parse(argv):
     return opts
 
 
-def fast_forward(logger, board, seconds):
-    """Record one flight of `seconds` in simulated time: time advances with the data."""
+def fast_forward(logger, board, seconds, first_tick, marks):
+    """Record one flight of `seconds` in simulated time: time advances with the data.
+    `marks`: sorted ADC tick numbers (counted since boot) at which the simulator presses
+    the event-mark button, as the pilot would at each manoeuvre. Returns the next tick."""
     period = 1000000 // (RATE_HZ * OVERSAMPLE)
     logger.start()
     tick = logger.sampler.tick
-    for i in range(int(seconds * RATE_HZ * OVERSAMPLE)):
+    n = int(seconds * RATE_HZ * OVERSAMPLE)
+    for i in range(n):
         board.clock.advance_us(period)
         tick()
+        if marks and marks[0] <= first_tick + i:
+            marks.pop(0)
+            board.press(BUTTON_MARK)
+            logger.buttons()
         if i % OVERSAMPLE == OVERSAMPLE - 1:
             logger.drain()
     logger.stop()
+    return first_tick + n
 
 
 def main(argv):
@@ -70,8 +80,10 @@ def main(argv):
         logger = Logger(board)
         if opts["start-time"] is not None:
             logger.set_clock(int(opts["start-time"] * 1000))
+        marks = sorted(opts["mark-tick"])
+        ticks = 0
         for seconds in opts["flight"]:
-            fast_forward(logger, board, seconds)
+            ticks = fast_forward(logger, board, seconds, ticks, marks)
             clock.advance_us(int(opts["flight-gap"] * 1e6))
         clock.follow_real_time()
         print("ready")

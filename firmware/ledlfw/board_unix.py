@@ -217,6 +217,7 @@ class UnixBoard:
         self._period_us = 0
         self._next_us = 0
         self.led_state = 0
+        self._pressed = 0
 
     # ticks that wrap as the board's do
     def ticks_ms(self):
@@ -234,7 +235,13 @@ class UnixBoard:
         return struct.unpack("<I", os.urandom(4))[0]
 
     def buttons(self):
-        return 0  # no buttons on the unix port; START/STOP/MARK come over the link
+        """Presses since the last call (bit 0 start/stop, bit 1 mark): the unix port has
+        no buttons, but the simulator presses them (`press`, main_unix --mark-tick)."""
+        p, self._pressed = self._pressed, 0
+        return p
+
+    def press(self, bits):
+        self._pressed |= bits
 
     def led(self, state):
         self.led_state = state

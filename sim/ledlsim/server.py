@@ -37,7 +37,15 @@ class SimLogger:
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
-        self.source = source or signals.get_source(scenario, seed)
+        if source is None:
+            # a flight-model scenario is planned for the first flight's length
+            kw = {"seconds": self.flights[0]} \
+                if self.flights and scenario not in signals.SYNTHETIC else {}
+            source = signals.get_source(scenario, seed, **kw)
+        self.source = source
+        # the pilot's event mark at each manoeuvre start (the flight model's `day`)
+        for tick in getattr(source, "event_marks", ()):
+            extra_args = (*extra_args, "--mark-tick", str(int(tick)))
         self.truth = Path(truth) if truth else None
         if self.truth and not signals.supports_truth(self.source):
             raise ValueError(f"scenario {scenario!r} cannot write a truth file")
