@@ -87,9 +87,9 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace):
     if report.unread:
         click.echo(f"pages not read (run download again): {report.unread}", err=True)
     if not no_convert:
-        from .convert import KEEP, convert
+        from .convert import UPDATE, convert
 
-        _print_convert(convert(report.dump_path, force=force, existing=KEEP))
+        _print_convert(convert(report.dump_path, force=force, existing=UPDATE))
 
 
 class _ProgressBar:
@@ -128,11 +128,11 @@ def convert(dump, out, force):
 
 def _print_convert(report):
     for fl in report.flights:
-        state = "written" if fl.written else "kept (exists; --force overwrites)"
+        state = fl.action if fl.action != "kept" else "kept (exists; --force overwrites)"
         click.echo(f"flight {fl.number}: {fl.frames} frames, {fl.gaps} gaps, {fl.marks} marks"
                    f" -> {fl.path} {state}")
-    click.echo(f"memory image -> {report.hex_path}"
-               f"{'' if report.hex_written else ' kept (exists)'}")
+    hex_state = report.hex_action if report.hex_action != "kept" else "kept (exists)"
+    click.echo(f"memory image -> {report.hex_path} {hex_state}")
     for note in ([report.torn] if report.torn else []) + report.problems:
         click.echo(f"warning: {note}", err=True)
     for page in report.damaged:

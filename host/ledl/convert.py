@@ -5,6 +5,8 @@
     logger-<id>.hex     the downloaded memory image
 """
 import dataclasses
+import hashlib
+import json
 import shutil
 from pathlib import Path
 
@@ -13,7 +15,11 @@ from .decode import decode_pages
 from .dump import dump_path, logger_dir, read_dump
 from .errors import DumpError
 
-ERROR, KEEP = "error", "keep"  # what to do with outputs already there (without force)
+# What to do with outputs already there (without force): ERROR refuses before writing
+# anything, KEEP leaves them, UPDATE rewrites those that ledl made from this logger's
+# dump when the dump now holds more (the dump is append-only, so nothing is lost).
+ERROR, KEEP, UPDATE = "error", "keep", "update"
+WRITTEN, UPDATED, UP_TO_DATE, KEPT = "written", "updated", "up to date", "kept"
 
 
 @dataclasses.dataclass
@@ -21,6 +27,7 @@ class FlightReport:
     number: int
     path: Path
     written: bool  # False: an existing file was kept
+    action: str  # WRITTEN, UPDATED, UP_TO_DATE or KEPT
     start_time: float  # Unix seconds, None when unknown
     duration_s: float
     frames: int
@@ -41,6 +48,7 @@ class ConvertReport:
     flights: list
     hex_path: Path
     hex_written: bool
+    hex_action: str
     torn: str  # the dump's torn tail, if any
     damaged: list  # DamagedPage entries, all flights
     problems: list
@@ -54,9 +62,10 @@ def load(path):
     return dump, flights, damaged
 
 
-def flight_report(flight, path, written):
+def flight_report(flight, path, action):
     return FlightReport(
-        number=flight.number, path=path, written=written, start_time=flight.start_time,
+        number=flight.number, path=path, written=action in (WRITTEN, UPDATED), action=action,
+        start_time=flight.start_time,
         duration_s=flight.duration_s, frames=flight.n_frames, gaps=len(flight.gaps),
         lost_frames=flight.lost_frames(), marks=len(flight.marks), pages=len(flight.seqs),
         damaged_pages=len(flight.damaged), header_lost=flight.header_lost, ended=flight.ended,
@@ -77,7 +86,8 @@ def convert(path, out_dir=None, force=False, existing=ERROR):
 
     out_dir: outputs go to OUT_DIR/<logger-id>/; default: the dump's own directory.
     force: overwrite existing outputs. existing: without force, ERROR (raise
-    OutputExistsError before writing anything) or KEEP (leave those files, report them).
+    OutputExistsError before writing anything), KEEP (leave those files, report them) or
+    UPDATE (rewrite what ledl made from less of this dump; see above).
     """
     from .hdf5 import write_flight  # h5py and bincopy only when converting
     from .ihex import write_hex
@@ -96,13 +106,75 @@ def convert(path, out_dir=None, force=False, existing=ERROR):
         _place_dump(path, dump_path(out_dir, dump.logger_id), force)
     reports = []
     for fl in flights:
-        write = force or not targets[fl.number].exists()
-        if write:
-            write_flight(targets[fl.number], fl, dump.logger_id, force=force)
-        reports.append(flight_report(fl, targets[fl.number], write))
-    hex_written = force or not hex_path.exists()
-    if hex_written:
-        write_hex(hex_path, dump.memory_image(), force=force)
+        target = targets[fl.number]
+        digest = flight_digest(fl)
+        action = _decide(target, force, existing, lambda: _h5_made_from(target, dump.logger_id,
+                                                                      fl.number, digest))
+        if action in (WRITTEN, UPDATED):
+            write_flight(target, fl, dump.logger_id, force=True, source_digest=digest)
+        reports.append(flight_report(fl, target, action))
+    image = dump.memory_image()
+    hex_action = _decide(hex_path, force, existing, lambda: _hex_grown_from(hex_path, image))
+    if hex_action in (WRITTEN, UPDATED):
+        write_hex(hex_path, image, force=True)
     problems = [f"flight {fl.number}: {p}" for fl in flights for p in fl.problems]
-    return ConvertReport(dump.logger_id, target_dir, path, reports, hex_path, hex_written,
-                         dump.torn, damaged, problems)
+    problems += [f"{r.path} exists and was not made by ledl from this dump; kept "
+                 "(--force overwrites)" for r in reports if r.action == KEPT
+                 and existing == UPDATE]
+    return ConvertReport(dump.logger_id, target_dir, path, reports, hex_path,
+                         hex_action in (WRITTEN, UPDATED), hex_action, dump.torn, damaged,
+                         problems)
+
+
+def flight_digest(flight):
+    """A digest of everything a flight's HDF5 is made of, stored in the file, so that an
+    incremental download can tell an outdated output from an up-to-date one."""
+    h = hashlib.sha256(flight.samples.tobytes())
+    h.update(json.dumps([flight.header, flight.start_frame, repr(flight.gaps),
+                         repr(flight.marks), flight.ended, flight.seqs], default=str).encode())
+    return h.hexdigest()
+
+
+def _decide(target, force, existing, ours):
+    """What to do with `target`. ours() -> UP_TO_DATE, UPDATED (ledl made it from less of
+    this dump) or KEPT (not ledl's, or from other data)."""
+    if force or not target.exists():
+        return WRITTEN
+    if existing != UPDATE:
+        return KEPT
+    return ours()
+
+
+def _h5_made_from(path, logger_id, number, digest):
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as h5:
+            attrs = dict(h5.attrs)
+    except OSError:
+        return KEPT  # not an HDF5 file: somebody else's
+    if attrs.get("ledl_source_digest") == digest:
+        return UP_TO_DATE
+    made_here = "ledl_source_digest" in attrs and attrs.get("logger_id") == logger_id \
+        and attrs.get("flight") == number
+    return UPDATED if made_here else KEPT
+
+
+def _hex_grown_from(path, image):
+    """UPDATED when every byte of the existing HEX file is in the new image unchanged."""
+    import bincopy
+
+    old = bincopy.BinFile()
+    try:
+        old.add_ihex_file(str(path))
+    except (bincopy.Error, UnicodeDecodeError, ValueError):
+        return KEPT
+    new = bincopy.BinFile()
+    for address in sorted(image):
+        new.add_binary(bytes(image[address]), address)
+    if old.as_ihex() == new.as_ihex():
+        return UP_TO_DATE
+    for segment in old.segments:
+        if new[segment.minimum_address:segment.maximum_address] != segment.data:
+            return KEPT
+    return UPDATED

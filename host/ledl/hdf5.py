@@ -149,7 +149,7 @@ def _version():
         return "unknown"
 
 
-def _root_attrs(h5, flight, logger_id):
+def _root_attrs(h5, flight, logger_id, source_digest):
     header = flight.header or {}
     start = flight.start_time
     _attrs(
@@ -172,17 +172,20 @@ def _root_attrs(h5, flight, logger_id):
         ended_cleanly=int(flight.ended),
         header_lost=int(flight.header_lost),
         header_json=json.dumps(flight.header) if flight.header is not None else None,
+        ledl_source_digest=source_digest,
     )
 
 
-def write_flight(path, flight, logger_id, force=False, calibration=None):
+def write_flight(path, flight, logger_id, force=False, calibration=None, source_digest=None):
     """Write one flight to `path` atomically; refuses to overwrite unless force=True.
 
     calibration: reserved for engineering-unit conversion (not implemented yet).
+    source_digest: what the file was made from (convert.flight_digest), kept as an
+    attribute so that an incremental download knows whether the file is up to date.
     """
     with atomic_path(path, force) as tmp:
         with h5py.File(tmp, "w", track_order=True) as h5:
-            _root_attrs(h5, flight, logger_id)
+            _root_attrs(h5, flight, logger_id, source_digest)
             scale = _write_time(h5, flight)
             _write_channels(h5, flight, scale, calibration)
             _write_gaps(h5, flight)

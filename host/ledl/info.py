@@ -21,7 +21,7 @@ def dump_table(path):
     dump, flights, damaged = load(path)
     rows = []
     for fl in flights:
-        r = flight_report(fl, None, False)
+        r = flight_report(fl, None, None)
         flags = ("" if r.ended else " cut") + (" no-header" if r.header_lost else "")
         rows.append((f"{r.number}{flags}", _when(r.start_time), f"{r.duration_s:.1f}",
                      r.frames, r.gaps, r.marks, r.pages, r.damaged_pages))

@@ -120,6 +120,9 @@ def test_second_download_fetches_only_what_is_new(tmp_path):
         assert r2.exit_code == 0, r2.output
         memory = _memory(sim)
     assert "already in the dump" in r2.output
+    # derived outputs follow the dump: flight 1 is unchanged, the image has grown
+    assert "flight-001.h5 up to date" in r2.output, r2.output
+    assert "flight-002.h5 written" in r2.output and ".hex updated" in r2.output, r2.output
     out = next(tmp_path.iterdir())
     dump = read_dump(next(out.glob("*.dump")))
     flights = {info.flight for info, _ in dump.best_pages()}

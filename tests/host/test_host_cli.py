@@ -87,7 +87,7 @@ def test_device_commands_and_download(fake_logger, tmp_path):
     folder = tmp_path / str(pb.LOGGER_ID)
     assert (folder / "flight-002.h5").exists() and (folder / f"logger-{pb.LOGGER_ID}.hex").exists()
     again = run("download", "--port", fake_logger.port, "--baud", "115200", "--out", str(tmp_path))
-    assert again.exit_code == 0 and "kept" in again.output
+    assert again.exit_code == 0 and "up to date" in again.output  # nothing new: untouched
     listing = run("info", fake_logger.port, "--baud", "115200")
     assert listing.exit_code == 0 and "2 flight(s)" in listing.output
 

@@ -125,3 +125,20 @@ def test_convert_writes_everything(dump_file, tmp_path):
     kept = convert(dump_file, out, existing="keep")
     assert not any(r.written for r in kept.flights)
     assert all(r.written for r in convert(dump_file, out, force=True).flights)
+
+
+def test_update_rewrites_only_what_ledl_made_from_less_of_the_dump(tmp_path, dump_file):
+    from ledl.convert import UPDATE, convert as run
+
+    out = tmp_path / "upd"
+    first = run(dump_file, out)
+    assert all(r.action == "written" for r in first.flights)
+    again = run(dump_file, out, existing=UPDATE)
+    assert all(r.action == "up to date" for r in again.flights)
+    assert again.hex_action == "up to date"
+    # somebody else's file where ledl would write: never overwritten without --force
+    target = again.flights[0].path
+    target.write_bytes(b"my own notes")
+    third = run(dump_file, out, existing=UPDATE)
+    assert third.flights[0].action == "kept" and target.read_bytes() == b"my own notes"
+    assert any("not made by ledl" in p for p in third.problems)
