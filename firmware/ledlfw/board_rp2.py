@@ -1,11 +1,26 @@
 # The Raspberry Pi Pico board: the only firmware module on the board that touches
-# `machine`. Wiring (docs/HARDWARE.md): SPI0 shared by the FRAM and two MCP3208 ADCs,
-# UART0 to the RS-232 level shifter, two buttons, the status LED.
+# `machine`. Wiring, parts and LED codes: docs/HARDWARE.md.
 #
-# The sampler's hard-timer callback reads the ADCs over SPI0 while the main loop writes
-# pages to the FRAM over the same bus, so the bus has one owner at a time: when the timer
-# fires while the main loop holds the bus, the tick is deferred and run as soon as the
-# FRAM transaction ends (a few hundred µs late, well inside the 5 ms tick).
+#   SPI0   FRAM (MB85RS4MT) and two MCP3208 ADCs, one chip select each
+#   UART0  9600 8N1 to the MAX3232 level shifter (the RS-232 link)
+#   GP14   start/stop button, GP15 event-mark button (to ground, pulled up)
+#   LED    the Pico's own LED; VSYS/3 on the internal ADC (battery)
+#
+# The bus has one owner at a time. The 200 Hz hard-timer callback reads the ADCs over
+# SPI0 while the main loop reads and writes the FRAM over the same wires: a tick that
+# fires while the main loop holds the bus is deferred (counted) and run, in order, as
+# soon as that FRAM transaction ends (at most ~1.7 ms late: a 2 KiB read at 10 MHz).
+# The FRAM runs at _FRAM_HZ, the ADCs at _ADC_HZ; the bus is left at the ADC rate
+# whenever the main loop does not hold it, so the callback never reconfigures it.
+#
+# Interrupt rules (MicroPython docs/reference/isr_rules.rst): the timer callback and
+# everything it calls allocate nothing (tests/rp2 runs every tick under heap_lock),
+# use integers only and touch only preallocated buffers.
+#
+# RP2040 vs RP2350 (Pico 2): the pins, SPI0, UART0, the ADC on GP29 (VSYS/3) and the
+# 2**30 tick wrap are the same; the LED is "LED" on both (GP25; on a Pico W / Pico 2 W it
+# is on the wireless chip, and GP29 is shared with it, so VSYS reads need care there).
+# Build the bundle with --arch armv7m for an RP2350 (make firmware ARCH=armv7m).
 import os
 import struct
 import time
@@ -15,47 +30,96 @@ from micropython import const
 from machine import Pin, SPI, UART, Timer, ADC, unique_id, disable_irq, enable_irq
 
 _SPI_ID = const(0)
-_PIN_SCK = const(18)
-_PIN_MOSI = const(19)
 _PIN_MISO = const(16)
 _PIN_FRAM_CS = const(17)
+_PIN_SCK = const(18)
+_PIN_MOSI = const(19)
 _PIN_ADC0_CS = const(20)
 _PIN_ADC1_CS = const(21)
+_UART_ID = const(0)
 _PIN_UART_TX = const(0)
 _PIN_UART_RX = const(1)
 _PIN_BUTTON_START = const(14)
 _PIN_BUTTON_MARK = const(15)
-_SPI_HZ = const(1_000_000)  # MCP3208 at 3.3 V: at most ~1 MHz; the FRAM takes 40 MHz
-_DEBOUNCE_MS = const(50)
+_PIN_LED = const(25)
+_PIN_VSYS = const(29)  # ADC3: VSYS through the Pico's 3:1 divider
 
-# MB85RS4MT opcodes
+_ADC_HZ = const(1_000_000)  # MCP3208 at 3.3 V: about 1.3 MHz at most
+_FRAM_HZ = const(10_000_000)  # MB85RS4MT takes 40 MHz; 10 MHz is safe on hookup wire
+_BAUD = const(9600)
+_TXBUF = const(256)
+_RXBUF = const(1024)
+_TX_CHUNK = const(16)  # bytes offered to UART.write at a time (see Uart.write)
+
+# MB85RS4MT opcodes and status bits (datasheet DS501-00045)
 _WREN = const(0x06)
+_WRDI = const(0x04)
 _RDSR = const(0x05)
+_WRSR = const(0x01)
 _READ = const(0x03)
 _WRITE = const(0x02)
 _RDID = const(0x9F)
-FRAM_ID = b"\x04\x7f\x49\x03"
+_SR_WEL = const(0x02)
+_SR_BP = const(0x0C)
+FRAM_ID = b"\x04\x7f\x49\x03"  # Fujitsu, continuation code, 4 Mbit, MB85RS4MT
 MEMORY_SIZE = const(524288)
+
+# MCP3208: start bit and single-ended mode in the first byte; the null bit in reply
+# byte 1 is low whenever a converter answered (MISO has a pull-up: an absent chip
+# reads all ones).
+_MCP_START_SGL = const(0x06)
+_MCP_NULL_BIT = const(0x10)
+
+# buttons: a level must hold this long to count (a press lasts 100 ms or more)
+_DEBOUNCE_MS = const(30)
+BUTTON_START_STOP = const(1)
+BUTTON_MARK = const(2)
+
+# LED: the logger's states (ledlfw.logger LED_*) as 2-second patterns of twenty 100 ms
+# slots, bit i = slot i. Recording with less than a tenth of the ring free shows
+# "nearly full".
+LED_IDLE = const(0)
+LED_RECORDING = const(1)
+LED_NEARLY_FULL = const(2)
+LED_FAULT = const(3)
+_LED_SLOT_MS = const(100)
+_LED_SLOTS = const(20)
+LED_PATTERNS = (
+    0x00001,  # idle: one 100 ms flash every 2 s
+    0x7FDFF,  # recording: on, a 100 ms gap every second
+    0x33333,  # nearly full: 200 ms on, 200 ms off
+    0x55555,  # fault: 100 ms on, 100 ms off
+)
+_FILL_CHECK_MS = const(1000)
+
+_VSYS_MV_NUM = const(9900)  # 3 (divider) x 3300 mV full scale
+_VSYS_DEN = const(4096)
 
 
 class BoardFault(Exception):
-    pass
+    """The board cannot run: a part is missing or not the one expected."""
 
 
 class SharedSpi:
-    """SPI0 and who holds it; the timer tick waits for the main loop's transaction."""
+    """SPI0 and who holds it. The main loop acquires it for each FRAM transaction; a
+    timer tick that fires meanwhile is counted in `deferred` and run at release."""
 
     def __init__(self):
-        self.spi = SPI(_SPI_ID, baudrate=_SPI_HZ, polarity=0, phase=0,
-                       sck=Pin(_PIN_SCK), mosi=Pin(_PIN_MOSI), miso=Pin(_PIN_MISO))
+        self.spi = SPI(_SPI_ID, baudrate=_ADC_HZ, polarity=0, phase=0, bits=8,
+                       firstbit=SPI.MSB, sck=Pin(_PIN_SCK), mosi=Pin(_PIN_MOSI),
+                       miso=Pin(_PIN_MISO))
         self.busy = False
         self.deferred = 0  # timer ticks that fired while the bus was busy
         self.tick = None
 
     def acquire(self):
         self.busy = True
+        if _FRAM_HZ != _ADC_HZ:
+            self.spi.init(baudrate=_FRAM_HZ)
 
     def release(self):
+        if _FRAM_HZ != _ADC_HZ:
+            self.spi.init(baudrate=_ADC_HZ)
         # Run the ticks that waited, in order, still holding the bus so that a timer
         # interrupt meanwhile queues behind them instead of running alongside.
         while True:
@@ -71,107 +135,173 @@ class SharedSpi:
 
 
 class Fram:
-    """MB85RS4MT, 512 K x 8: write-enable before every write, 3-byte addresses."""
+    """MB85RS4MT, 512 K x 8 FRAM: WREN before every write (the chip clears its write
+    enable latch after each WRITE), READ/WRITE with 3-byte addresses, no write wait."""
 
     def __init__(self, bus, cs_pin):
         self.bus = bus
         self.cs = Pin(cs_pin, Pin.OUT, value=1)
         self.size = MEMORY_SIZE
-        self.cmd = bytearray(4)
-        self.one = bytearray(1)
-        ident = bytearray(4)
+        self._cmd = bytearray(4)
+        self._one = bytearray(1)
+        self._reply = bytearray(4)
+
+    def check(self):
+        """Raise BoardFault unless an MB85RS4MT answers and takes write enables; clear
+        any block protection (writes there would be ignored without a word)."""
+        ident = self._reply
         self._command(_RDID, ident)
         if ident != FRAM_ID:
-            raise BoardFault("FRAM not found: RDID %s, expected %s" % (
-                binascii.hexlify(ident), binascii.hexlify(FRAM_ID)))
+            what = "no FRAM answers" if ident in (b"\xff" * 4, b"\x00" * 4) \
+                else "not an MB85RS4MT"
+            raise BoardFault("%s on SPI0 CS GP%d: RDID %s, expected %s" % (
+                what, _PIN_FRAM_CS, binascii.hexlify(ident).decode(),
+                binascii.hexlify(FRAM_ID).decode()))
+        if self.status() & _SR_BP:
+            self._simple(_WREN)
+            self._command(_WRSR, bytearray(1))  # status 0: no protection
+        self._simple(_WREN)
+        wel = self.status() & _SR_WEL
+        self._simple(_WRDI)
+        if not wel or self.status() & (_SR_WEL | _SR_BP):
+            raise BoardFault("FRAM ignores WREN/WRSR (status %02x)" % self.status())
 
-    def _command(self, opcode, reply):
+    def _simple(self, opcode):
         self.bus.acquire()
         try:
+            self._one[0] = opcode
             self.cs(0)
-            self.one[0] = opcode
-            self.bus.spi.write(self.one)
-            self.bus.spi.readinto(reply)
+            self.bus.spi.write(self._one)
+            self.cs(1)
+        finally:
+            self.bus.release()
+
+    def _command(self, opcode, reply):
+        """opcode, then: read into `reply` (RDID, RDSR) or, for WRSR, send it."""
+        self.bus.acquire()
+        try:
+            self._one[0] = opcode
+            self.cs(0)
+            self.bus.spi.write(self._one)
+            if opcode == _WRSR:
+                self.bus.spi.write(reply)
+            else:
+                self.bus.spi.readinto(reply)
             self.cs(1)
         finally:
             self.bus.release()
 
     def _address(self, opcode, addr):
-        c = self.cmd
+        if addr < 0 or addr >= MEMORY_SIZE:
+            raise ValueError("FRAM address")
+        c = self._cmd
         c[0] = opcode
-        c[1] = (addr >> 16) & 0xFF
+        c[1] = addr >> 16
         c[2] = (addr >> 8) & 0xFF
         c[3] = addr & 0xFF
         return c
 
     def read(self, addr, buf):
+        cmd = self._address(_READ, addr)
         self.bus.acquire()
         try:
             self.cs(0)
-            self.bus.spi.write(self._address(_READ, addr))
+            self.bus.spi.write(cmd)
             self.bus.spi.readinto(buf)
             self.cs(1)
         finally:
             self.bus.release()
 
     def write(self, addr, data):
+        cmd = self._address(_WRITE, addr)
         self.bus.acquire()
         try:
-            self.one[0] = _WREN
+            spi = self.bus.spi
+            self._one[0] = _WREN
             self.cs(0)
-            self.bus.spi.write(self.one)
+            spi.write(self._one)
             self.cs(1)
             self.cs(0)
-            self.bus.spi.write(self._address(_WRITE, addr))
-            self.bus.spi.write(data)
+            spi.write(cmd)
+            spi.write(data)
             self.cs(1)
         finally:
             self.bus.release()
 
     def status(self):
-        reply = bytearray(1)
-        self._command(_RDSR, reply)
-        return reply[0]
+        self._command(_RDSR, self._one)
+        return self._one[0]
 
 
 class Mcp3208Pair:
-    """Two MCP3208 (inputs 0-7 and 8-15). One conversion is a 3-byte exchange:
-    send [0x06 | ch >> 2, (ch & 3) << 6, 0], result ((rx[1] & 0x0F) << 8) | rx[2]."""
+    """Two MCP3208 (inputs 0-7 on the first, 8-15 on the second). One conversion is a
+    3-byte exchange: send [0x06 | ch >> 2, (ch & 3) << 6, 0], result
+    ((rx[1] & 0x0F) << 8) | rx[2]. `read` runs in the timer interrupt."""
 
     def __init__(self, bus, cs0_pin, cs1_pin):
         self.bus = bus
         self.cs = (Pin(cs0_pin, Pin.OUT, value=1), Pin(cs1_pin, Pin.OUT, value=1))
         self.rx = bytearray(3)
-        self.configure(list(range(16)))
+        self.tx = []
+        self.chip = []
+        self.n = 0
+        self.configure(range(16))
 
     def configure(self, inputs):
-        # preallocated per channel: the callback only indexes these
-        self.tx = [bytearray((0x06 | ((i & 7) >> 2), ((i & 3) << 6), 0)) for i in inputs]
-        self.chip = [self.cs[i >> 3] for i in inputs]
-        self.n = len(inputs)
+        # one preallocated 3-byte command per channel: the callback only indexes these
+        tx, chip = [], []
+        for i in inputs:
+            ch = i & 7
+            tx.append(bytearray((_MCP_START_SGL | (ch >> 2), (ch & 3) << 6, 0)))
+            chip.append(self.cs[(i >> 3) & 1])
+        self.tx, self.chip, self.n = tx, chip, len(tx)
 
     def read(self, raw):
+        """Convert every configured channel into raw[0:n]; False if a converter did
+        not answer (the sampler records a gap)."""
         spi = self.bus.spi
         rx = self.rx
+        tx = self.tx
+        chip = self.chip
+        ok = True
         for i in range(self.n):
-            cs = self.chip[i]
+            cs = chip[i]
             cs(0)
-            spi.write_readinto(self.tx[i], rx)
+            spi.write_readinto(tx[i], rx)
             cs(1)
+            if rx[1] & _MCP_NULL_BIT:
+                ok = False
             raw[i] = ((rx[1] & 0x0F) << 8) | rx[2]
-        return True
+        return ok
 
 
 class Uart:
-    """UART0 at 9600 8N1 with non-blocking writes into its 256-byte buffer."""
+    """UART0 at 9600 8N1, non-blocking: `write` takes what fits in the 256-byte transmit
+    buffer and returns the count (0 when full), `readinto` returns what has arrived."""
 
-    def __init__(self, baud=9600):
-        self.u = UART(0, baudrate=baud, bits=8, parity=None, stop=1, tx=Pin(_PIN_UART_TX),
-                      rx=Pin(_PIN_UART_RX), txbuf=256, rxbuf=1024, timeout=0,
-                      timeout_char=0)
+    def __init__(self, baud=_BAUD):
+        self.baud = baud
+        self.u = UART(_UART_ID, baudrate=baud, bits=8, parity=None, stop=1,
+                      tx=Pin(_PIN_UART_TX), rx=Pin(_PIN_UART_RX), txbuf=_TXBUF,
+                      rxbuf=_RXBUF, timeout=0, timeout_char=0)
 
     def write(self, data):
-        return self.u.write(data) or 0
+        # rp2's UART.write with timeout=0 returns a partial count (None when nothing
+        # fits) but, once it has put a byte in after waiting, waits up to timeout_char
+        # (at least 2 ms at 9600) per further byte. Offering small chunks bounds that
+        # wait to _TX_CHUNK characters, ~17 ms, in the rare call that hits it.
+        n = len(data)
+        done = 0
+        mv = memoryview(data)
+        while done < n:
+            want = n - done
+            if want > _TX_CHUNK:
+                want = _TX_CHUNK
+            k = self.u.write(mv[done:done + want]) or 0
+            done += k
+            if k < want:
+                break
+        return done
 
     def readinto(self, buf):
         return self.u.readinto(buf) or 0
@@ -180,37 +310,79 @@ class Uart:
         return self.u.any()
 
 
+class Buttons:
+    """Two push buttons to ground, polled and debounced: a press is a high-to-low
+    change of level that holds for _DEBOUNCE_MS; bounces and glitches do not count."""
+
+    def __init__(self, pins, now):
+        self.pins = [Pin(p, Pin.IN, Pin.PULL_UP) for p in pins]
+        self.stable = [1] * len(pins)
+        self.since = [now] * len(pins)
+        self.pressed = 0
+
+    def update(self, now):
+        for i in range(len(self.pins)):
+            level = self.pins[i].value()
+            if level == self.stable[i]:
+                self.since[i] = now
+            elif time.ticks_diff(now, self.since[i]) >= _DEBOUNCE_MS:
+                self.stable[i] = level
+                self.since[i] = now
+                if not level:
+                    self.pressed |= 1 << i
+
+    def take(self):
+        p = self.pressed
+        self.pressed = 0
+        return p
+
+
+class StatusLed:
+    """The LED shows a pattern for the logger's state; `update` keeps it going."""
+
+    def __init__(self, pin):
+        self.pin = pin
+        self.state = LED_IDLE
+        self.level = -1
+
+    def update(self, now, nearly_full):
+        state = self.state
+        if state == LED_RECORDING and nearly_full:
+            state = LED_NEARLY_FULL
+        slot = (now // _LED_SLOT_MS) % _LED_SLOTS
+        level = (LED_PATTERNS[state] >> slot) & 1
+        if level != self.level:
+            self.level = level
+            self.pin(level)
+
+
+def _led_pin():
+    try:
+        return Pin("LED", Pin.OUT)
+    except (TypeError, ValueError):
+        return Pin(_PIN_LED, Pin.OUT)
+
+
 class Rp2Board:
+    """The board interface the logger expects (see board_unix.UnixBoard)."""
     board_id = 1
 
-    def __init__(self):
+    def __init__(self, baud=_BAUD):
+        self._led = StatusLed(_led_pin())
         self.bus = SharedSpi()
         self.memory = Fram(self.bus, _PIN_FRAM_CS)
         self.adc = Mcp3208Pair(self.bus, _PIN_ADC0_CS, _PIN_ADC1_CS)
-        self.uart = Uart()
-        try:
-            self._led = Pin("LED", Pin.OUT)
-        except (TypeError, ValueError):
-            self._led = Pin(25, Pin.OUT)
-        self.led_state = 0
-        self._pressed = 0
-        self._last_press = [0, 0]
-        for bit, pin in ((1, _PIN_BUTTON_START), (2, _PIN_BUTTON_MARK)):
-            p = Pin(pin, Pin.IN, Pin.PULL_UP)
-            p.irq(trigger=Pin.IRQ_FALLING, handler=self._button_handler(bit))
-        self._vsys = ADC(29)
+        self.memory.check()
+        self.uart = Uart(baud)
+        self._buttons = Buttons((_PIN_BUTTON_START, _PIN_BUTTON_MARK), time.ticks_ms())
+        self._vsys = ADC(_PIN_VSYS)
         self._timer = None
         self._tick = None
+        self.fill = None  # () -> True when the memory is nearly full (set by main.py)
+        self._nearly_full = False
+        self._fill_ms = time.ticks_ms()
 
-    def _button_handler(self, bit):
-        def handler(_pin):
-            now = time.ticks_ms()
-            if time.ticks_diff(now, self._last_press[bit - 1]) > _DEBOUNCE_MS:
-                self._pressed |= bit
-            self._last_press[bit - 1] = now
-        return handler
-
-    # clock
+    # --- clock -----------------------------------------------------------------------
     @staticmethod
     def ticks_ms():
         return time.ticks_ms()
@@ -226,35 +398,61 @@ class Rp2Board:
     def random32():
         return struct.unpack("<I", os.urandom(4))[0]
 
+    # --- buttons, LED, battery -------------------------------------------------------
     def buttons(self):
-        p = self._pressed
-        self._pressed = 0
-        return p
+        self._buttons.update(time.ticks_ms())
+        return self._buttons.take()
+
+    @property
+    def led_state(self):
+        return self._led.state
 
     def led(self, state):
-        self.led_state = state
-        self._led(1 if state else 0)
+        self._led.state = state
+        self.update()
+
+    def update(self):
+        """The board's periodic work (from idle, about every millisecond): buttons and
+        the LED pattern."""
+        now = time.ticks_ms()
+        self._buttons.update(now)
+        if self.fill is not None and time.ticks_diff(now, self._fill_ms) >= _FILL_CHECK_MS:
+            self._fill_ms = now
+            self._nearly_full = self._led.state == LED_RECORDING and self.fill()
+        self._led.update(now, self._nearly_full)
 
     def battery_mv(self):
-        # read_u16 repeats the 12-bit result's top bits in its low 4 bits: drop them;
-        # VSYS reaches the ADC through a 3:1 divider, full scale 3.3 V
-        return (self._vsys.read_u16() >> 4) * 3 * 3300 // 4095
+        # read_u16 scales the 12-bit result to 16 bits by repeating its top bits in the
+        # low 4: keep the 12 real bits. VSYS reaches GP29 through a 3:1 divider.
+        return (self._vsys.read_u16() >> 4) * _VSYS_MV_NUM // _VSYS_DEN
 
+    # --- the sampling timer ----------------------------------------------------------
     def start_timer(self, hz, callback):
+        if self._timer is not None:
+            self._timer.deinit()
         self._tick = callback
         self.bus.tick = callback
-        self._timer = Timer(mode=Timer.PERIODIC, freq=hz, callback=self._on_timer, hard=True)
+        self._timer = Timer(-1, mode=Timer.PERIODIC, freq=hz, callback=self._on_timer,
+                            hard=True)
+
+    def stop_timer(self):
+        if self._timer is not None:
+            self._timer.deinit()
+            self._timer = None
 
     def _on_timer(self, _t):
+        # hard interrupt: no allocation, no floats, nothing that waits
         if self.bus.busy:
             self.bus.deferred += 1
         else:
             self._tick()
 
     def idle(self, max_ms):
-        """Sleep up to max_ms, waking when the UART has input."""
+        """Wait up to max_ms, keeping the LED and buttons going; return early when the
+        UART has input."""
         deadline = time.ticks_add(time.ticks_ms(), max_ms)
-        while time.ticks_diff(deadline, time.ticks_ms()) > 0:
-            if self.uart.any():
+        for _ in range(max_ms + 1):
+            self.update()
+            if self.uart.any() or time.ticks_diff(deadline, time.ticks_ms()) <= 0:
                 return
             time.sleep_ms(1)

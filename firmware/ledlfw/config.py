@@ -11,6 +11,8 @@ MAX_NOTES = const(200)
 MAGIC = b"LECF"
 N_INPUTS = const(16)
 AXES = ("x", "y", "z")
+# Data-page encodings (docs/FORMAT.md) for the "encoding" key; absent means "plain".
+ENCODINGS = ("plain", "rice")
 
 # name, ADC input, axis, description (docs/ARCHITECTURE.md, "The default channel table")
 DEFAULT_CHANNELS = (
@@ -84,6 +86,10 @@ def merge(cfg, changes):
         elif key == "notes":
             if not isinstance(value, str) or len(value) > MAX_NOTES:
                 raise ConfigError("notes: text of at most 200 characters")
+            new[key] = value
+        elif key == "encoding":
+            if value not in ENCODINGS:
+                raise ConfigError("encoding: plain or rice")
             new[key] = value
         elif key == "commit_frames":
             if not isinstance(value, int) or not 1 <= value <= 60:

@@ -1,4 +1,5 @@
 import micropython
+import array
 # Flights into pages: the flight header page, frames into data pages, events, commits.
 #
 # Power-cut contract (docs/FORMAT.md, "Commit slots"): a page's new payload bytes and
@@ -6,9 +7,21 @@ import micropython
 # with a page's first commit, so a page cut before it is simply empty. At most the
 # frames since the last commit (`commit_frames`, 0.5 s by default) plus those still in
 # the frame queue are lost, and nothing committed before is touched.
+#
+# Encodings: with `plain`, frames go straight into the page. With `rice` (FORMAT.md,
+# "encoding 2") the frames since the last commit wait in `pend`; every `commit_frames`
+# frames (and before an event) they are flushed: coded as one block into the current
+# compressed page and committed. A block that does not fit the page's room is cut to
+# the frames that fit, the rest starting the next page. A page starts compressed only
+# if its first block pays (no more bytes than plain), and takes a block only while it
+# pays; otherwise frames go into a plain page, and the page after it tries again.
 from ledlfw import pages
+from ledlfw.codec import Coder, ENC_RICE
 from ledlfw.filter import copy_bytes
 from ledlfw.ring import page_address
+
+MAX_COMMIT_FRAMES = 60
+ENCODINGS = {"plain": pages.ENC_PLAIN, "rice": ENC_RICE}
 
 
 class RingFull(Exception):
@@ -28,17 +41,24 @@ class Recorder:
         self.flight = 0
         self.overwrite = True
         self.commit_frames = 10
+        self.encoding = pages.ENC_PLAIN  # the flight's choice; a page may fall back
+        self.enc = pages.ENC_PLAIN  # the open page's encoding
         self.is_open = False  # a data page is being filled
         self.next_frame = 0  # frame index expected next
         self.committed_end = 0  # one past the last committed frame of the flight
+        self.pend = array.array("H", bytes(2 * n_channels * MAX_COMMIT_FRAMES))
+        self.n_pend = 0  # frames in `pend` (rice only)
+        self.coder = Coder(n_channels, MAX_COMMIT_FRAMES)
 
     # --- flights -------------------------------------------------------------------
-    def begin_flight(self, flight, header_json, overwrite, commit_frames):
+    def begin_flight(self, flight, header_json, overwrite, commit_frames, encoding="plain"):
         self.flight = flight
         self.overwrite = overwrite
         self.commit_frames = commit_frames
+        self.encoding = ENCODINGS[encoding]
         self.next_frame = 0
         self.committed_end = 0
+        self.n_pend = 0
         seq = self._claim(pages.KIND_HEADER)
         page = self.page
         pages.init_header(page, pages.KIND_HEADER, pages.ENC_JSON, self.n_channels,
@@ -63,6 +83,14 @@ class Recorder:
         """Append one frame: n_channels uint16 at samples[slot_base:] (a frame-queue slot)."""
         if frame_index != self.next_frame:
             self._gap(frame_index)
+        if self.encoding != pages.ENC_PLAIN:
+            copy_bytes(self.pend, self.n_pend * self.frame_bytes, samples, 2 * slot_base,
+                       self.frame_bytes)
+            self.n_pend += 1
+            self.next_frame = frame_index + 1
+            if self.n_pend >= self.commit_frames:
+                self.flush()
+            return
         if self.is_open and self.n_frames == self.max_frames:
             self.close_page()  # closed only now, so a full page still takes events
         if not self.is_open:
@@ -76,6 +104,7 @@ class Recorder:
             self.commit()
 
     def add_event(self, frame, kind, source, value):
+        self.flush()  # the frames before an event are in a page first
         if not self.is_open:
             self._open(self.next_frame)
         pages.put_event(self.page, self.n_events, frame, kind, source, value)
@@ -89,6 +118,79 @@ class Recorder:
         self.close_page()  # frames inside a page are consecutive
         self.next_frame = frame_index
 
+    # --- rice: blocks of pending frames ----------------------------------------------
+    def flush(self):
+        """Put the pending frames into pages, committing each page they go into."""
+        m = self.n_pend
+        s = 0
+        for _ in range(3 * m + 3):  # every pass places frames, closes or retags a page
+            if s >= m:
+                break
+            if not self.is_open:
+                self._open(self.next_frame - (m - s))
+            if self.enc == pages.ENC_PLAIN:
+                s = self._put_plain(s, m)
+            else:
+                s = self._put_rice(s, m)
+        else:
+            raise RuntimeError("flush did not progress")
+        self.n_pend = 0
+
+    def _put_plain(self, s, m):
+        if self.n_frames == self.max_frames:
+            self.close_page()
+            return s
+        cnt = min(m - s, self.max_frames - self.n_frames)
+        fb = self.frame_bytes
+        copy_bytes(self.page, pages.HEADER_SIZE + self.n_frames * fb, self.pend, s * fb,
+                   cnt * fb)
+        self.n_frames += cnt
+        self.plen = self.n_frames * fb
+        self.commit()
+        return s + cnt
+
+    def _put_rice(self, s, m):
+        fb = self.frame_bytes
+        coder = self.coder
+        if self.n_frames == 0:
+            if self.commits == 0 and not self._pays_alone(s, m):
+                self._retag(pages.ENC_PLAIN)
+                return s
+            copy_bytes(self.page, pages.HEADER_SIZE, self.pend, s * fb, fb)  # raw frame
+            coder.restart(self.pend, s)
+            self.n_frames = 1
+            self.plen = fb
+            s += 1
+        n = m - s
+        while n > 0:
+            size = self.plen + coder.plan(self.pend, s, n)
+            if size <= pages.PAYLOAD_SIZE and size <= fb * (self.n_frames + n):
+                break
+            n -= 1
+        if n > 0:
+            self.plen = coder.emit(self.page, pages.HEADER_SIZE + self.plen, self.pend, s,
+                                   n) - pages.HEADER_SIZE
+            self.n_frames += n
+            s += n
+        self.commit()
+        if s < m:
+            self.close_page()  # full, or the rest would not pay here
+        return s
+
+    def _pays_alone(self, s, m):
+        """Would a fresh compressed page holding frames s..m-1 cost no more than plain?"""
+        if m - s < 2:
+            return True
+        self.coder.restart(self.pend, s)
+        size = self.frame_bytes + self.coder.plan(self.pend, s + 1, m - s - 1)
+        return size <= self.frame_bytes * (m - s)
+
+    def _retag(self, enc):
+        """Change the open page's encoding (before its first commit only)."""
+        self.enc = enc
+        self.page[6] = enc
+        self.memory.write(self.addr + 6, self.mv[6:7])
+
     # --- pages ---------------------------------------------------------------------
     def _claim(self, kind):
         if not self.overwrite and self.ring.full():
@@ -97,15 +199,18 @@ class Recorder:
 
     def _open(self, first_frame):
         self.seq = self._claim(pages.KIND_DATA)
-        pages.init_header(self.page, pages.KIND_DATA, pages.ENC_PLAIN, self.n_channels,
+        self.enc = self.encoding
+        pages.init_header(self.page, pages.KIND_DATA, self.enc, self.n_channels,
                           self.logger_id, self.flight, self.seq, first_frame)
         self.addr = page_address(self.seq)
         self.memory.write(self.addr + 4, self.mv[4:pages.HEADER_SIZE])
         self.first_frame = first_frame
         self.n_frames = 0
+        self.plen = 0  # payload bytes (rice pages; plain ones use n_frames)
         self.n_events = 0
         self.commits = 0
         self.c_frames = 0  # frames covered by the last commit
+        self.c_plen = 0
         self.c_events = 0
         self.is_open = True
 
@@ -113,22 +218,24 @@ class Recorder:
         """Write what is new since the last commit, then the next commit slot."""
         if not self.is_open:
             return
-        fb = self.frame_bytes
-        a = pages.HEADER_SIZE + self.c_frames * fb
-        b = pages.HEADER_SIZE + self.n_frames * fb
+        if self.enc == pages.ENC_PLAIN:
+            self.plen = self.n_frames * self.frame_bytes
+        a = pages.HEADER_SIZE + self.c_plen
+        b = pages.HEADER_SIZE + self.plen
         if b > a:
             self.memory.write(self.addr + a, self.mv[a:b])
         if self.n_events > self.c_events:
             a = pages.EVENTS_AT + pages.EVENT_SIZE * self.c_events
             b = pages.EVENTS_AT + pages.EVENT_SIZE * self.n_events
             self.memory.write(self.addr + a, self.mv[a:b])
-        at = pages.fill_slot(self.page, self.commits, self.n_frames, self.n_frames * fb,
+        at = pages.fill_slot(self.page, self.commits, self.n_frames, self.plen,
                              self.n_events)
         self.memory.write(self.addr + at, self.mv[at:at + pages.SLOT_SIZE])
         if self.commits == 0:
             self.memory.write(self.addr, self.mv[0:4])  # the page exists from now on
         self.commits += 1
         self.c_frames = self.n_frames
+        self.c_plen = self.plen
         self.c_events = self.n_events
         self.committed_end = self.first_frame + self.n_frames
 
