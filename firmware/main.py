@@ -51,7 +51,9 @@ def fault_blink(led, ms):
         time.sleep_ms(100)
 
 
-def main():
+def main(before_run=None):
+    """Boot and run the logger. `before_run(board, logger)`, if given, runs just before
+    the main loop (the simulator records its fast-forward flights there)."""
     try:
         board = Rp2Board()
     except BoardFault as e:
@@ -64,6 +66,8 @@ def main():
         logger = Logger(board)
         apply_config(logger)
         board.fill = nearly_full(logger)
+        if before_run is not None:
+            before_run(board, logger)
         logger.run()
     except KeyboardInterrupt:  # mpremote and the REPL stop the logger this way
         board.stop_timer()
