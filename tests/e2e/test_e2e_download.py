@@ -153,13 +153,12 @@ def test_a_firmware_killed_mid_flight_keeps_what_it_committed(tmp_path):
     for trial in range(3):
         if memory.exists():
             memory.unlink()
-        sim = SimLogger(flights=[], speed=1.0, memory=memory, seed=trial).start()
+        sim = SimLogger(flights=[], speed=5.0, memory=memory, seed=trial).start()
         try:
             assert _ledl("start", "--port", sim.port).exit_code == 0
-            # serve at speed 1: the firmware records in real time; kill it at random
-            t_kill = time.monotonic() + rng.uniform(1.0, 2.5)
-            while time.monotonic() < t_kill:
-                time.sleep(0.02)
+            # let it record a random while, then pull the power (commits every 10 frames:
+            # the kill lands at a random point of the commit cycle)
+            _wait_frames(sim.port, rng.randint(20, 120))
             sim.logger.proc.send_signal(signal.SIGKILL)
             sim.logger.proc.wait(timeout=10)
         finally:
