@@ -110,6 +110,7 @@ class SharedSpi:
                        miso=Pin(_PIN_MISO))
         self.busy = False
         self.deferred = 0  # timer ticks that fired while the bus was busy
+        self.deferred_total = 0  # since boot, for diagnostics
         self.tick = None
 
     def acquire(self):
@@ -442,8 +443,10 @@ class Rp2Board:
 
     def _on_timer(self, _t):
         # hard interrupt: no allocation, no floats, nothing that waits
-        if self.bus.busy:
-            self.bus.deferred += 1
+        bus = self.bus
+        if bus.busy:
+            bus.deferred += 1
+            bus.deferred_total = (bus.deferred_total + 1) & 0x3FFFFFFF  # small int
         else:
             self._tick()
 

@@ -12,3 +12,7 @@ Layout (every module here also runs under MicroPython):
   Pico they act on: clock, interrupts, pins, SPI buses, UART ports, analog inputs) and
   `main_rp2sim.py` (the entry the simulator runs: firmware/main.py on simulated parts).
 """
+
+from pathlib import Path
+
+RP2_FIRMWARE = Path(__file__).resolve().parent / "mpy" / "main_rp2sim.py"
