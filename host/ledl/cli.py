@@ -192,6 +192,22 @@ def sim(ctx):
     ctx.exit(server.main(list(ctx.args)) or 0)
 
 
+@cli.command("codec")
+@click.argument("npy", type=click.Path(exists=True, dir_okay=False))
+@click.option("--block", default=10, show_default=True, type=click.IntRange(1, 60),
+              help="Frames per compressed block (the logger's commit_frames).")
+def codec_cmd(npy, block):
+    """Compress an int16 array (channels x samples, .npy) as the logger would; prints
+    the bits per sample, every overhead included, as the last line.
+
+    Example: ledl codec flight.npy
+    """
+    from . import codec
+
+    for line in codec.report(codec.measure_file(npy, block)):
+        click.echo(line)
+
+
 def main():
     cli(prog_name="ledl")
 

@@ -12,6 +12,7 @@ from collections import defaultdict
 import numpy as np
 
 from . import formats as f
+from .codec import ENC_RICE, decode_cached
 from .errors import FormatError
 from .pages import PageStatus, header_json
 
@@ -120,7 +121,10 @@ def _fill(samples, start_frame, pages):
     cause = np.full(len(samples), _LOST, dtype=np.uint8)
     n_ch = samples.shape[1]
     for page in pages:
-        block = np.frombuffer(page.payload, dtype="<i2").reshape(page.n_frames, n_ch)
+        if page.encoding == ENC_RICE:
+            block = decode_cached(page.payload, page.n_frames, n_ch)
+        else:
+            block = np.frombuffer(page.payload, dtype="<i2").reshape(page.n_frames, n_ch)
         lo = page.first_frame - start_frame
         samples[lo : lo + page.n_frames] = block
         cause[lo : lo + page.n_frames] = _COVERED
@@ -154,7 +158,7 @@ def _runs(cause, start_frame):
 
 
 def _usable(page, n_ch, problems):
-    if page.encoding != f.Encoding.PLAIN:
+    if page.encoding not in (f.Encoding.PLAIN, ENC_RICE):
         problems.append(f"page {page.seq}: encoding {page.encoding} not supported")
         return False
     if page.n_channels != n_ch:

@@ -11,6 +11,7 @@ from typing import NamedTuple
 import construct as c
 
 from . import formats as f
+from .codec import ENC_RICE, decode_cached
 from .errors import FormatError
 
 # Compiled parsers: the same declarations, ~10x faster for the 255 pages of a dump.
@@ -89,14 +90,25 @@ def newest_slot(raw):
     return max(valid, key=lambda s: (s.payload_len, s.n_events))
 
 
-def _content_problem(header, slot):
+def _content_problem(header, slot, raw):
     if header.version != f.FORMAT_VERSION:
         return f"format version {header.version}"
     if header.kind == f.PageKind.DATA and header.encoding == f.Encoding.PLAIN:
         if slot.payload_len != 2 * header.n_channels * slot.n_frames:
             return "payload_len does not match n_frames"
+    elif header.kind == f.PageKind.DATA and header.encoding == ENC_RICE:
+        return _compressed_problem(raw, header, slot)
     elif header.kind not in (f.PageKind.HEADER, f.PageKind.DATA):
         return f"unknown page kind {header.kind}"
+    return ""
+
+
+def _compressed_problem(raw, header, slot):
+    payload = raw[f.HEADER_SIZE : f.HEADER_SIZE + slot.payload_len]
+    try:
+        decode_cached(payload, slot.n_frames, header.n_channels)
+    except FormatError as exc:
+        return str(exc)
     return ""
 
 
@@ -120,7 +132,7 @@ def check_page(raw):
     slot = newest_slot(raw)
     if slot is None:
         return PageInfo(PageStatus.DAMAGED, problem="no valid commit slot", **claims)
-    problem = _content_problem(header, slot)
+    problem = _content_problem(header, slot, raw)
     if problem:
         return PageInfo(PageStatus.DAMAGED, problem=problem, **claims)
     events = tuple(
