@@ -2,8 +2,11 @@
 #   pages.bin       concatenated 2048-byte pages
 #   pages.json      what each page must decode to
 #   exchanges.json  protocol requests and the logger's reply packets, as hex
+#   rice_pages.bin, rice_pages.json  the same for a flight in the compressed encoding 2,
+#                   plain pages mixed in (a burst of 16-bit noise does not compress)
 # Usage: micropython make_golden.py OUTDIR   (tests/test_golden.py checks that a fresh
 # run reproduces the committed files byte for byte)
+import array
 import json
 import struct
 import sys
@@ -37,7 +40,7 @@ def _page(board, seq):
     return bytes(board.memory.data[a:a + pages.PAGE_SIZE])
 
 
-def _describe(page, status):
+def _describe(page, status, samples=True):
     d = {"status": status}
     if status == "empty":
         return d
@@ -51,8 +54,9 @@ def _describe(page, status):
     d.update(n_frames=n_frames, payload_len=plen, commit=commit, slot="AB"[at == pages.SLOT_B],
              events=[list(e) for e in pages.events(page, n_events)])
     if kind == pages.KIND_DATA:
-        d["samples"] = [list(struct.unpack_from("<%dh" % nch, page, 128 + 2 * nch * f))
-                        for f in range(n_frames)]
+        if samples:
+            d["samples"] = [list(struct.unpack_from("<%dh" % nch, page, 128 + 2 * nch * f))
+                            for f in range(n_frames)]
     else:
         d["header"] = json.loads(page[128:128 + plen])
     return d
@@ -119,6 +123,52 @@ def _split(data):
     return packets
 
 
+def _rice_frame(f, rnd):
+    if 400 <= f < 520:  # noise over the whole int16 range: plain pages
+        return [(rnd() & 0xFFFF) - 32768 for _ in range(16)]
+    return [(2048 + (f * (c + 1) * 7) % 500 + (rnd() & 7) if c < 15 else 4095)
+            for c in range(16)]
+
+
+def make_rice_pages():
+    board = FakeBoard(logger_id=0x4C450007)
+    lg = Logger(board)
+    rec = lg.recorder
+    rec.begin_flight(1, b'{"format":1,"flight":1,"rate_hz":20}', True, 10, "rice")
+    state = [7]
+
+    def rnd():
+        state[0] = (state[0] * 1103515245 + 12345) & 0x7FFFFFFF
+        return state[0] >> 7
+
+    slot = array.array("H", bytes(32))
+    frames = {}
+    for f in range(700):
+        if 300 <= f < 307:
+            continue  # a gap
+        frames[f] = _rice_frame(f, rnd)
+        for c in range(16):
+            slot[c] = frames[f][c] & 0xFFFF
+        rec.add_frame(f, slot, 0)
+        if f == 150:
+            rec.add_event(151, pages.EV_MARK, pages.SRC_HOST, 1)
+    rec.end_flight(700)
+    out = [(_page(board, seq), "valid") for seq in range(lg.ring.next_seq)]
+    bad = bytearray(out[2][0])
+    bad[300] ^= 0x20
+    out.append((bytes(bad), "damaged"))
+    torn = bytearray(out[2][0])
+    torn[pages.newest_slot(torn) + 9] ^= 0xFF
+    out.append((bytes(torn), "valid"))
+    desc = []
+    for page, status in out:
+        d = _describe(page, status, samples=False)
+        if "n_frames" in d and d["kind"] == pages.KIND_DATA:
+            d["samples"] = [frames[d["first_frame"] + i] for i in range(d["n_frames"])]
+        desc.append(d)
+    return out, desc
+
+
 def main(outdir):
     board = FakeBoard(logger_id=0x4C450007)
     lg = Logger(board)
@@ -132,6 +182,12 @@ def main(outdir):
     lg.stop()
     with open(outdir + "/exchanges.json", "w") as f:
         f.write(json.dumps(make_exchanges(board, lg)))
+    made, desc = make_rice_pages()
+    with open(outdir + "/rice_pages.bin", "wb") as f:
+        for page, _status in made:
+            f.write(page)
+    with open(outdir + "/rice_pages.json", "w") as f:
+        f.write(json.dumps(desc))
 
 
 main(sys.argv[1])

@@ -11,27 +11,32 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ledl import codec
+from ledl.decode import decode_pages
 from ledl.pages import check_page
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 BIN, META = GOLDEN / "pages.bin", GOLDEN / "pages.json"
+# the compressed encoding (encoding 2), plain pages mixed in
+RICE_BIN, RICE_META = GOLDEN / "rice_pages.bin", GOLDEN / "rice_pages.json"
 
 
-def _entries():
-    if not (BIN.exists() and META.exists()):
+def _entries(bin_path, meta_path):
+    if not (bin_path.exists() and meta_path.exists()):
         return []
-    meta = json.loads(META.read_text())
-    return meta["pages"] if isinstance(meta, dict) else meta
+    meta = json.loads(meta_path.read_text())
+    meta = meta["pages"] if isinstance(meta, dict) else meta
+    return [(bin_path, i, entry) for i, entry in enumerate(meta)]
 
 
-ENTRIES = _entries()
+ENTRIES = _entries(BIN, META) + _entries(RICE_BIN, RICE_META)
 
 
 @pytest.mark.skipif(not ENTRIES, reason="no golden pages in tests/golden yet")
 @pytest.mark.parametrize("index", range(len(ENTRIES)))
 def test_golden_page(index):
-    entry = ENTRIES[index]
-    raw = BIN.read_bytes()[index * 2048:(index + 1) * 2048]
+    path, at, entry = ENTRIES[index]
+    raw = path.read_bytes()[at * 2048:(at + 1) * 2048]
     info = check_page(raw)
     assert info.status.value == entry.get("status", "valid")
     if not info.valid:
@@ -45,8 +50,34 @@ def test_golden_page(index):
     if isinstance(samples, str):
         assert hashlib.sha256(info.payload).hexdigest() == samples
     elif samples is not None:
-        got = np.frombuffer(info.payload, "<i2").reshape(info.n_frames, info.n_channels)
+        if info.encoding == codec.ENC_RICE:
+            got = codec.decode_payload(info.payload, info.n_frames, info.n_channels)
+        else:
+            got = np.frombuffer(info.payload, "<i2").reshape(info.n_frames, info.n_channels)
         assert got.tolist() == samples
+    if "encoding" in entry:
+        assert info.encoding == entry["encoding"]
+
+
+def test_golden_compressed_flight_decodes_whole_with_its_gap_and_mark():
+    if not RICE_BIN.exists():
+        pytest.skip("no compressed golden pages")
+    blob = RICE_BIN.read_bytes()
+    meta = json.loads(RICE_META.read_text())
+    pages = [check_page(blob[i:i + 2048]) for i in range(0, len(blob), 2048)]
+    valid = [p for p, e in zip(pages, meta) if e["status"] == "valid"][:-1]  # not the torn copy
+    assert {p.encoding for p in valid if p.kind == 2} == {1, 2}
+    (flight,), damaged = decode_pages(valid)
+    assert not damaged and flight.ended and len(flight.samples) == 700
+    assert [(g.start_frame, g.frames, g.cause) for g in flight.gaps] == [(300, 7, "not sampled")]
+    assert [(m.frame, m.number) for m in flight.marks] == [(151, 1)]
+    expected = {}
+    for e in meta[:-2]:
+        for i, frame in enumerate(e.get("samples") or []):
+            expected[e["first_frame"] + i] = frame
+    assert sorted(expected) == [f for f in range(700) if not 300 <= f < 307]
+    got = flight.samples.tolist()
+    assert all(got[f] == v for f, v in expected.items())
 
 
 def _event(e):
