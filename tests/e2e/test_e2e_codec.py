@@ -1,0 +1,91 @@
+"""The compressed encoding end to end: the real firmware on the MicroPython unix port
+records in encoding 2 (configured in its memory between two runs of the simulator),
+`ledl download` fetches and converts, and every sample comes out as the flight model's
+truth filtered per docs/FORMAT.md, bit for bit, from a memory holding a plain flight and
+a compressed one. (Plain and compressed pages inside one flight, which only 16-bit
+data beyond the ADC's 12 bits cause, are in tests/host/test_host_codec.py and the golden
+vectors.)
+"""
+import binascii
+import json
+import struct
+
+import h5py
+import numpy as np
+from click.testing import CliRunner
+
+from ledl.cli import cli
+from ledl.client import Client
+from ledl.dump import read_dump
+from ledlsim.server import SimLogger
+
+SPEED = 25
+START = 1765600000
+
+
+def reference_samples(counts, oversample=10):
+    """The logger's filter and decimation re-implemented from FORMAT.md, in numpy."""
+    x = np.clip(counts.astype(np.int64), 0, 4095) << 12
+    y = x[0].copy()
+    out = [(y + 2048) >> 12]
+    for i in range(1, len(x)):
+        y = y + (((x[i] - y) * 37) >> 8)
+        if i % oversample == 0:
+            out.append((y + 2048) >> 12)
+    return np.array(out, dtype=np.int16)
+
+
+def write_config(path, config):
+    """Write `config` into the memory image's configuration area as the logger would
+    (FORMAT.md "Configuration area"): the slot not holding the newest, generation + 1."""
+    image = bytearray(path.read_bytes()) if path.exists() else bytearray(524288)
+    generation = 0
+    for at in (0, 1024):
+        magic, _v, _r, _n, gen = struct.unpack_from("<4sBBHI", image, at)
+        if magic == b"LECF":
+            generation = max(generation, gen)
+    generation += 1
+    body = json.dumps(config, separators=(",", ":")).encode()
+    head = struct.pack("<4sBBHI", b"LECF", 1, 0, len(body), generation)
+    head += struct.pack("<I", binascii.crc32(body, binascii.crc32(head)))
+    at = 1024 if generation & 1 else 0
+    image[at:at + len(head) + len(body)] = head + body
+    path.write_bytes(bytes(image))
+
+
+def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):
+    """Flight 1 plain, flight 2 compressed (configured in between), one download."""
+    memory = tmp_path / "memory.bin"
+    with SimLogger(flights=[12], speed=SPEED, seed=1, start_time=START, memory=memory,
+                   logger_id=0x4C450006):
+        pass
+    write_config(memory, {"logger_id": 0x4C450006, "encoding": "rice"})
+    truth = tmp_path / "truth.h5"
+    seconds = 60
+    with SimLogger(flights=[seconds], speed=SPEED, scenario="rudder-doublet", seed=3,
+                   start_time=START, memory=memory, truth=truth) as sim:
+        with Client.open(sim.port) as client:
+            assert client.get_config()["encoding"] == "rice"
+        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
+                                     str(tmp_path / "out")])
+        assert r.exit_code == 0, r.output
+        image = sim.memory_path.read_bytes()
+    out = next((tmp_path / "out").iterdir())
+    dump = read_dump(next(out.glob("*.dump")))
+    pages = [info for info, _rec in dump.best_pages()]
+    for info, rec in dump.best_pages():
+        assert info.valid and rec.data == image[rec.address:rec.address + 2048]
+    encodings = {(p.flight, p.encoding) for p in pages if p.kind == 2}
+    assert encodings == {(1, 1), (2, 2)}, encodings
+    # 60 s of flight 2 in at most 8 data pages, where plain pages need 20
+    assert sum(1 for p in pages if p.flight == 2 and p.kind == 2) <= 8
+    with h5py.File(truth) as t:
+        counts = t["counts"][: seconds * 200]
+        order = json.loads(t.attrs["channel_order"])
+    want = reference_samples(counts)
+    with h5py.File(out / "flight-002.h5") as f:
+        got = np.stack([f[name][:] for name in order], axis=1)
+    assert got.shape == (seconds * 20, 16)
+    assert np.array_equal(got, want[: seconds * 20])
+    with h5py.File(out / "flight-001.h5") as f:
+        assert len(f["rwing"][:]) == 12 * 20
