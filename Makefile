@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test demo bench firmware clean
+.PHONY: venv test demo bench firmware flash clean
 
 venv: $(STAMP)
 
@@ -25,8 +25,13 @@ demo: venv
 bench: venv
 	$(BIN)/python bench/run_all.py
 
+ARCH ?= armv6m
 firmware: venv
-	$(BIN)/python -m ledlsim.build_firmware --out build/firmware
+	$(BIN)/python -m ledlsim.build_firmware --out build/firmware --arch $(ARCH)
+
+# make flash PORT=/dev/ttyACM0 [LOGGER_ID=N]: copy build/firmware to the board (mpremote)
+flash: firmware
+	$(BIN)/ledl flash --port $(PORT) $(if $(LOGGER_ID),--logger-id $(LOGGER_ID))
 
 clean:
 	rm -rf $(VENV) build demo-out .pytest_cache

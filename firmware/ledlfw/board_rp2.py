@@ -96,6 +96,10 @@ _VSYS_MV_NUM = const(9900)  # 3 (divider) x 3300 mV full scale
 _VSYS_DEN = const(4096)
 
 
+def _no_tick():
+    pass
+
+
 class BoardFault(Exception):
     """The board cannot run: a part is missing or not the one expected."""
 
@@ -111,7 +115,7 @@ class SharedSpi:
         self.busy = False
         self.deferred = 0  # timer ticks that fired while the bus was busy
         self.deferred_total = 0  # since boot, for diagnostics
-        self.tick = None
+        self.tick = _no_tick
 
     def acquire(self):
         self.busy = True
@@ -156,7 +160,7 @@ class Fram:
             what = "no FRAM answers" if ident in (b"\xff" * 4, b"\x00" * 4) \
                 else "not an MB85RS4MT"
             raise BoardFault("%s on SPI0 CS GP%d: RDID %s, expected %s" % (
-                what, _PIN_FRAM_CS, binascii.hexlify(ident).decode(),
+                what, _PIN_FRAM_CS, binascii.hexlify(bytes(ident)).decode(),
                 binascii.hexlify(FRAM_ID).decode()))
         if self.status() & _SR_BP:
             self._simple(_WREN)
@@ -378,7 +382,7 @@ class Rp2Board:
         self._buttons = Buttons((_PIN_BUTTON_START, _PIN_BUTTON_MARK), time.ticks_ms())
         self._vsys = ADC(_PIN_VSYS)
         self._timer = None
-        self._tick = None
+        self._tick = _no_tick
         self.fill = None  # () -> True when the memory is nearly full (set by main.py)
         self._nearly_full = False
         self._fill_ms = time.ticks_ms()

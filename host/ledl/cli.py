@@ -177,6 +177,29 @@ _simple("mark", "Put a pilot mark on the current frame.\n\nExample: ledl mark --
         lambda c: "mark {1} at frame {0}".format(*c.mark()))
 
 
+@cli.command()
+@click.option("--port", "-p", required=True, envvar="LEDL_PORT",
+              help="The board's USB serial port (its MicroPython REPL). Env: LEDL_PORT.")
+@click.option("--logger-id", type=int, help="Logger id to configure (default: keep).")
+@click.option("--config", "config_file", type=click.File("r"),
+              help="JSON object of configuration changes (channels, ring, notes, ...).")
+@click.option("--bundle", type=click.Path(file_okay=False),
+              help="Firmware bundle (default: build/firmware from `make firmware`).")
+def flash(port, logger_id, config_file, bundle):
+    """Copy the firmware bundle to a board with mpremote, configure it and reset it.
+
+    Example: ledl flash --port /dev/ttyACM0 --logger-id 7
+    """
+    import json
+
+    from . import flash as fl
+
+    config = json.load(config_file) if config_file else None
+    fl.flash(port, logger_id, config, bundle or fl.BUNDLE,
+             log=lambda m: click.echo(m, err=True))
+    click.echo(f"flashed {port}; the board restarts into the logger")
+
+
 @cli.command(context_settings=dict(ignore_unknown_options=True, allow_extra_args=True,
                                    help_option_names=[]))
 @click.pass_context
