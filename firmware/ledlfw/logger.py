@@ -42,6 +42,7 @@ class Logger:
         self.clock_t0 = 0
         self.boot_ms = board.ticks_ms()
         self._flight_cache = {}
+        self._timer_running = False
         self._scratch = bytearray(pages.PAGE_SIZE)
         self._build_acquisition()
         self.server = Server(self, board.uart)
@@ -227,6 +228,8 @@ class Logger:
         cfg = merge(self.config, changes)
         self.store.save(cfg)
         self._build_acquisition()
+        if self._timer_running:  # the timer must call the new sampler, not the old one
+            self.start_timer()
         return cfg
 
     def erase(self, through_seq):
@@ -260,8 +263,12 @@ class Logger:
         self.server.poll()
         self._rebase_clock()
 
-    def run(self):
+    def start_timer(self):
+        self._timer_running = True
         self.board.start_timer(RATE_HZ * OVERSAMPLE, self.sampler.tick)
+
+    def run(self):
+        self.start_timer()
         while True:
             # wake early for UART input; never sleep past a few frames of queue
             self.board.idle(2 if self.server.busy() else 20)

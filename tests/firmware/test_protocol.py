@@ -160,6 +160,20 @@ def test_get_and_set_config():
     assert _error_code(_one(board, lg, 0x0B, b'{"ring": false}')) == 3
 
 
+def test_a_flight_after_set_config_is_sampled_by_the_timer():
+    board, lg = _logger()
+    lg.start_timer()
+    _one(board, lg, 0x0B, b'{"notes": "second sortie", "commit_frames": 5}')
+    _one(board, lg, 0x06)
+    for i in range(400):  # the board's timer fires; the main loop drains
+        board.ms += 5
+        board.timer()
+        if i % 10 == 9:
+            lg.drain()
+    flight, frames = struct.unpack("<HI", _one(board, lg, 0x07)[1])
+    assert frames == 40, frames
+
+
 def test_erase_needs_the_current_token_once():
     board, lg = _with_flight()
     before = bytes(board.memory.data)
