@@ -17,6 +17,9 @@ REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
 MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 KEEP_SOURCE = ("main.py", "boot.py")
+# The unix-port board and entry are compiled (every file must build for the board's
+# architecture) but left out of the bundle: a board never imports them.
+UNIX_ONLY = ("main_unix.py", "board_unix.py")
 
 
 class BuildError(Exception):
@@ -44,6 +47,9 @@ def build(out, arch="armv6m", root=FIRMWARE, mpy_cross=MPY_CROSS):
         for rel in sources(root):
             src = root / rel
             (out / rel).parent.mkdir(parents=True, exist_ok=True)
+            if rel.name in UNIX_ONLY:
+                compile_one(src, Path(scratch) / "check.mpy", arch, mpy_cross, str(rel))
+                continue
             if rel.name in KEEP_SOURCE:
                 compile_one(src, Path(scratch) / "check.mpy", arch, mpy_cross)
                 dst = out / rel

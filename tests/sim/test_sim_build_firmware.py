@@ -11,7 +11,9 @@ def test_every_firmware_file_compiles_for_armv6m(tmp_path):
         pytest.skip("firmware/ledlfw has no .py files yet")
     assert bf.main(["--out", str(tmp_path), "--arch", "armv6m"]) == 0
     for rel in files:
-        if rel.name in bf.KEEP_SOURCE:
+        if rel.name in bf.UNIX_ONLY:  # compiled as a check, not shipped to the board
+            assert not (tmp_path / rel).with_suffix(".mpy").exists()
+        elif rel.name in bf.KEEP_SOURCE:
             assert (tmp_path / rel).read_bytes() == (bf.FIRMWARE / rel).read_bytes()
         else:
             mpy = (tmp_path / rel).with_suffix(".mpy")
