@@ -203,6 +203,23 @@ class PtyUart:
         except OSError:
             return 0
 
+    def set_baud(self, baud):
+        """Change speed as the board's UART does: the transmit FIFO drains at the old
+        speed first (bounded wait), then the new speed applies to both directions. The
+        speed is also set on the pty (termios), which is how the simulator's line
+        learns it, as a UART's peer would by its clock (docs/SIM.md)."""
+        for _ in range(1000):
+            wait_us = self.tx_room_wait_us(TX_FIFO)
+            if wait_us <= 0:
+                break
+            time.sleep_us(max(1, int(wait_us / self.clock.speed)))
+        fd = self.f.fileno()
+        attrs = termios.tcgetattr(fd)
+        attrs[4] = attrs[5] = getattr(termios, "B%d" % baud)
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        self._drain()
+        self.bytes_per_us = baud / 10 / 1e6 if self.bytes_per_us else 0
+
 
 class UnixBoard:
     board_id = 0

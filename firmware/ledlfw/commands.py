@@ -29,6 +29,7 @@ ERASE_TOKEN = const(0x0C)
 ERASE = const(0x0D)
 ABORT = const(0x0E)
 PING = const(0x0F)
+SET_BAUD = const(0x10)
 # replies
 R_OK = const(0x80)
 R_IDENTITY = const(0x81)
@@ -56,6 +57,10 @@ TOKEN_LIFE_MS = const(30000)
 RX_SILENCE_MS = const(200)  # a partial packet older than this is dropped
 FLIGHTS_PER_REPLY = const(128)  # LIST_FLIGHTS pages through more with its start index
 _REPLY_MAX = const(2 + 20 * FLIGHTS_PER_REPLY)  # also holds CONFIG (up to ~1.5 KB)
+DEFAULT_BAUD = const(9600)  # every boot, and every fallback
+BAUDS = (9600, 57600, 115200, 230400)  # what SET_BAUD accepts
+PROBATION_MS = const(2000)  # a new baud needs a good packet this soon, else 9600
+IDLE_REVERT_MS = const(60000)  # off 9600 and nothing heard or sent this long: 9600
 
 
 class CommandError(Exception):
@@ -91,6 +96,10 @@ class Server:
         self.stream = None
         self.token = None
         self.token_ms = 0
+        self.baud = DEFAULT_BAUD
+        self.new_baud = 0  # a SET_BAUD waiting for its OK to leave the UART
+        self.probation = False  # switched, no good packet at the new baud yet
+        self.good_ms = 0  # when the last good packet arrived (or the baud changed)
         self.handlers = {
             IDENTIFY: self.identify, STATUS: self.status, LIST_FLIGHTS: self.list_flights,
             READ_PAGES: self.read_pages, READ_MEMORY: self.read_memory,
@@ -98,6 +107,7 @@ class Server:
             SET_CLOCK: self.set_clock, GET_CONFIG: self.get_config,
             SET_CONFIG: self.set_config, ERASE_TOKEN: self.erase_token,
             ERASE: self.erase, ABORT: self.abort, PING: self.ping,
+            SET_BAUD: self.set_baud,
         }
 
     # --- the UART --------------------------------------------------------------------
@@ -115,8 +125,12 @@ class Server:
             pkt = self.rx.packet()
             if pkt is None:
                 break
+            self.good_ms = now
+            self.probation = False
             self.handle(*pkt)
         self.pump()
+        if self.new_baud or self.baud != DEFAULT_BAUD:
+            self._baud_duty(now)
 
     def busy(self):
         """True while something waits to be sent."""
@@ -270,6 +284,40 @@ class Server:
         if len(payload) > 64:
             raise CommandError(E_BAD_ARGS, "ping payload at most 64 bytes")
         self.send(R_PONG, seq, payload)
+
+    def set_baud(self, seq, payload):
+        baud, = self._args(payload, "<I")
+        if baud not in BAUDS or not hasattr(self.uart, "set_baud"):
+            raise CommandError(E_BAD_ARGS, "baud not offered")
+        self.stream = None  # its packets would be garbled by the switch
+        self.send(R_OK, seq, payload)  # at the old baud
+        self.new_baud = baud
+
+    def _baud_duty(self, now):
+        """Switch once the OK of SET_BAUD is out; fall back to 9600 when the new
+        speed hears nothing (probation), or when a host left it there and went away."""
+        lg = self.logger
+        if self.new_baud:
+            if self.out is None and not self.reply_len:
+                self._switch(self.new_baud, now)
+                self.probation = self.baud != DEFAULT_BAUD
+            return
+        quiet = lg.board.ticks_diff(now, self.good_ms)
+        if self.probation:
+            if quiet > PROBATION_MS:
+                self._switch(DEFAULT_BAUD, now)
+                self.probation = False
+        elif self.busy():
+            self.good_ms = now  # streaming: the link is in use
+        elif quiet > IDLE_REVERT_MS:
+            self._switch(DEFAULT_BAUD, now)
+
+    def _switch(self, baud, now):
+        self.uart.set_baud(baud)  # the board lets its transmit FIFO drain first
+        self.baud = baud
+        self.new_baud = 0
+        self.good_ms = now
+        self.rx.clear()  # bytes heard at the old speed
 
     # --- read streams ----------------------------------------------------------------
     def _done(self, s):

@@ -31,6 +31,8 @@ class _Group(click.Group):
         except OSError as exc:
             where = f"{exc.filename}: " if exc.filename else ""
             raise _Failure(f"{where}{exc.strerror or exc}") from None
+        except KeyboardInterrupt:
+            raise _Failure("interrupted", 130) from None
 
 
 port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
@@ -38,6 +40,10 @@ port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
                                 "spy:///dev/ttyUSB0). Env: LEDL_PORT.")
 baud_option = click.option("--baud", "-b", default=9600, show_default=True, type=int,
                            help="Line speed in bits/s.")
+baud_max_option = click.option(
+    "--baud-max", default=115200, show_default=True, type=int,
+    help="Switch to the fastest speed up to this that both ends offer (checked, and "
+         "back to 9600 if it misbehaves); 9600 keeps the line at 9600.")
 
 
 def _client(port, baud, trace=None):
@@ -68,28 +74,37 @@ def cli():
               help="Bytes per data packet (0: a whole page).")
 @click.option("--no-convert", is_flag=True, help="Only update the dump.")
 @click.option("--trace", type=click.File("w"), help="Write a log of every packet to this file.")
-def download(port, baud, out, everything, force, chunk, no_convert, trace):
+@baud_max_option
+@click.option("--patience", default=60.0, show_default=True, type=click.FloatRange(0),
+              help="Seconds to wait for a silent line or a vanished port before giving up "
+                   "on what is left (run again to fetch only that).")
+def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_max,
+             patience):
     """Download new pages into the dump, then convert it.
+
+    Only pages not yet verified on this PC are fetched; an interrupted download (cable,
+    Ctrl-C, killed) run again continues where it stopped. Exit 130 when interrupted,
+    3 when pages are left unread.
 
     Example: ledl download --port /dev/ttyUSB0 --baud 9600 --out flights/
     """
-    from .download import download as run_download
+    from .download import download as run_download, report_lines
 
     with _client(port, baud, trace) as client, _ProgressBar() as bar:
-        report = run_download(client, out, everything=everything, chunk=chunk, progress=bar)
-    click.echo(
-        f"logger {report.logger_id}: {report.fetched} pages fetched, {report.skipped} already "
-        f"in the dump, {report.reread} re-read, {len(report.bad)} damaged, "
-        f"{len(report.unread)} unread; {report.bytes} B in {report.elapsed_s:.1f} s "
-        f"(efficiency {report.efficiency:.3f})"
-    )
-    click.echo(f"dump: {report.dump_path}")
-    if report.unread:
-        click.echo(f"pages not read (run download again): {report.unread}", err=True)
+        report = run_download(client, out, everything=everything, chunk=chunk, progress=bar,
+                              baud_max=baud_max, patience=patience,
+                              log=lambda m: click.echo(f"note: {m}", err=True))
+    for line in report_lines(report):
+        click.echo(line)
+    if report.interrupted:
+        raise _Failure(f"interrupted: {report.fetched} pages verified are in "
+                       f"{report.dump_path}; run the same command to continue", 130)
     if not no_convert:
         from .convert import UPDATE, convert
 
         _print_convert(convert(report.dump_path, force=force, existing=UPDATE))
+    if report.unread or (report.planned and not report.config_read):
+        raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
 
 
 class _ProgressBar:
@@ -109,6 +124,35 @@ class _ProgressBar:
 
     def __exit__(self, *exc):
         self.bar.close()
+
+
+@cli.command()
+@port_option
+@baud_option
+@click.option("--out", "-o", default=".", show_default=True, type=click.Path(file_okay=False),
+              help="Where the downloads are (the dump OUT/<logger-id>/logger-<id>.dump).")
+@click.option("--through", type=int, default=None,
+              help="Erase only pages with seq up to this (default: all but a flight being "
+                   "recorded).")
+@click.option("--force", is_flag=True, help="Erase even pages not verified on disk.")
+def erase(port, baud, out, through, force):
+    """Free the logger's memory, only if every page it frees is verified in the dump.
+
+    Otherwise the pages that are not are listed and nothing is erased (exit 5);
+    --force erases anyway. Uses the logger's guarded two-step erase.
+
+    Example: ledl erase --port /dev/ttyUSB0 --out flights/
+    """
+    from . import formats as f
+    from .erase import NotVerifiedError, verified_erase
+
+    with _client(port, baud) as client:
+        try:
+            r = verified_erase(client, out, force, f.ERASE_ALL if through is None else through)
+        except NotVerifiedError as exc:
+            raise _Failure(str(exc), 5) from None
+    unverified = f" ({len(r.not_verified)} not verified, --force)" if r.not_verified else ""
+    click.echo(f"logger {r.logger_id}: {r.erased} pages erased{unverified}")
 
 
 @cli.command()

@@ -36,6 +36,13 @@ def _overhead(nbytes, chunk):
 
 
 FLIGHTS_PER_REPLY = 128  # PROTOCOL.md, 0x83 FLIGHTS
+STREAM_DATA = {R.PAGE_DATA: f.PageData, R.NO_PAGE: f.NoPage, R.MEMORY_DATA: f.MemoryData,
+               R.READ_DONE: f.ReadDone}
+
+
+def parse_stream_packet(packet):
+    """The parsed payload of a stream packet (PAGE_DATA, NO_PAGE, MEMORY_DATA, READ_DONE)."""
+    return _parse(STREAM_DATA[packet.type], packet)
 
 
 class Client:
@@ -89,8 +96,9 @@ class Client:
         body = json.dumps(changes, separators=(",", ":")).encode()
         return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=1024))
 
-    def ping(self, data=b"ledl"):
-        reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data))
+    def ping(self, data=b"ledl", retries=2):
+        reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data),
+                           retries=retries)
         if reply.payload != bytes(data):
             raise LinkError("PING answered with different bytes")
         return reply.payload
@@ -104,6 +112,12 @@ class Client:
             now = time.time() if unix_s is None else unix_s
             return f.SetClockArgs.build(dict(unix_ms=round(now * 1000)))
         self._call(f.Cmd.SET_CLOCK, payload)
+
+    def set_baud(self, baud, retries=0):
+        """Ask the logger to switch to `baud` (PROTOCOL.md SET_BAUD). The OK comes at the
+        old speed; the caller then switches its own end and proves the link (`ping`)."""
+        body = f.SetBaudArgs.build(dict(baud=baud))
+        return _parse(f.SetBaudArgs, self._call(f.Cmd.SET_BAUD, body, retries=retries)).baud
 
     def erase_token(self):
         return _parse(f.Token, self._call(f.Cmd.ERASE_TOKEN, expect=R.TOKEN)).token
@@ -142,6 +156,16 @@ class Client:
         args = f.ReadMemoryArgs.build(dict(address=address, length=length, chunk=chunk))
         size = length + _overhead(length, chunk)
         return self._stream(f.Cmd.READ_MEMORY, args, {R.MEMORY_DATA: f.MemoryData}, chunk, size)
+
+    def send_read_pages(self, first_seq, count, chunk=0):
+        """Start a READ_PAGES stream without waiting; returns its seq (download.py
+        reads the packets itself, from this stream and any it replaced)."""
+        args = f.ReadPagesArgs.build(dict(first_seq=first_seq, count=count, chunk=chunk))
+        return self.link.send(f.Cmd.READ_PAGES, args)
+
+    def send_read_memory(self, address, length, chunk=0):
+        args = f.ReadMemoryArgs.build(dict(address=address, length=length, chunk=chunk))
+        return self.link.send(f.Cmd.READ_MEMORY, args)
 
     def _stream(self, cmd, args, data_types, chunk, expected_bytes):
         """Stream packets of one read; ends at READ_DONE or when the line falls silent.

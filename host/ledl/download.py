@@ -1,19 +1,24 @@
-"""Downloading a logger into its dump: plan, stream, verify, re-read (PROTOCOL.md).
+"""Downloading a logger into its dump: plan, fetch, verify, append (PROTOCOL.md).
 
 Like a Campbell logger's "data since last collection": pages already verified in the
-dump are not fetched again, except the last page of each flight, which may have grown.
-Every verified page is appended (flushed and fsync'd) the moment it is complete, so a
-download cut at any point loses nothing it has verified.
+dump, and final, are not fetched again (`final_seqs`). Every verified page is appended
+(flushed and fsync'd) the moment it is complete, so a download cut at any point (cable,
+Ctrl-C, SIGKILL) loses nothing it has verified, and the next run resumes from there.
+The fetching itself (selective re-reads, adaptive packet size) is in fetch.py; the
+connection (baud negotiation, fallback, reconnects) in session.py.
 """
 import dataclasses
 import time
 from pathlib import Path
 
 from . import formats as f
+from .adapt import ChunkPolicy
 from .dump import DumpWriter, dump_path, read_dump
+from .fetch import CONFIG, Fetcher, Target
 from .pages import check_page
+from .session import Session
 
-RETRY_CHUNKS = (512, 256, 128)  # smaller chunks on a noisy line: an error costs less
+PATIENCE_S = 60.0  # how long a download waits for a silent or vanished line
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,35 +45,111 @@ class DownloadReport:
     baud: int
     flights: list  # the logger's LIST_FLIGHTS entries
     planned: int = 0  # pages the plan asked for
-    skipped: int = 0  # pages already verified in the dump
+    skipped: int = 0  # pages already verified (and final) in the dump
     fetched: int = 0  # pages verified and appended
-    reread: int = 0  # page reads after the first pass
+    reread: int = 0  # pages that needed more than one request
     bad: list = dataclasses.field(default_factory=list)  # seqs recorded as damaged
     unread: list = dataclasses.field(default_factory=list)  # seqs never complete
     gone: list = dataclasses.field(default_factory=list)  # seqs the logger no longer has
     config_read: bool = False
-    bytes: int = 0  # data bytes received, re-reads included
+    bytes: int = 0  # data bytes received, re-reads and duplicates included
+    duplicate_bytes: int = 0  # data bytes received for bytes already held
     useful_bytes: int = 0  # bytes appended to the dump
+    requests: int = 0  # READ_PAGES / READ_MEMORY sent
+    lost_packets: int = 0  # data packets that never arrived intact
+    repaired_packets: int = 0  # data packets with one flipped bit, repaired
+    chunks: list = dataclasses.field(default_factory=list)  # packet sizes used, in order
+    bauds: list = dataclasses.field(default_factory=list)  # line speeds used, in order
+    reconnects: int = 0  # times the port vanished and was opened again
+    stalls: int = 0  # rounds in which nothing came in
     elapsed_s: float = 0.0
+    capacity_bytes: float = 0.0  # what the line could have carried meanwhile
     dump_repaired: str = ""  # torn tail cut off the existing dump, if any
+    interrupted: bool = False  # stopped by Ctrl-C (what was verified is in the dump)
 
     @property
     def efficiency(self):
         """Useful payload bytes / line capacity (8N1: baud/10 bytes a second)."""
-        capacity = self.elapsed_s * self.baud / 10
-        return self.useful_bytes / capacity if capacity else 0.0
+        return self.useful_bytes / self.capacity_bytes if self.capacity_bytes else 0.0
+
+    @property
+    def pages_fetched_twice(self):
+        return self.duplicate_bytes / f.PAGE_SIZE
+
+    @property
+    def complete(self):
+        return not self.unread and (self.config_read or self.planned == 0)
+
+
+def report_lines(report):
+    """The final report, as the CLI prints it."""
+    r = report
+    arrows = lambda xs: "→".join(str(x) for x in xs)  # noqa: E731
+    lines = [
+        f"logger {r.logger_id}: {r.fetched} pages fetched, {r.skipped} already in the dump, "
+        f"{r.reread} re-read, {len(r.bad)} damaged, {len(r.unread)} unread"
+        + (f", {len(r.gone)} gone" if r.gone else ""),
+        f"  {r.bytes} B received ({r.duplicate_bytes} B twice) in {r.elapsed_s:.1f} s at "
+        f"{arrows(r.bauds)} baud, efficiency {r.efficiency:.3f} (payload / line capacity)",
+        f"  line: {r.requests} requests, {r.lost_packets} packets lost, "
+        f"{r.repaired_packets} repaired, chunk {arrows(r.chunks)} B"
+        + (f", {r.reconnects} reconnect(s)" if r.reconnects else ""),
+        f"dump: {r.dump_path}",
+    ]
+    if r.bad:
+        lines.append(f"damaged in the logger's memory (kept as damaged): seq {seq_ranges(r.bad)}")
+    if r.unread:
+        lines.append(f"not read: seq {seq_ranges(r.unread)} (run download again: it fetches "
+                     f"only what is missing)")
+    if r.gone:
+        lines.append(f"no longer on the logger: seq {seq_ranges(r.gone)}")
+    return lines
+
+
+def seq_ranges(seqs):
+    """'3-7, 9, 12-13' for a list of seqs."""
+    out, seqs, i = [], sorted(seqs), 0
+    while i < len(seqs):
+        j = i
+        while j + 1 < len(seqs) and seqs[j + 1] == seqs[j] + 1:
+            j += 1
+        out.append(f"{seqs[i]}" if i == j else f"{seqs[i]}-{seqs[j]}")
+        i = j + 1
+    return ", ".join(out)
+
+
+# --- what to fetch -----------------------------------------------------------------------
+
+
+def is_final(info, flight):
+    """Whether a verified copy of a page can no longer change on the logger.
+
+    `flight` is the logger's LIST_FLIGHTS entry of the page's flight (None: not there any
+    more). Header pages are written once; a data page is final once it is closed: an END
+    or GAP event, a full event table, a full payload, or it is the last page of a flight
+    that is not recording and the copy holds all the flight's frames (a cut flight)."""
+    if flight is None or info.kind == f.PageKind.HEADER:
+        return True
+    if info.has_event(f.EventKind.END) or info.has_event(f.EventKind.GAP):
+        return True
+    if len(info.events) >= f.N_EVENT_SLOTS:
+        return True
+    if info.n_channels and info.n_frames >= f.PAYLOAD_SIZE // (2 * info.n_channels):
+        return True
+    if info.seq == flight.last_seq and not flight.flags.recording:
+        return info.first_frame + info.n_frames >= flight.frames
+    return False
 
 
 def final_seqs(dump, flights):
     """Seqs the dump holds verified copies of that cannot change any more on the logger."""
     if dump is None:
         return set()
-    last = {fl.last_seq for fl in flights}
-    final = set()
-    for info, _rec in dump.best_pages():
-        if info.valid and (info.seq not in last or info.has_event(f.EventKind.END)):
-            final.add(info.seq)
-    return final
+    by_seq = {}
+    for fl in flights:
+        by_seq.update((s, fl) for s in range(fl.first_seq, fl.last_seq + 1))
+    return {info.seq for info, _rec in dump.best_pages()
+            if info.valid and is_final(info, by_seq.get(info.seq))}
 
 
 def plan(flights, have=(), everything=False):
@@ -91,139 +172,116 @@ def runs(seqs):
     return [tuple(r) for r in out]
 
 
-class _Assembly:
-    """Pages being assembled from PAGE_DATA chunks."""
-
-    def __init__(self):
-        self.pages = {}  # seq -> (bytearray data, bytearray covered mask)
-        self.gone = set()
-
-    def add(self, chunk):
-        data, mask = self.pages.setdefault(chunk.seq, (bytearray(f.PAGE_SIZE), bytearray(f.PAGE_SIZE)))
-        end = min(chunk.offset + len(chunk.data), f.PAGE_SIZE)
-        data[chunk.offset : end] = chunk.data[: end - chunk.offset]
-        mask[chunk.offset : end] = b"\1" * (end - chunk.offset)
-
-    def complete(self, seq):
-        entry = self.pages.get(seq)
-        return bytes(entry[0]) if entry and entry[1].count(1) == f.PAGE_SIZE else None
+# --- the download ------------------------------------------------------------------------
 
 
 class Downloader:
     """One download session; `run()` returns the DownloadReport."""
 
-    def __init__(self, client, out_dir, everything=False, chunk=0, retries=3,
-                 progress=None, read_config=True):
+    def __init__(self, client, out_dir, everything=False, chunk=0, progress=None,
+                 read_config=True, baud_max=None, patience=PATIENCE_S, log=None):
         self.client = client
         self.out_dir = Path(out_dir)
         self.everything = everything
-        self.chunk = chunk
-        self.retries = retries
+        self.policy = ChunkPolicy(fixed=min(chunk, f.PAGE_SIZE) if chunk else 0)
         self.progress = progress
         self.read_config = read_config
+        self.session = Session(client, baud_max or client.link.baud, log)
+        self.patience = patience
         self._t0 = time.monotonic()
+        self._cap0 = client.link.capacity_bytes()
         self._total = 0
+        self._done = 0
 
     def run(self):
-        ident = self.client.identify()
-        flights = list(self.client.list_flights())
-        path = dump_path(self.out_dir, ident.logger_id)
-        existing = read_dump(path) if path.exists() else None
-        report = DownloadReport(ident.logger_id, path, self.client.link.baud, flights)
-        todo = plan(flights, final_seqs(existing, flights), self.everything)
-        report.planned = len(todo)
-        report.skipped = sum(fl.last_seq - fl.first_seq + 1 for fl in flights) - len(todo)
-        self._total = f.PAGE_SIZE * (len(todo) + self.read_config)
-        with DumpWriter(path, ident.logger_id) as writer:
-            report.dump_repaired = writer.cut
-            if self.read_config:
-                report.config_read = self._read_config(writer, report)
-            self._fetch_all(todo, writer, report)
-        report.elapsed_s = time.monotonic() - self._t0
+        report = None
+        try:
+            ident = self.session.connect()
+            flights = list(self.client.list_flights())
+            path = dump_path(self.out_dir, ident.logger_id)
+            existing = read_dump(path) if path.exists() else None
+            report = DownloadReport(ident.logger_id, path, self.client.link.baud, flights)
+            todo = plan(flights, final_seqs(existing, flights), self.everything)
+            report.planned = len(todo)
+            report.skipped = sum(fl.last_seq - fl.first_seq + 1 for fl in flights) - len(todo)
+            self._total = f.PAGE_SIZE * (len(todo) + self.read_config)
+            with DumpWriter(path, ident.logger_id) as writer:
+                report.dump_repaired = writer.cut
+                self._fetch(todo, writer, report)
+        except KeyboardInterrupt:
+            if report is None:
+                raise
+            report.interrupted = True
+        finally:
+            if report is not None:
+                self._finish(report)
         return report
 
-    def _tick(self, report, nbytes):
-        report.bytes += nbytes
+    def _finish(self, report):
+        link = self.client.link
+        report.elapsed_s = time.monotonic() - self._t0
+        report.capacity_bytes = link.capacity_bytes() - self._cap0
+        report.bauds = list(self.session.bauds_used)
+        report.baud = link.baud
+        report.reconnects = link.reopened
+        report.chunks = [self.policy.changes[0][0]] + [b for _a, b in self.policy.changes] \
+            if self.policy.changes else [self.policy.chunk]
+
+    def _fetch(self, todo, writer, report):
+        def complete(target):
+            return self._complete(target, writer, report)
+
+        fetcher = Fetcher(self.session, self.policy, report, self.patience, complete,
+                          self._tick)
+        if self.read_config:
+            fetcher.add(Target(CONFIG, 0))
+        for seq in todo:
+            fetcher.add(Target(seq, f.page_address(seq)))
+        left = fetcher.run()
+        report.gone.extend(fetcher.gone)
+        report.unread.extend(k for k in left if k != CONFIG)
+        report.unread.sort()
+
+    def _complete(self, target, writer, report):
+        """A target has all its bytes: verify and append, or ask for it again."""
+        raw = bytes(target.data)
+        if target.key == CONFIG:
+            writer.append(0, raw, f.RecordStatus.RAW)
+            report.config_read = True
+            report.useful_bytes += f.PAGE_SIZE
+            return "done"
+        info = check_page(raw)
+        if info.valid and info.seq == target.key:
+            writer.append(target.address, raw, f.RecordStatus.VERIFIED)
+            report.fetched += 1
+            report.useful_bytes += f.PAGE_SIZE
+            return "done"
+        if target.last_bad == raw:
+            # The same bytes twice through CRC-checked packets: damaged in memory,
+            # not on the line.
+            writer.append(target.address, raw, f.RecordStatus.DAMAGED)
+            report.bad.append(target.key)
+            report.useful_bytes += f.PAGE_SIZE
+            return "done"
+        target.last_bad = raw  # read again whole; the same bytes then mean damage
+        return "retry"
+
+    def _tick(self, nbytes):
+        self._done += nbytes
         if self.progress:
             elapsed = time.monotonic() - self._t0
-            self.progress(Progress(report.bytes, max(self._total, report.bytes), elapsed))
+            self.progress(Progress(self._done, max(self._total, self._done), elapsed))
 
-    def _read_config(self, writer, report):
-        for attempt in range(self.retries + 1):
-            area, covered = bytearray(f.PAGE_SIZE), bytearray(f.PAGE_SIZE)
-            for rtype, item in self.client.read_memory(0, f.PAGE_SIZE, self._chunk(attempt)):
-                if rtype == f.Reply.MEMORY_DATA and item.address < f.PAGE_SIZE:
-                    end = min(item.address + len(item.data), f.PAGE_SIZE)
-                    area[item.address : end] = item.data[: end - item.address]
-                    covered[item.address : end] = b"\1" * (end - item.address)
-                    self._tick(report, len(item.data))
-            if covered.count(1) == f.PAGE_SIZE:
-                writer.append(0, bytes(area), f.RecordStatus.RAW)
-                report.useful_bytes += f.PAGE_SIZE
-                return True
-        return False
-
-    def _chunk(self, attempt):
-        if attempt == 0:
-            return self.chunk
-        smaller = RETRY_CHUNKS[min(attempt, len(RETRY_CHUNKS)) - 1]
-        return min(smaller, self.chunk) if self.chunk else smaller
-
-    def _stream(self, seqs, chunk, report):
-        got = _Assembly()
-        for first, count in runs(seqs):
-            for rtype, item in self.client.read_pages(first, count, chunk):
-                if rtype == f.Reply.PAGE_DATA:
-                    got.add(item)
-                    self._tick(report, len(item.data))
-                elif rtype == f.Reply.NO_PAGE:
-                    got.gone.add(item.seq)
-        return got
-
-    def _fetch_all(self, todo, writer, report):
-        pending, last_bad = list(todo), {}
-        for attempt in range(self.retries + 1):
-            if not pending:
-                break
-            if attempt:
-                report.reread += len(pending)
-                self._total += f.PAGE_SIZE * len(pending)
-            got = self._stream(pending, self._chunk(attempt), report)
-            retry = []
-            for seq in pending:
-                raw = got.complete(seq)
-                if raw is None:
-                    if seq in got.gone:
-                        report.gone.append(seq)
-                    else:
-                        retry.append(seq)
-                    continue
-                info = check_page(raw)
-                if info.valid and info.seq == seq:
-                    writer.append(f.page_address(seq), raw, f.RecordStatus.VERIFIED)
-                    report.fetched += 1
-                    report.useful_bytes += f.PAGE_SIZE
-                elif last_bad.get(seq) == raw:
-                    # Same bytes twice through CRC-checked packets: damaged in memory.
-                    self._record_bad(writer, report, seq, raw)
-                else:
-                    last_bad[seq] = raw
-                    retry.append(seq)
-            pending = retry
-        for seq in pending:
-            if seq in last_bad:
-                self._record_bad(writer, report, seq, last_bad[seq])
-            else:
-                report.unread.append(seq)
-
-    @staticmethod
-    def _record_bad(writer, report, seq, raw):
-        writer.append(f.page_address(seq), raw, f.RecordStatus.DAMAGED)
-        report.bad.append(seq)
-        report.useful_bytes += f.PAGE_SIZE
+    def close(self):
+        self.session.close()
 
 
-def download(client, out_dir, everything=False, chunk=0, retries=3, progress=None,
-             read_config=True):
+def download(client, out_dir, everything=False, chunk=0, progress=None, read_config=True,
+             baud_max=None, patience=PATIENCE_S, log=None):
     """Download the logger behind `client` into OUT_DIR/<logger-id>/logger-<id>.dump."""
-    return Downloader(client, out_dir, everything, chunk, retries, progress, read_config).run()
+    d = Downloader(client, out_dir, everything, chunk, progress, read_config, baud_max,
+                   patience, log)
+    try:
+        return d.run()
+    finally:
+        d.close()

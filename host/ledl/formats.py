@@ -183,6 +183,7 @@ class Cmd(enum.IntEnum):
     ERASE = 0x0D
     ABORT = 0x0E
     PING = 0x0F
+    SET_BAUD = 0x10
 
 
 class Reply(enum.IntEnum):
@@ -282,6 +283,7 @@ PageData = c.Struct("seq" / c.Int32ul, "offset" / c.Int16ul, "data" / c.GreedyBy
 NoPage = c.Struct("seq" / c.Int32ul)
 MemoryData = c.Struct("address" / c.Int32ul, "data" / c.GreedyBytes)
 ReadDone = c.Struct("packets" / c.Int16ul, "pages_missing" / c.Int16ul, "aborted" / c.Flag)
+SetBaudArgs = c.Struct("baud" / c.Int32ul)  # OK answers with the same u32
 
 SetClockArgs = c.Struct("unix_ms" / c.Int64ul)
 EraseArgs = c.Struct("token" / c.Int32ul, "through_seq" / c.Int32ul)

@@ -7,13 +7,68 @@ all work unchanged. `Link.command` is the one function that frames, times out,
 retries and turns ERROR replies into DeviceError; client.py builds on it.
 """
 import dataclasses
+import random
 import time
+import zlib
 
 from . import formats as f
 from .errors import DeviceError, LinkError
 
 POLL_S = 0.05  # longest a single port read blocks; every wait is bounded by a deadline
+REOPEN_POLL_S = 0.2  # how often a vanished port is tried again
+SETTLE_S = 0.02  # after a baud change, before the first byte at the new speed
 _HEADER = f.PACKET_HEADER_SIZE
+_POLY = 0xEDB88320  # CRC-32 (zlib), reflected
+_DATA_TYPES = frozenset((f.Reply.PAGE_DATA, f.Reply.MEMORY_DATA))
+
+
+class _Syndromes:
+    """Single-bit error correction with the packet CRC-32.
+
+    CRC-32 is linear: flipping bit i of a message changes its CRC by a syndrome that
+    depends only on i and the length, and for messages this short (< 91607 bits) every
+    single-bit error has its own syndrome and no double error looks like one (Hamming
+    distance 4). A packet with one flipped bit is therefore repaired, not re-read; with
+    more the syndrome matches nothing (or, rarely, points at a wrong bit, which the page
+    commit CRC then catches). Tables are built once per length (~3 ms).
+    """
+
+    def __init__(self):
+        self._tables = {}
+
+    def table(self, n):
+        table = self._tables.get(n)
+        if table is None:
+            zero = zlib.crc32(bytes(n))
+            last = bytearray(n)
+            last[-1] = 0x80
+            s = zlib.crc32(last) ^ zero  # the last bit processed (bit 7 of the last byte)
+            table = {}
+            for pos in range(8 * n - 1, -1, -1):
+                table[s] = pos
+                s = (s >> 1) ^ (_POLY if s & 1 else 0)  # one bit earlier
+            for bit in range(32):  # a flipped bit in the CRC field itself
+                table.setdefault(1 << bit, 8 * n + bit)
+            self._tables[n] = table
+        return table
+
+    def repair(self, body, crc):
+        """The corrected `body` (bytes) if one bit flip explains the CRC, else None."""
+        pos = self.table(len(body)).get(zlib.crc32(body) ^ crc)
+        if pos is None:
+            return None
+        fixed = bytearray(body)
+        if pos < 8 * len(body):
+            fixed[pos >> 3] ^= 1 << (pos & 7)
+        return bytes(fixed)
+
+
+_SYNDROMES = _Syndromes()
+
+
+class PortGone(LinkError):
+    """Reading or writing the port failed: it vanished (an unplugged USB adapter) or
+    broke. `Link.reopen` may bring it back."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,10 +99,13 @@ class Receiver:
     from the next byte, so a good packet hidden inside a broken one is still found.
     """
 
-    def __init__(self):
+    def __init__(self, correct=()):
         self.buffer = bytearray()
         self.discarded = 0  # bytes thrown away while hunting for packets
         self.bad_packets = 0  # candidate packets rejected (bad length or CRC)
+        self.corrected = 0  # packets repaired (one flipped bit)
+        self.correct = frozenset(correct)  # packet types that may be repaired
+        self.last_corrected = False  # whether the last packet returned was repaired
 
     def feed(self, data):
         self.buffer += data
@@ -90,12 +148,27 @@ class Receiver:
             end = _HEADER + length
             if len(buf) < end + 4:
                 return None
-            if f.crc32(memoryview(buf)[2:end]) != int.from_bytes(buf[end : end + 4], "little"):
-                self._reject()
-                continue
-            packet = Packet(buf[2], buf[3], bytes(buf[_HEADER:end]))
+            crc = int.from_bytes(buf[end : end + 4], "little")
+            body = bytes(buf[2:end])
+            self.last_corrected = f.crc32(body) != crc
+            if self.last_corrected:
+                body = self._repair(body, crc)
+                if body is None:
+                    self._reject()
+                    continue
+            packet = Packet(body[0], body[1], body[4:])
             del buf[: end + 4]
             return packet
+
+    def _repair(self, body, crc):
+        """A body with one bit flipped back, if allowed for its type and length."""
+        if not self.correct:
+            return None
+        fixed = _SYNDROMES.repair(body, crc)
+        if fixed is None or fixed[0] not in self.correct or fixed[2:4] != body[2:4]:
+            return None
+        self.corrected += 1
+        return fixed
 
     def _discard(self, n):
         if n:
@@ -108,35 +181,80 @@ class Receiver:
 
 
 class Link:
-    """One serial line to one logger."""
+    """One serial line to one logger.
 
-    def __init__(self, port, trace=None):
+    `url` (when opened with `Link.open`) lets `reopen` find the port again after it
+    vanished, as a USB-serial adapter does when it is unplugged. `capacity_bytes()` is
+    the line's capacity so far (baud/10 bytes a second, summed over baud changes).
+    """
+
+    def __init__(self, port, trace=None, url=None, first_seq=0):
         self.port = port
         self.port.timeout = POLL_S
         self.baud = port.baudrate or 9600
         self.trace = trace  # callable(direction "send"/"recv", Packet) or None
-        self.rx = Receiver()
-        self._seq = 0
+        self.url = url
+        self.rx = Receiver(correct=_DATA_TYPES)
+        self._seq = first_seq % 256
         self._last_rx = time.monotonic()
+        self._t_baud = time.monotonic()  # since when the line runs at self.baud
+        self._capacity = 0.0
+        self.reopened = 0
+        self.bytes_in = 0  # bytes received, garbage included
 
     @classmethod
     def open(cls, url, baud=9600, trace=None):
-        import serial
-
-        try:
-            port = serial.serial_for_url(url, baudrate=baud, timeout=POLL_S)
-        except (serial.SerialException, ValueError, OSError) as exc:
-            raise LinkError(f"cannot open {url}: {exc}") from None
-        return cls(port, trace)
+        # A random first seq: packets of a stream an earlier session left running
+        # cannot pass for replies to this one.
+        return cls(_open_port(url, baud), trace, url, random.randrange(256))
 
     def close(self):
-        self.port.close()
+        try:
+            self.port.close()
+        except Exception:  # a port that vanished may fail to close; it is gone anyway
+            pass
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
+
+    def capacity_bytes(self):
+        """Bytes the line could have carried since it was opened (8N1)."""
+        return self._capacity + (time.monotonic() - self._t_baud) * self.baud / 10
+
+    def set_baud(self, baud):
+        """Switch this end of the line to `baud` (the logger must switch too)."""
+        self._capacity = self.capacity_bytes()
+        self._t_baud = time.monotonic()
+        try:
+            self.port.baudrate = baud
+        except Exception as exc:  # SerialException / ValueError / OSError
+            raise LinkError(f"cannot set {baud} baud: {exc}") from None
+        self.baud = baud
+        self.rx = Receiver(correct=_DATA_TYPES)  # bytes at the old speed are garbage now
+
+    def reopen(self, deadline):
+        """Close the port and open `url` again until `deadline` (monotonic): the port
+        vanished (USB adapter unplugged) or failed. True once it is open again."""
+        if self.url is None:
+            return False
+        self.close()
+        while True:
+            try:
+                port = _open_port(self.url, self.baud)
+            except LinkError:
+                if time.monotonic() + REOPEN_POLL_S > deadline:
+                    return False
+                time.sleep(REOPEN_POLL_S)  # the port is not back yet
+                continue
+            port.timeout = POLL_S
+            port.reset_input_buffer()
+            self.port = port
+            self.rx = Receiver(correct=_DATA_TYPES)
+            self.reopened += 1
+            return True
 
     # --- timing (PROTOCOL.md "Timing") --------------------------------------------
     @property
@@ -162,12 +280,12 @@ class Link:
             self.port.write(encode_packet(ptype, self._seq, packet.payload))
             self.port.flush()
         except Exception as exc:  # pyserial raises SerialException or OSError
-            raise LinkError(f"write failed: {exc}") from None
+            raise PortGone(f"write failed: {exc}") from None
         if self.trace:
             self.trace("send", packet)
         return self._seq
 
-    def receive(self, deadline, idle=None):
+    def receive(self, deadline, idle=None, chunk=f.PAGE_SIZE):
         """The next good packet, or None.
 
         None once time.monotonic() passes `deadline`, or, with `idle`, once the line
@@ -176,7 +294,7 @@ class Link:
         packet the next good one is two packet-times away, and when a new read
         replaces a stream the packet already on the wire must drain first.
         """
-        silence = self.gap_timeout()
+        silence = self.gap_timeout(chunk)
         called = time.monotonic()
         while True:
             packet = self.rx.next_packet()
@@ -209,9 +327,10 @@ class Link:
         try:
             data = self.port.read(max(wanted, self.port.in_waiting))
         except Exception as exc:  # SerialException / OSError (e.g. EIO on a closed pty)
-            raise LinkError(f"read failed: {exc}") from None
+            raise PortGone(f"read failed: {exc}") from None
         if data:
             self._last_rx = time.monotonic()
+            self.bytes_in += len(data)
             self.rx.feed(data)
 
     def command(self, ptype, payload=b"", expect=(f.Reply.OK,), reply_size=64, retries=2):
@@ -233,6 +352,15 @@ class Link:
                 if packet.type in expect:
                     return packet
         raise LinkError(f"{f.type_name(ptype)}: no reply after {retries + 1} attempt(s)")
+
+
+def _open_port(url, baud):
+    import serial
+
+    try:
+        return serial.serial_for_url(url, baudrate=baud, timeout=POLL_S)
+    except (serial.SerialException, ValueError, OSError) as exc:
+        raise LinkError(f"cannot open {url}: {exc}") from None
 
 
 def device_error(packet, ptype):

@@ -18,6 +18,18 @@ clock); a run starts when a byte arrives on an idle line. The thread sleeps in `
 until the next delivery is due (at least `MIN_SLEEP_S`, so that fast lines move bytes in
 small bursts), never in a busy loop. `baud = 0` turns pacing off (pass-through).
 
+Speeds: a pty has no speed, but it keeps the termios speed each side sets (pyserial's
+`baudrate`, the firmware's `set_baud`). Given a tty fd of each pty (`host_tty`,
+`logger_tty`), the line reads both every `SPEED_POLL_S` and paces each direction at its
+sender's speed, from the next run of bytes on (bytes already in the FIFO go out at the
+speed they were sent at, as in a UART). A receiver set to another speed than the
+sender's gets garbage instead of the bytes (seeded random bytes), as a UART at the
+wrong baud does (framing errors, wrong bits). `baud` is both ends' starting speed.
+
+Unplugging (`unplug_host()` / `replug_host(fd)`): the host-side pty disappears, as a
+USB-serial adapter's device node does; bytes the logger sends meanwhile are lost, and
+the line moves bytes for the new pty once it is plugged in again.
+
 Faults: each direction has a list of `Fault` objects; every delivered chunk of bytes
 goes through them in order (`Fault.apply(data, t_sim) -> bytes`), so a fault can flip
 bits, drop, insert or swallow bytes. `BitErrors`, `DropBytes`, `InsertBytes`, `Bursts`
@@ -28,6 +40,7 @@ import errno
 import math
 import os
 import select
+import termios
 import threading
 import time
 import tty
@@ -37,6 +50,10 @@ import numpy as np
 FIFO_SIZE = 256
 BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
 MIN_SLEEP_S = 0.001
+SPEED_POLL_S = 0.005  # how often the ends' termios speeds are read (real seconds)
+_SPEEDS = {getattr(termios, f"B{b}"): b for b in
+           (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+           if hasattr(termios, f"B{b}")}
 _READ_ERRORS = (errno.EIO, errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR)
 
 
@@ -54,6 +71,16 @@ def open_pty():
     tty.setraw(slave)
     os.set_blocking(master, False)
     return master, slave, path
+
+
+def set_speed(fd, baud):
+    """Set a tty's termios speed (what a serial port's owner does; the line reads it)."""
+    code = getattr(termios, f"B{baud}", None)
+    if code is None:
+        return
+    attrs = termios.tcgetattr(fd)
+    attrs[4] = attrs[5] = code
+    termios.tcsetattr(fd, termios.TCSANOW, attrs)
 
 
 # --- faults -------------------------------------------------------------------------
@@ -192,6 +219,10 @@ class Direction:
     def __init__(self, name, src, dst, byte_s, faults=()):
         self.name, self.src, self.dst = name, src, dst
         self.byte_s = byte_s  # real seconds per byte; 0: no pacing
+        self.next_byte_s = byte_s  # the sender's speed now: applies from the next run
+        self.sender_baud = self.receiver_baud = self.run_baud = 0  # 0: not followed
+        self.garbage = np.random.default_rng(0x5EED)
+        self.garbled_bytes = 0
         self.silence = Silence()  # Line.silence() and Line.reconnect() drive it
         self.faults = list(faults) + [self.silence]
         self.fifo = bytearray()
@@ -211,6 +242,7 @@ class Direction:
         that everything left in the FIFO is still due in the future)."""
         if not self.fifo:
             self.run_t0, self.run_n = now, 0  # the line was idle: a new run
+            self.byte_s, self.run_baud = self.next_byte_s, self.sender_baud
         self.fifo += data
         self.bytes_in += len(data)
 
@@ -231,9 +263,12 @@ class Direction:
         chunk = bytes(self.fifo[:n])
         del self.fifo[:n]
         self.run_n += n
+        if self.run_baud != self.receiver_baud:  # the receiver is at another speed
+            chunk = self.garbage.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
+            self.garbled_bytes += len(chunk)
         for fault in self.faults:
             chunk = fault.apply(chunk, t_sim)
-        if self.enabled:
+        if self.enabled and self.dst is not None:
             self.pending += chunk
 
     def next_due(self):
@@ -244,7 +279,7 @@ class Direction:
 
     def flush(self):
         """Write pending bytes to dst as far as it takes them."""
-        while self.pending:
+        while self.pending and self.dst is not None:
             try:
                 n = os.write(self.dst, self.pending)
             except BlockingIOError:
@@ -269,15 +304,22 @@ class Line:
     """
 
     def __init__(self, host_fd, logger_fd, baud=9600, speed=1.0,
-                 faults_to_logger=(), faults_to_host=()):
+                 faults_to_logger=(), faults_to_host=(), host_tty=None, logger_tty=None):
         if baud < 0 or speed <= 0:
             raise ValueError("baud must be >= 0 and speed > 0")
         self.baud, self.speed = baud, speed
-        byte_s = BITS_PER_BYTE / baud / speed if baud else 0.0
+        self.host_tty, self.logger_tty = host_tty, logger_tty
+        self.host_baud = self.logger_baud = baud  # each end's speed (termios)
+        self._speeds_at = 0.0
+        self._requests = []  # host-side fd swaps, done by the line's thread
+        self.unplugged = False
+        byte_s = self._byte_s(baud)
         for fd in (host_fd, logger_fd):
             os.set_blocking(fd, False)
         self.to_logger = Direction("to_logger", host_fd, logger_fd, byte_s, faults_to_logger)
         self.to_host = Direction("to_host", logger_fd, host_fd, byte_s, faults_to_host)
+        for d in self.directions:
+            d.sender_baud = d.receiver_baud = d.run_baud = baud
         self._wake_r, self._wake_w = os.pipe()
         self._stop = threading.Event()
         self._thread = None
@@ -287,6 +329,58 @@ class Line:
     @property
     def directions(self):
         return (self.to_logger, self.to_host)
+
+    def _byte_s(self, baud):
+        return BITS_PER_BYTE / baud / self.speed if baud else 0.0
+
+    def _read_speeds(self, now):
+        """Follow the termios speed each end has set (see the module docstring)."""
+        if not self.baud or now - self._speeds_at < SPEED_POLL_S:
+            return
+        self._speeds_at = now
+        for name, fd in (("host_baud", self.host_tty), ("logger_baud", self.logger_tty)):
+            if fd is None:
+                continue
+            try:
+                code = termios.tcgetattr(fd)[5]
+            except (termios.error, OSError):
+                continue
+            if code in _SPEEDS:
+                setattr(self, name, _SPEEDS[code])
+        for d, sender, receiver in ((self.to_logger, self.host_baud, self.logger_baud),
+                                    (self.to_host, self.logger_baud, self.host_baud)):
+            d.next_byte_s = self._byte_s(sender)
+            d.sender_baud, d.receiver_baud = sender, receiver
+
+    # --- unplugging the host side (a USB-serial adapter pulled out) -----------------------
+    def unplug_host(self):
+        """Stop using the host pty; returns once the line's thread has let go of it."""
+        self._swap(None, None)
+        self.unplugged = True
+
+    def replug_host(self, fd, tty_fd=None):
+        """Carry the host side on a new pty master `fd` (its tty fd: `tty_fd`)."""
+        os.set_blocking(fd, False)
+        self._swap(fd, tty_fd)
+        self.unplugged = False
+
+    def _swap(self, fd, tty_fd):
+        done = threading.Event()
+        self._requests.append((fd, tty_fd, done))
+        os.write(self._wake_w, b"s")
+        if self._thread is None or not self._thread.is_alive():
+            self._apply_requests()
+        done.wait(5)
+
+    def _apply_requests(self):
+        while self._requests:
+            fd, tty_fd, done = self._requests.pop(0)
+            self.to_logger.src = self.to_host.dst = fd
+            self.host_tty = tty_fd
+            self.to_host.pending.clear()  # the adapter is gone, and its buffer with it
+            if fd is None:
+                self.to_logger.fifo.clear()
+            done.set()
 
     def sim_elapsed(self):
         """Simulated seconds since the line started."""
@@ -345,13 +439,14 @@ class Line:
             self.error = e
 
     def _step(self):
+        self._apply_requests()
         poller = select.poll()
         poller.register(self._wake_r, select.POLLIN)
         masks = {}
         for d in self.directions:
-            if d.room() > 0:
+            if d.room() > 0 and d.src is not None:
                 masks[d.src] = masks.get(d.src, 0) | select.POLLIN
-            if d.pending:
+            if d.pending and d.dst is not None:
                 masks[d.dst] = masks.get(d.dst, 0) | select.POLLOUT
         for fd, mask in masks.items():
             poller.register(fd, mask)
@@ -359,6 +454,7 @@ class Line:
         events = poller.poll(None if timeout is None else math.ceil(timeout * 1000))
         now = time.monotonic()
         t_sim = (now - self.t_start) * self.speed
+        self._read_speeds(now)
         ready = {fd: ev for fd, ev in events}
         if self._wake_r in ready:
             os.read(self._wake_r, 64)
@@ -380,6 +476,8 @@ class Line:
         dues = [t for t in dues if t is not None]
         if any(d.pending for d in self.directions):
             dues.append(time.monotonic() + 0.05)  # retry a blocked destination
+        if self.baud and (self.host_tty is not None or self.logger_tty is not None):
+            dues.append(time.monotonic() + SPEED_POLL_S)  # keep following the speeds
         if not dues:
             return None
         return max(MIN_SLEEP_S, min(dues) - time.monotonic())

@@ -29,7 +29,7 @@ import time
 from collections import deque
 from pathlib import Path
 
-from ledlsim.line import open_pty
+from ledlsim.line import open_pty, set_speed
 
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE_MAIN = REPO / "firmware" / "main_unix.py"
@@ -140,6 +140,7 @@ class LoggerProcess:
         self.adc_path = self.workdir / "adc.fifo"
         os.mkfifo(self.adc_path)
         self.uart_fd, self._uart_slave, self.uart_path = open_pty()
+        self.uart_tty = self._uart_slave  # the line reads the firmware's speed from it
         self.feeder = AdcFeeder(self.adc_path, source).start()
         self.proc = None
         self.stdout_lines = deque(maxlen=200)
@@ -169,6 +170,7 @@ class LoggerProcess:
         if not self.firmware.exists():
             raise FileNotFoundError(f"no firmware entry {self.firmware}")
         termios.tcflush(self._uart_slave, termios.TCIOFLUSH)  # a fresh UART: no stale bytes
+        self._reset_speed()  # and at its boot speed, whatever the last run had set
         self._ready.clear()
         self.stdout_lines.clear()
         self.stderr_chunks.clear()
@@ -183,6 +185,9 @@ class LoggerProcess:
             t.start()
         self._wait_ready()
         return self
+
+    def _reset_speed(self):
+        set_speed(self._uart_slave, self.baud)
 
     def _wait_ready(self):
         timeout = self.ready_timeout

@@ -59,6 +59,7 @@ class SimLogger:
         self._host_fds = ()
         self.returncode = None
         self.disconnected = False
+        self.unplugged = False
 
     def start(self):
         try:
@@ -73,11 +74,16 @@ class SimLogger:
 
     def _start(self):
         master, slave, self.port = line_mod.open_pty()
+        line_mod.set_speed(slave, self.baud)  # where a host's port starts
         self._host_fds = (master, slave)  # the slave stays open: the host may come and go
         self.logger = LoggerProcess(self.memory_path, self.source, **self._logger_kw)
         self.logger.start()
         self.line = line_mod.Line(master, self.logger.uart_fd, self.baud, self.speed,
-                                  *self._faults).start()
+                                  *self._faults, host_tty=slave,
+                                  logger_tty=self.logger.uart_tty).start()
+        self._make_link()
+
+    def _make_link(self):
         if self.link:
             if self.link.is_symlink():
                 self.link.unlink()
@@ -107,6 +113,29 @@ class SimLogger:
     def reconnect(self):
         self.line.reconnect()
         self.disconnected = False
+
+    def unplug(self):
+        """Pull the USB-serial adapter out: the host's pty disappears (its path and the
+        `link` symlink with it); a host holding it open gets EOF/EIO on its next read,
+        which pyserial reports as a SerialException, as for a real unplugged adapter.
+        Bytes the logger sends meanwhile are lost."""
+        self.line.unplug_host()
+        for fd in self._host_fds:
+            os.close(fd)
+        self._host_fds = ()
+        if self.link and self.link.is_symlink():
+            self.link.unlink()
+        self.unplugged = True
+
+    def replug(self):
+        """Plug it back in: a new pty (`port` changes, as /dev/ttyUSB0 may become
+        /dev/ttyUSB1), and the `link` symlink, the stable name, points to it again."""
+        master, slave, self.port = line_mod.open_pty()
+        line_mod.set_speed(slave, self.baud)
+        self._host_fds = (master, slave)
+        self.line.replug_host(master, slave)
+        self._make_link()
+        self.unplugged = False
 
     def stop(self):
         """Stop the line and the firmware (SIGTERM); returns the firmware's exit code.
@@ -190,6 +219,15 @@ def build_parser():
     faults.add_argument("--silence", type=_window, action="append", default=[],
                         metavar="AT:MS", help="the line goes dead for MS milliseconds at "
                         "AT simulated seconds after serving starts (repeatable)")
+    faults.add_argument("--unplug", type=_window, action="append", default=[],
+                        metavar="AT:MS", help="the USB-serial adapter is pulled out at AT "
+                        "simulated seconds and plugged back in MS ms later: the pty "
+                        "vanishes and a new one appears (use --link for a stable name)")
+    faults.add_argument("--power-cycle", type=float, action="append", default=[],
+                        metavar="AT", help="power-cycle the logger at AT simulated seconds")
+    faults.add_argument("--usr2", choices=("cable", "usb"), default="cable",
+                        help="what SIGUSR2 toggles: the RS-232 cable (silence, default) or "
+                        "the USB adapter (the port vanishes)")
     faults.add_argument("--fault-seed", type=int, default=1)
     p.add_argument("--firmware", default=str(FIRMWARE_MAIN), help=argparse.SUPPRESS)
     p.add_argument("--ready-timeout", type=float, help=argparse.SUPPRESS)
@@ -216,17 +254,52 @@ def faults_from_args(args, direction):
     return out
 
 
-def _handle_request(sim, signum):
-    """SIGUSR1: power-cycle the logger. SIGUSR2: pull the cable / plug it back in."""
+def _say(text):
+    print(f"ledl sim: {text}", file=sys.stderr, flush=True)
+
+
+def _handle_request(sim, signum, usr2="cable"):
+    """SIGUSR1: power-cycle the logger. SIGUSR2: pull the cable / plug it back in (or
+    the USB adapter, with --usr2 usb)."""
     if signum == signal.SIGUSR1:
-        print("ledl sim: power cycle", file=sys.stderr, flush=True)
+        _say("power cycle")
         sim.power_cycle()
+    elif usr2 == "usb":
+        _say("USB adapter plugged back in" if sim.unplugged else "USB adapter pulled out")
+        sim.replug() if sim.unplugged else sim.unplug()
+        if not sim.unplugged:
+            _say(f"port {sim.port}")
     elif sim.disconnected:
         print("ledl sim: line reconnected", file=sys.stderr, flush=True)
         sim.reconnect()
     else:
         print("ledl sim: line disconnected", file=sys.stderr, flush=True)
         sim.disconnect()
+
+
+def _schedule(args):
+    """[(simulated time, action)] of the --unplug and --power-cycle events, in order."""
+    events = [(at, "power_cycle") for at in args.power_cycle]
+    for at, duration in args.unplug:
+        events += [(at, "unplug"), (at + duration, "replug")]
+    return sorted(events)
+
+
+def _until_next(sim, schedule):
+    """Real seconds to sleep: until the next event, at most 0.2."""
+    if not schedule:
+        return 0.2
+    return min(0.2, max(0.0, (schedule[0][0] - sim.line.sim_elapsed()) / sim.speed))
+
+
+def _run_due(sim, schedule):
+    while schedule and schedule[0][0] <= sim.line.sim_elapsed():
+        _at, action = schedule.pop(0)
+        _say({"power_cycle": "power cycle", "unplug": "USB adapter pulled out",
+              "replug": "USB adapter plugged back in"}[action])
+        getattr(sim, action)()
+        if action == "replug":
+            _say(f"port {sim.port}")
 
 
 def main(argv=None):
@@ -258,11 +331,13 @@ def main(argv=None):
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
                   f"memory {sim.memory_path}", file=sys.stderr, flush=True)
+            schedule = _schedule(args)
             while not stop.is_set():
-                wake.wait(0.2)
+                wake.wait(_until_next(sim, schedule))
                 wake.clear()
                 while requests and not stop.is_set():
-                    _handle_request(sim, requests.pop(0))
+                    _handle_request(sim, requests.pop(0), args.usr2)
+                _run_due(sim, schedule)
                 sim.check()
     except (KeyError, ValueError, FileNotFoundError, LoggerDied, RuntimeError) as e:
         print(f"ledl sim: {e.args[0] if isinstance(e, KeyError) else e}", file=sys.stderr)

@@ -24,6 +24,7 @@ class FakeLogger:
         self.corrupt_once = set()  # page seqs whose first PAGE_DATA packet is corrupted
         self.lose_done_once = False  # swallow the next READ_DONE
         self.corrupt_offset = 20  # byte of the packet flipped by corrupt_once (5: length)
+        self.corrupt_mask = 0x01  # bits flipped there (one bit is repaired by the host)
         self.commands = []  # (type, payload) received, for assertions
         self.master, slave = os.openpty()
         tty.setraw(slave)
@@ -130,7 +131,7 @@ class FakeLogger:
                 if seq in self.corrupt_once:
                     self.corrupt_once.discard(seq)
                     k = self.corrupt_offset
-                    data = data[:k] + bytes([data[k] ^ 0x01]) + data[k + 1:]
+                    data = data[:k] + bytes([data[k] ^ self.corrupt_mask]) + data[k + 1:]
                 self._write(data)
                 packets += 1
         if self.lose_done_once:

@@ -57,13 +57,25 @@ def test_full_download(client, tmp_path, pages):
     assert 0 < report.efficiency
 
 
-def test_corrupted_packet_is_reread_with_smaller_chunks(client, fake_logger, tmp_path, pages):
-    fake_logger.corrupt_once = {12, 15}
+def test_corrupted_packet_is_reread_alone(client, fake_logger, tmp_path, pages):
+    fake_logger.corrupt_once, fake_logger.corrupt_mask = {12, 15}, 0x81  # two bits each
     report = download(client, tmp_path)
     assert report.fetched == len(pages) and report.reread == 2 and not report.unread
-    reads = [p for t, p in fake_logger.commands if t == f.Cmd.READ_PAGES]
-    second = f.ReadPagesArgs.parse(reads[-1])
-    assert second.chunk == 512 and (second.first_seq, second.count) in [(12, 1), (15, 1)]
+    assert report.lost_packets == 2 and report.duplicate_bytes == 0
+    # only the lost packets' bytes are asked for again, by address
+    again = [f.ReadMemoryArgs.parse(p) for t, p in fake_logger.commands
+             if t == f.Cmd.READ_MEMORY][1:]
+    assert sorted((a.address, a.length) for a in again) == [
+        (f.page_address(12), 2048), (f.page_address(15), 2048)]
+
+
+def test_one_flipped_bit_is_repaired_not_reread(client, fake_logger, tmp_path, pages):
+    fake_logger.corrupt_once = {12, 15}
+    report = download(client, tmp_path)
+    assert report.fetched == len(pages) and report.reread == 0
+    assert report.repaired_packets == 2 and report.lost_packets == 0
+    dump = read_dump(report.dump_path)
+    assert [rec.data for rec in dump.page_records()] == [raw for _, raw in pages]
 
 
 def test_corrupted_length_of_the_last_page_still_finds_read_done(client, fake_logger, tmp_path,
@@ -100,9 +112,9 @@ def test_incremental_download_fetches_only_new_and_last_pages(client, fake_logge
         a = f.page_address(seq)
         fake_logger.memory[a:a + 2048] = raw
     report = download(client, tmp_path)
-    # Flight 1 ended (END) so nothing is refetched there; flight 2 was cut: its last
-    # page may have grown and is read again; flight 3 is new.
-    assert report.fetched == 1 + len(more) and report.skipped == 7
+    # Flight 1 ended (END) and flight 2 was cut (not recording, its last page holds all
+    # its frames): nothing can grow there; flight 3 is new.
+    assert report.fetched == len(more) and report.skipped == 8
     _dump, flights, _ = load(report.dump_path)
     assert [fl.number for fl in flights] == [1, 2, 3]
     again = download(client, tmp_path, everything=True)

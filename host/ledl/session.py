@@ -1,0 +1,154 @@
+"""A connection to one logger that survives the real world (docs/HOST.md "Sessions").
+
+`Session` wraps a Client and keeps it talking: it finds the logger at 9600 baud (or at
+the faster speed an interrupted session left it at), negotiates a faster speed when
+both ends allow it (PROTOCOL.md SET_BAUD), falls back to 9600 when the faster link
+misbehaves, and after a request brought nothing it tells silence (cable out, logger
+rebooting) from a port that vanished (USB adapter unplugged: reopened by name).
+"""
+import time
+
+from .errors import DeviceError, LedlError, LinkError
+from .link import SETTLE_S, PortGone
+
+DEFAULT_BAUD = 9600
+BAUDS = (9600, 57600, 115200, 230400)  # PROTOCOL.md SET_BAUD: the speeds a logger may take
+PROBATION_S = 2.0  # PROTOCOL.md: a logger reverts to 9600 without a good packet this soon
+PROBE = bytes([0x00, 0xFF, 0x55, 0xAA, 0xEB, 0x90, 0x0D, 0x0A, 0x11, 0x13]) * 6 + b"ledl"
+
+
+class Session:
+    """`connect()` once, then `recover(deadline)` whenever a request brought nothing."""
+
+    def __init__(self, client, baud_max=DEFAULT_BAUD, log=None):
+        self.client = client
+        self.link = client.link
+        self.baud_max = baud_max
+        self.log = log or (lambda message: None)
+        self.logger_id = None
+        self.bad_bauds = set()  # speeds that misbehaved in this session
+        self.bauds_used = [self.link.baud]
+        self.fallbacks = 0
+
+    # --- connecting ----------------------------------------------------------------------
+    def connect(self):
+        """IDENTIFY (at the port's baud, else at baud_max), then speed up if allowed."""
+        try:
+            ident = self.client.identify()
+        except LinkError:
+            if self.baud_max <= self.link.baud:
+                raise
+            start = self.link.baud
+            self._switch_host(self.baud_max)  # an interrupted session may have left it there
+            try:
+                ident = self.client.identify()
+            except LinkError:
+                self._switch_host(start)
+                raise LinkError(f"no reply at {start} or {self.baud_max} baud") from None
+        self.logger_id = ident.logger_id
+        self.speed_up()
+        return ident
+
+    def speed_up(self):
+        """Negotiate the fastest speed both ends allow; True if the link got faster."""
+        for baud in sorted(BAUDS, reverse=True):
+            if self.link.baud < baud <= self.baud_max and baud not in self.bad_bauds:
+                if self._try_baud(baud):
+                    return True
+        return False
+
+    def _try_baud(self, baud):
+        old = self.link.baud
+        try:
+            self.client.set_baud(baud)
+        except DeviceError:
+            self.bad_bauds.add(baud)  # the logger does not offer it
+            return False
+        except LinkError:
+            return False  # no answer: still at the old speed (or reverting to 9600)
+        self._switch_host(baud)
+        if self._probe():
+            self.log(f"link at {baud} baud")
+            return True
+        self.bad_bauds.add(baud)
+        self.log(f"{baud} baud failed its check; back to {old}")
+        self._switch_host(DEFAULT_BAUD)
+        self._await_probation()
+        return False
+
+    def _switch_host(self, baud):
+        self.link.set_baud(baud)
+        if self.bauds_used[-1] != baud:
+            self.bauds_used.append(baud)
+        time.sleep(SETTLE_S)  # PROTOCOL.md: nothing at the new speed before this
+
+    def _probe(self, retries=1):
+        try:
+            self.client.ping(PROBE, retries=retries)
+            return True
+        except PortGone:
+            raise
+        except LinkError:
+            return False
+
+    def _await_probation(self):
+        """After a failed switch the logger reverts to 9600 within PROBATION_S."""
+        deadline = time.monotonic() + PROBATION_S + 1.0
+        while time.monotonic() < deadline:
+            if self._probe(retries=0):
+                return True
+        return False
+
+    # --- falling back and recovering -------------------------------------------------
+    def fall_back(self):
+        """Back to 9600 (the faster link misbehaves). True when 9600 answers."""
+        if self.link.baud == DEFAULT_BAUD:
+            return self._probe()
+        self.bad_bauds.add(self.link.baud)
+        self.fallbacks += 1
+        self.log(f"{self.link.baud} baud misbehaves; falling back to {DEFAULT_BAUD}")
+        try:  # blind: its OK may never arrive, and the logger switches anyway
+            self.client.set_baud(DEFAULT_BAUD)
+        except LedlError:
+            pass
+        self._switch_host(DEFAULT_BAUD)
+        return self._probe() or self._await_probation()
+
+    def recover(self, deadline):
+        """A request brought nothing: make the link answer again before `deadline`.
+
+        True when the logger answers (at any speed). A port that vanished is reopened
+        by name; a logger that rebooted (power cycle) is found at 9600 again."""
+        try:
+            if self._probe():
+                return True
+            if self.link.baud != DEFAULT_BAUD and self.fall_back():
+                return True
+            return False
+        except PortGone as exc:
+            self.log(f"port lost ({exc}); waiting for it to come back")
+            if not self.link.reopen(deadline):
+                return False
+            self.log("port back")
+            return self._check_same_logger()
+
+    def _check_same_logger(self):
+        try:
+            ident = self.client.identify()
+        except PortGone:
+            return False
+        except LinkError:
+            return self.link.baud != DEFAULT_BAUD and self.fall_back()
+        if ident.logger_id != self.logger_id:
+            raise LinkError(f"the port now leads to logger {ident.logger_id}, "
+                            f"not {self.logger_id}")
+        return True
+
+    def close(self):
+        """Leave the logger at 9600 for whoever talks to it next (best effort)."""
+        if self.link.baud != DEFAULT_BAUD:
+            try:
+                self.client.set_baud(DEFAULT_BAUD)
+            except LedlError:
+                pass
+            self._switch_host(DEFAULT_BAUD)
