@@ -314,6 +314,16 @@ class Uart:
     def any(self):
         return self.u.any()
 
+    def set_baud(self, baud):
+        """PROTOCOL.md SET_BAUD: switch once the transmitter is idle (bounded wait: 256
+        bytes at 9600 take 27 ms), keeping 8N1 and the pins."""
+        for _ in range(100):
+            if self.u.txdone():
+                break
+            time.sleep_ms(1)
+        self.u.init(baudrate=baud)
+        self.baud = baud
+
 
 class Buttons:
     """Two push buttons to ground, polled and debounced: a press is a high-to-low
@@ -386,6 +396,9 @@ class Rp2Board:
         self.fill = None  # () -> True when the memory is nearly full (set by main.py)
         self._nearly_full = False
         self._fill_ms = time.ticks_ms()
+
+    def set_baud(self, baud):
+        self.uart.set_baud(baud)
 
     # --- clock -----------------------------------------------------------------------
     @staticmethod

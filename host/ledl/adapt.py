@@ -61,7 +61,9 @@ class ChunkPolicy:
         if self.fixed or self.since_change < MIN_EVIDENCE:
             return
         ber, best = self.ber(), self.best()
-        if best != self.chunk and efficiency(best, ber) > GAIN * efficiency(self.chunk, ber):
+        quiet = self.packets - self.clean < 0.1  # no error left in the memory
+        if best != self.chunk and (quiet or
+                                   efficiency(best, ber) > GAIN * efficiency(self.chunk, ber)):
             self.changes.append((self.chunk, best))
             self.chunk = best
             self.since_change = 0.0

@@ -14,6 +14,7 @@ from pathlib import Path
 from . import formats as f
 from .adapt import ChunkPolicy
 from .dump import DumpWriter, dump_path, read_dump
+from .errors import LinkError
 from .fetch import CONFIG, Fetcher, Target
 from .pages import check_page
 from .session import Session
@@ -196,8 +197,8 @@ class Downloader:
     def run(self):
         report = None
         try:
-            ident = self.session.connect()
-            flights = list(self.client.list_flights())
+            ident = self._query(self.session.connect)
+            flights = self._query(lambda: list(self.client.list_flights()))
             path = dump_path(self.out_dir, ident.logger_id)
             existing = read_dump(path) if path.exists() else None
             report = DownloadReport(ident.logger_id, path, self.client.link.baud, flights)
@@ -216,6 +217,18 @@ class Downloader:
             if report is not None:
                 self._finish(report)
         return report
+
+    def _query(self, ask):
+        """A query that keeps being asked (with recoveries) for `patience` seconds: on a
+        bad line a short command can fail three times in a row."""
+        deadline = time.monotonic() + self.patience
+        while True:
+            try:
+                return ask()
+            except LinkError:
+                if time.monotonic() >= deadline:
+                    raise
+                self.session.recover(deadline)
 
     def _finish(self, report):
         link = self.client.link

@@ -1,0 +1,113 @@
+"""Resume: `ledl download` killed (SIGKILL) or interrupted (Ctrl-C) mid-stream, run
+again, continues where it stopped and ends with the logger's bytes; incremental
+collection after more recording; --all fetches everything again."""
+import os
+import signal
+import subprocess
+import sys
+
+from click.testing import CliRunner
+
+from faulthelpers import (SPEED, START, check_against_memory, dump_records, fetch,
+                          ring_pages, wait_until)
+from ledl.cli import cli
+from ledl.client import Client
+from ledl.dump import read_dump
+from ledlsim.server import SimLogger
+
+LEDL = [sys.executable, "-m", "ledl.cli"]
+
+
+def _spawn(port, out):
+    return subprocess.Popen(LEDL + ["download", "--port", port, "--out", str(out),
+                                    "--no-convert", "--baud-max", "9600"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    # A child that inherits an ignored SIGINT would never see Ctrl-C: reset it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _logger_id(sim):
+    with Client.open(sim.port) as client:
+        return client.identify().logger_id
+
+
+def test_sigkill_mid_stream_then_run_again(tmp_path):
+    with SimLogger(flights=[60], speed=SPEED, start_time=START, seed=8) as sim:
+        lid = _logger_id(sim)
+        proc = _spawn(sim.port, tmp_path)
+        try:
+            wait_until(lambda: dump_records(tmp_path, lid) >= 8 or proc.poll() is not None,
+                       what="8 records in the dump")
+        finally:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait(10)
+        kept = dump_records(tmp_path, lid)
+        assert 8 <= kept < 22, kept  # killed mid-stream
+        verified_before = sum(rec.status == 0 for rec in
+                              read_dump(next(tmp_path.glob("*/*.dump"))).records)
+        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        assert r.exit_code == 0, r.output
+        memory = sim.memory_path.read_bytes()
+    dump = read_dump(next(tmp_path.glob("*/*.dump")))
+    assert not dump.torn
+    pages = ring_pages(memory)
+    have = {info.seq for info, rec in dump.best_pages()
+            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    assert have == set(pages)
+    assert f"{verified_before} already in the dump" in r.output, r.output
+
+
+def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):
+    with SimLogger(flights=[60], speed=SPEED, start_time=START, seed=9) as sim:
+        lid = _logger_id(sim)
+        proc = _spawn(sim.port, tmp_path)
+        try:
+            wait_until(lambda: dump_records(tmp_path, lid) >= 5 or proc.poll() is not None,
+                       what="5 records in the dump")
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 130, (out, err)
+        assert "Traceback" not in err and "Traceback" not in out
+        message = [line for line in err.splitlines() if "interrupted" in line]
+        assert len(message) == 1 and "run the same command to continue" in message[0], err
+        dump = read_dump(next(tmp_path.glob("*/*.dump")))
+        assert not dump.torn
+        report = fetch(sim, tmp_path)
+        memory = sim.memory_path.read_bytes()
+    check_against_memory(report, memory)
+    assert report.skipped >= 4 and report.fetched + report.skipped == len(ring_pages(memory))
+
+
+def test_incremental_after_more_recording_refetches_the_grown_page(tmp_path):
+    with SimLogger(flights=[9], speed=SPEED, start_time=START, seed=10) as sim:
+        first = fetch(sim, tmp_path)
+        assert first.fetched == 4
+        with Client.open(sim.port) as client:
+            client.start()
+            wait_until(lambda: client.status().frames >= 70, what="70 frames")
+            flights = client.list_flights()
+            assert flights[-1].flags.recording
+        during = fetch(sim, tmp_path)  # while recording: the open page is fetched
+        assert during.fetched >= 2 and during.skipped == 4
+        # pages whose copy is still open (not full, no END): the next download refetches
+        open_pages = [info.seq for info, _r in read_dump(during.dump_path).best_pages()
+                      if info.kind == 2 and info.n_frames < 60 and not info.events]
+        with Client.open(sim.port) as client:
+            wait_until(lambda: client.status().frames >= 200, what="200 frames")
+            client.stop()
+        after = fetch(sim, tmp_path)  # the page that was open grew: fetched again
+        memory = sim.memory_path.read_bytes()
+        again = fetch(sim, tmp_path / "all", everything=True)
+        again_same_dir = fetch(sim, tmp_path, everything=True)
+    check_against_memory(after, memory)
+    assert after.skipped == 4 + during.fetched - len(open_pages), (after, open_pages)
+    assert after.fetched == len(ring_pages(memory)) - after.skipped
+    assert again.fetched == again_same_dir.fetched == len(ring_pages(memory))
+    check_against_memory(again_same_dir, memory)
