@@ -41,9 +41,9 @@ port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
 baud_option = click.option("--baud", "-b", default=9600, show_default=True, type=int,
                            help="Line speed in bits/s.")
 baud_max_option = click.option(
-    "--baud-max", default=115200, show_default=True, type=int,
-    help="Switch to the fastest speed up to this that both ends offer (checked, and "
-         "back to 9600 if it misbehaves); 9600 keeps the line at 9600.")
+    "--baud-max", type=int, metavar="BAUD",
+    help="Switch to the fastest speed up to this that both ends offer (checked, and back "
+         "to --baud if it misbehaves), e.g. 115200. Default: stay at --baud.")
 
 
 def _client(port, baud, trace=None):
@@ -92,7 +92,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
 
     with _client(port, baud, trace) as client, _ProgressBar() as bar:
         report = run_download(client, out, everything=everything, chunk=chunk, progress=bar,
-                              baud_max=baud_max, patience=patience,
+                              baud_max=baud_max or baud, patience=patience,
                               log=lambda m: click.echo(f"note: {m}", err=True))
     for line in report_lines(report):
         click.echo(line)

@@ -62,4 +62,6 @@ def test_a_logger_left_at_speed_by_a_killed_host_is_found(tmp_path):
         report = fetch(sim, tmp_path, baud_max=115200)
         memory = sim.memory_path.read_bytes()
     check_against_memory(report, memory)
-    assert report.complete and report.bauds[:2] == [9600, 115200]
+    # Found either by trying --baud-max or, when the host's tries at 9600 outlast the
+    # logger's idle fallback (60 s simulated: about a second here), at 9600 after it.
+    assert report.complete and report.bauds[0] == 9600 and len(report.bauds) >= 2
