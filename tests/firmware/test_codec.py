@@ -211,6 +211,48 @@ def test_compressed_pages_hold_more_flight():
     assert len(plain) == 20 and len(rice) * 2 <= len(plain), (len(plain), len(rice))
 
 
+def test_power_cuts_in_compressed_flights_keep_every_commit():
+    """The power-cut promise holds for encoding 2: cut the memory's writes at many
+    points (inside blocks, slots, magic); what survives is a clean prefix of the frames,
+    bit for bit, and holds at least everything committed before the cut."""
+    from ledlfw.board_unix import PowerCut
+    frames = _frames("flight", 1500, seed=9)
+    q = _Queue(frames)
+    for cut in list(range(2100, 2900, 7)) + list(range(3000, 15000, 397)):
+        memory = RamMemory(cut_after_bytes=cut)
+        ring = Ring(memory, 0, 1)
+        rec = Recorder(memory, ring, NCH, 0x4C450007)
+        committed = 0
+        try:
+            rec.begin_flight(1, b'{"flight":1}', True, 10, "rice")
+            for f in range(len(frames)):
+                rec.add_frame(f, q.samples, f * NCH)
+                committed = rec.committed_end
+            raise AssertionError("no cut")
+        except PowerCut:
+            pass
+        memory.budget = -1
+        survived = []
+        ring2 = Ring(memory, 0, 1)  # rebuilt from the memory alone
+        for seq in range(ring2.next_seq):
+            page = bytearray(pages.PAGE_SIZE)
+            memory.read(page_address(seq), page)
+            at = pages.newest_slot(page)
+            if at < 0:
+                continue  # the page being opened at the cut: empty, not damaged
+            kind, enc, nch, _id, _f, _s, first = pages.fixed_fields(page)
+            n_frames, plen, _e, _c = pages.slot_fields(page, at)
+            if kind == pages.KIND_DATA:
+                assert first == len(survived), (cut, first, len(survived))
+                payload = page[128:128 + plen]
+                survived.extend(decode(payload, n_frames, nch) if enc == ENC_RICE else
+                                [[_sx(payload[2 * (i * nch + c)] |
+                                      payload[2 * (i * nch + c) + 1] << 8)
+                                  for c in range(nch)] for i in range(n_frames)])
+        assert len(survived) >= committed, (cut, len(survived), committed)
+        assert survived == frames[:len(survived)], cut
+
+
 def test_encoding_a_block_allocates_nothing():
     frames = _frames("flight", 61, seed=11)
     buf = _array(frames)
