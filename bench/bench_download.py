@@ -20,13 +20,15 @@ from ledl.client import Client
 from ledl.download import download
 from ledlsim.server import SimLogger
 
-FULL_FLIGHT_S = 254 * 3.0  # 254 data pages of 3 s + the header page fill the ring
+# 254 plain data pages of 3 s + the header page fill the ring. The link does not care
+# what the pages hold; plain pages fill it with the shortest fast-forwarded flight.
+FULL_FLIGHT_S = 254 * 3.0
 
 
 def full_memory_download(speed, baud=9600):
     with tempfile.TemporaryDirectory() as tmp:
         with SimLogger(flights=[FULL_FLIGHT_S], speed=speed, baud=baud, seed=1,
-                       start_time=1765600000) as sim:
+                       encoding="plain", start_time=1765600000) as sim:
             before = sim.line.stats()
             with Client.open(sim.port, baud) as client:
                 report = download(client, tmp)

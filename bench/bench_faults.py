@@ -50,7 +50,7 @@ def full_memory(speed, ber, bursty):
     to_host, to_logger = line_faults(ber, bursty, seed=11)
     with tempfile.TemporaryDirectory() as tmp:
         with SimLogger(flights=[FULL_FLIGHT_S], speed=speed, seed=1, start_time=1765600000,
-                       faults_to_host=to_host, faults_to_logger=to_logger) as sim:
+                       encoding="plain", faults_to_host=to_host, faults_to_logger=to_logger) as sim:
             report, sim_s = timed_download(sim, tmp, baud_max=9600)
             memory = sim.memory_path.read_bytes()
         wrong = corrupted_pages(report, memory)
@@ -70,7 +70,7 @@ def many_faulty_downloads(speed, n):
     """n downloads of a small memory, each through different heavy faults."""
     rng = random.Random(5)
     totals = dict(downloads=0, pages=0, wrong=0, repaired=0, lost=0, incomplete=0)
-    with SimLogger(flights=[12], speed=speed, seed=3) as sim:
+    with SimLogger(flights=[12], speed=speed, seed=3, encoding="plain") as sim:
         memory = sim.memory_path.read_bytes()
         for i in range(n):
             kind = ("ber", "burst", "mixed")[i % 3]
@@ -102,7 +102,8 @@ def after_disconnects(speed):
     for what in ("cable", "usb"):
         with tempfile.TemporaryDirectory() as tmp:
             link = f"{tmp}/ttyLEDL"
-            with SimLogger(flights=[60], speed=speed, seed=4, link=link) as sim:
+            with SimLogger(flights=[60], speed=speed, seed=4, link=link,
+                           encoding="plain") as sim:
                 import threading
 
                 def fault():

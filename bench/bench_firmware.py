@@ -32,9 +32,11 @@ def plain_capacity_minutes(n_channels=16, rate_hz=20):
 def main():
     cost = frame_cost()
     print(f"firmware frame cost (unix port, 16 ch, 10x oversampling, filter, page write):")
-    print(f"  {float(cost['us_per_frame_ram']):.2f} us/frame with RAM memory, best of 7 "
-          f"(median {float(cost['us_per_frame_ram_median']):.2f}; goal <= 10)")
-    print(f"  {float(cost['us_per_frame_file']):.2f} us/frame with the unix board's file memory")
+    for enc in ("plain", "rice"):
+        print(f"  {enc:5s}: {float(cost['us_per_frame_ram_' + enc]):.2f} us/frame with RAM "
+              f"memory, best of 7 (median {float(cost['us_per_frame_ram_median_' + enc]):.2f};"
+              f" goal <= 10); {float(cost['us_per_frame_file_' + enc]):.2f} with the unix "
+              f"board's file memory")
     print(f"plain encoding: {plain_capacity_minutes():.1f} minutes of 16-channel 20 Hz "
           f"recording in 512 KiB (one flight)")
 

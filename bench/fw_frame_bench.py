@@ -37,10 +37,11 @@ class BufferAdc:
         return True
 
 
-def bench(memory, frames):
+def bench(memory, frames, encoding):
     board = FakeBoard(memory)
     board.adc = BufferAdc()
     lg = Logger(board)
+    lg.set_config({"encoding": encoding})
     lg.start()
     tick = lg.sampler.tick
     drain = lg.drain
@@ -56,8 +57,9 @@ def bench(memory, frames):
 
 frames = 60 * 20 * 2  # two minutes of flight a run; the best of 7 runs is reported, as
 # timeit does, because other processes on the machine only ever add time
-ram = sorted(bench(RamMemory(), frames) for _ in range(7))
-f = sorted(bench(FileMemory(sys.argv[1]), frames) for _ in range(7))
-print("us_per_frame_ram %.2f" % ram[0])
-print("us_per_frame_ram_median %.2f" % ram[3])
-print("us_per_frame_file %.2f" % f[0])
+for enc in ("plain", "rice"):
+    ram = sorted(bench(RamMemory(), frames, enc) for _ in range(7))
+    f = sorted(bench(FileMemory(sys.argv[1]), frames, enc) for _ in range(7))
+    print("us_per_frame_ram_%s %.2f" % (enc, ram[0]))
+    print("us_per_frame_ram_median_%s %.2f" % (enc, ram[3]))
+    print("us_per_frame_file_%s %.2f" % (enc, f[0]))

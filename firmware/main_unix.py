@@ -7,7 +7,7 @@ from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE, BUTTON_MARK
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
         " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \
-        " [--cut-after-bytes N] [--mark-tick N]..."
+        " [--cut-after-bytes N] [--mark-tick N]... [--encoding plain|rice]"
 
 
 def parse(argv):
@@ -24,7 +24,7 @@ def parse(argv):
             opts[key].append(float(value))
         elif key == "mark-tick":
             opts[key].append(int(value))
-        elif key in ("memory", "uart", "adc"):
+        elif key in ("memory", "uart", "adc", "encoding"):
             opts[key] = value
         elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes"):
             opts[key] = int(value)
@@ -78,6 +78,8 @@ def main(argv):
     board = UnixBoard(memory, uart, adc, clock, opts["logger-id"])
     try:
         logger = Logger(board)
+        if "encoding" in opts and logger.config["encoding"] != opts["encoding"]:
+            logger.set_config({"encoding": opts["encoding"]})  # as `ledl config` would
         if opts["start-time"] is not None:
             logger.set_clock(int(opts["start-time"] * 1000))
         marks = sorted(opts["mark-tick"])

@@ -9,7 +9,7 @@ BIN = Path(sys.executable).parent
 
 
 def micropython_cmd():
-    return [str(BIN / "micropython"), "-X", "heapsize=4M"]
+    return [str(BIN / "micropython"), "-X", "heapsize=16M"]
 
 
 def micropython_env():

@@ -11,7 +11,8 @@ MAX_NOTES = const(200)
 MAGIC = b"LECF"
 N_INPUTS = const(16)
 AXES = ("x", "y", "z")
-# Data-page encodings (docs/FORMAT.md) for the "encoding" key; absent means "plain".
+# Data-page encodings (docs/FORMAT.md) for the "encoding" key. Compressed by default:
+# 2.5-3 times the flight in the same memory, and downloads that much shorter.
 ENCODINGS = ("plain", "rice")
 
 # name, ADC input, axis, description (docs/ARCHITECTURE.md, "The default channel table")
@@ -43,6 +44,7 @@ def defaults(logger_id):
         "ring": True,
         "notes": "",
         "commit_frames": 10,
+        "encoding": "rice",
         "next_seq": 0,
         "next_flight": 1,
     }

@@ -109,7 +109,7 @@ class Logger:
         flight = self.ring.next_flight
         try:
             self.recorder.begin_flight(flight, self.header_json(flight), cfg["ring"],
-                                       cfg["commit_frames"], cfg.get("encoding", "plain"))
+                                       cfg["commit_frames"], cfg["encoding"])
         except RingFull:
             self.full = True
             raise CommandError(E_FULL, "memory full (stop-when-full mode)")

@@ -33,7 +33,7 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None):
+                 ready_timeout=None, encoding=None):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
@@ -43,6 +43,8 @@ class SimLogger:
                 if self.flights and scenario not in signals.SYNTHETIC else {}
             source = signals.get_source(scenario, seed, **kw)
         self.source = source
+        if encoding is not None:  # the logger's data-page encoding (FORMAT.md)
+            extra_args = (*extra_args, "--encoding", encoding)
         # the pilot's event mark at each manoeuvre start (the flight model's `day`)
         for tick in getattr(source, "event_marks", ()):
             extra_args = (*extra_args, "--mark-tick", str(int(tick)))
@@ -201,6 +203,9 @@ def build_parser():
     p.add_argument("--seed", type=int, default=0, help="seed of the signal source")
     p.add_argument("--start-time", type=float, metavar="UNIX",
                    help="set the logger's clock to this Unix time at boot")
+    p.add_argument("--encoding", choices=("rice", "plain"),
+                   help="set the logger's data-page encoding (default: as configured; a new "
+                        "logger compresses)")
     p.add_argument("--logger-id", type=int, metavar="N",
                    help="logger id, if the memory has no configuration yet")
     p.add_argument("--link", metavar="PATH", help="also make a symlink PATH to the pty")
@@ -322,7 +327,7 @@ def main(argv=None):
         sim = SimLogger(
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
-            logger_id=args.logger_id, link=args.link, truth=args.truth,
+            logger_id=args.logger_id, link=args.link, truth=args.truth, encoding=args.encoding,
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=args.firmware_arg,

@@ -37,7 +37,9 @@ def test_a_link_that_fails_at_speed_falls_back_to_9600(tmp_path):
         report = fetch(sim, tmp_path, baud_max=115200)
         memory = sim.memory_path.read_bytes()
     check_against_memory(report, memory)
-    assert report.complete and report.bauds[-1] == 9600 and 115200 in report.bauds
+    # a faster speed was taken and given up (which one depends on timing under load: a
+    # SET_BAUD whose reply is late is simply not taken)
+    assert report.complete and report.bauds[-1] == 9600 and max(report.bauds) > 9600
 
 
 def test_a_faster_link_that_degrades_mid_download_falls_back(tmp_path):

@@ -1,14 +1,12 @@
 """The compressed encoding end to end: the real firmware on the MicroPython unix port
-records in encoding 2 (configured in its memory between two runs of the simulator),
+records in encoding 2 (set with SET_CONFIG at boot between two runs of the simulator),
 `ledl download` fetches and converts, and every sample comes out as the flight model's
 truth filtered per docs/FORMAT.md, bit for bit, from a memory holding a plain flight and
 a compressed one. (Plain and compressed pages inside one flight, which only 16-bit
 data beyond the ADC's 12 bits cause, are in tests/host/test_host_codec.py and the golden
 vectors.)
 """
-import binascii
 import json
-import struct
 
 import h5py
 import numpy as np
@@ -35,35 +33,16 @@ def reference_samples(counts, oversample=10):
     return np.array(out, dtype=np.int16)
 
 
-def write_config(path, config):
-    """Write `config` into the memory image's configuration area as the logger would
-    (FORMAT.md "Configuration area"): the slot not holding the newest, generation + 1."""
-    image = bytearray(path.read_bytes()) if path.exists() else bytearray(524288)
-    generation = 0
-    for at in (0, 1024):
-        magic, _v, _r, _n, gen = struct.unpack_from("<4sBBHI", image, at)
-        if magic == b"LECF":
-            generation = max(generation, gen)
-    generation += 1
-    body = json.dumps(config, separators=(",", ":")).encode()
-    head = struct.pack("<4sBBHI", b"LECF", 1, 0, len(body), generation)
-    head += struct.pack("<I", binascii.crc32(body, binascii.crc32(head)))
-    at = 1024 if generation & 1 else 0
-    image[at:at + len(head) + len(body)] = head + body
-    path.write_bytes(bytes(image))
-
-
 def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):
     """Flight 1 plain, flight 2 compressed (configured in between), one download."""
     memory = tmp_path / "memory.bin"
     with SimLogger(flights=[12], speed=SPEED, seed=1, start_time=START, memory=memory,
-                   logger_id=0x4C450006):
+                   logger_id=0x4C450006, encoding="plain"):
         pass
-    write_config(memory, {"logger_id": 0x4C450006, "encoding": "rice"})
     truth = tmp_path / "truth.h5"
     seconds = 60
     with SimLogger(flights=[seconds], speed=SPEED, scenario="rudder-doublet", seed=3,
-                   start_time=START, memory=memory, truth=truth) as sim:
+                   start_time=START, memory=memory, truth=truth, encoding="rice") as sim:
         with Client.open(sim.port) as client:
             assert client.get_config()["encoding"] == "rice"
         r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",

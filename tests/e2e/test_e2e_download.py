@@ -59,7 +59,9 @@ def test_download_reproduces_the_logger_memory_bit_for_bit(tmp_path):
     dump = read_dump(out / f"{out.name}.dump" if (out / f"{out.name}.dump").exists()
                      else next(out.glob("*.dump")))
     pages = dump.best_pages()
-    assert len(pages) == 1 + 14 + 1 + 4  # header + 40 s, header + 12 s of 3 s pages
+    in_memory = [i for i in range(1, 256) if memory[2048 * i:2048 * i + 4] == b"LEDP"]
+    assert len(pages) == len(in_memory) >= 4  # every page the logger holds
+    assert {info.flight for info, _ in pages} == {1, 2}
     for info, rec in pages:
         assert info.valid
         assert rec.data == memory[rec.address:rec.address + 2048]
@@ -91,11 +93,12 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
         assert f["rwing"].attrs["units"] in (b"count", "count")
         assert abs(float(f["rwing"].attrs["filter_delay_s"]) - 0.0296) < 1e-3
         ch0 = f["rwing"][:]
-    # the samples are those in the logger's pages
-    first = memory[4096:4096 + 128 + 1920]
-    info = check_page(first)
-    want = np.frombuffer(info.payload, "<i2").reshape(-1, 16)[:, 0]
-    assert np.array_equal(ch0[:len(want)], want)
+    # the samples are those in the logger's pages (decoded by the host's page checker)
+    from ledl.decode import decode_pages
+    infos = [check_page(memory[2048 * i:2048 * (i + 1)]) for i in range(1, 256)
+             if memory[2048 * i:2048 * i + 4] == b"LEDP"]
+    (flight,), _damaged = decode_pages(infos)
+    assert np.array_equal(ch0, flight.samples[:, 0])
     objcopy = shutil.which("objcopy")
     if objcopy is None:
         pytest.skip("objcopy not installed")
@@ -105,7 +108,8 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
                    check=True)
     image = binary.read_bytes()  # starts at the lowest address, 0: the config area
     assert image == memory[:len(image)]
-    assert len(image) == 2048 * (1 + 1 + 7)
+    used = sum(memory[2048 * i:2048 * i + 4] == b"LEDP" for i in range(1, 256))
+    assert len(image) == 2048 * (1 + used)
 
 
 def test_second_download_fetches_only_what_is_new(tmp_path):

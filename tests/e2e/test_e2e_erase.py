@@ -21,7 +21,7 @@ def _pages_used(sim):
 
 
 def test_erase_refuses_without_a_dump_and_after_more_recording(tmp_path):
-    with SimLogger(flights=[9, 6], speed=SPEED, start_time=START, seed=1) as sim:
+    with SimLogger(encoding="plain", flights=[9, 6], speed=SPEED, start_time=START, seed=1) as sim:
         r = _ledl("erase", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 5 and "not erased: 7 of 7 pages" in r.output, r.output
         assert "no dump at" in r.output and "seq 0-6" in r.output
@@ -40,7 +40,7 @@ def test_erase_refuses_without_a_dump_and_after_more_recording(tmp_path):
 
 
 def test_a_damaged_dump_page_blocks_the_erase_and_force_overrides(tmp_path):
-    with SimLogger(flights=[9], speed=SPEED, seed=2) as sim:
+    with SimLogger(encoding="plain", flights=[9], speed=SPEED, seed=2) as sim:
         report = fetch(sim, tmp_path)
         # the PC lost its copy of seq 3 (a dump rebuilt without it)
         dump = read_dump(report.dump_path)
@@ -61,7 +61,7 @@ def test_a_damaged_dump_page_blocks_the_erase_and_force_overrides(tmp_path):
 
 
 def test_erase_while_recording_keeps_the_current_flight(tmp_path):
-    with SimLogger(flights=[6], speed=SPEED, seed=3) as sim:
+    with SimLogger(encoding="plain", flights=[6], speed=SPEED, seed=3) as sim:
         with Client.open(sim.port) as client:
             client.start()
             wait_until(lambda: client.status().frames >= 10, what="10 frames")

@@ -33,7 +33,7 @@ def _faults(kind, seed):
 @pytest.mark.parametrize("kind", ["ber", "burst", "drop", "insert", "silence", "mixed"])
 def test_each_fault_ends_in_a_bit_exact_dump(tmp_path, kind):
     to_host, to_logger = _faults(kind, seed=7)
-    with SimLogger(flights=FLIGHTS, speed=SPEED, start_time=START, seed=2,
+    with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, start_time=START, seed=2,
                    faults_to_host=to_host, faults_to_logger=to_logger) as sim:
         report = fetch(sim, tmp_path)
         memory = sim.memory_path.read_bytes()
@@ -44,7 +44,7 @@ def test_each_fault_ends_in_a_bit_exact_dump(tmp_path, kind):
 
 
 def test_a_high_error_rate_makes_the_packets_smaller_a_clean_line_keeps_pages(tmp_path):
-    with SimLogger(flights=[36], speed=SPEED, seed=3,
+    with SimLogger(encoding="plain", flights=[36], speed=SPEED, seed=3,
                    faults_to_host=[BitErrors(5e-4, 11)]) as sim:
         noisy = fetch(sim, tmp_path / "noisy")
         memory = sim.memory_path.read_bytes()
@@ -62,7 +62,7 @@ def test_a_cable_pulled_at_a_random_point_costs_at_most_one_page(tmp_path, trial
     rng = random.Random(100 + trial)
     at = rng.randrange(2000, 30000)  # bytes into the download
     out_s = rng.uniform(0.5, 6.0)  # simulated seconds out
-    with SimLogger(flights=FLIGHTS, speed=SPEED, seed=trial) as sim:
+    with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, seed=trial) as sim:
         t = {}
         pull = When(lambda: bytes_to_host(sim) >= at,
                     lambda: (sim.disconnect(), t.setdefault("out", sim_time(sim))),
@@ -82,7 +82,7 @@ def test_an_unplugged_usb_adapter_is_found_again_by_its_name(tmp_path, trial):
     rng = random.Random(200 + trial)
     at = rng.randrange(3000, 25000)
     link = tmp_path / "ttyLEDL"
-    with SimLogger(flights=FLIGHTS, speed=SPEED, seed=trial, link=link) as sim:
+    with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, seed=trial, link=link) as sim:
         t = {}
         unplug = When(lambda: bytes_to_host(sim) >= at,
                       lambda: (sim.unplug(), t.setdefault("out", sim_time(sim))),
@@ -98,7 +98,7 @@ def test_an_unplugged_usb_adapter_is_found_again_by_its_name(tmp_path, trial):
 
 
 def test_a_power_cycle_mid_download(tmp_path):
-    with SimLogger(flights=FLIGHTS, speed=SPEED, seed=5) as sim:
+    with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, seed=5) as sim:
         cycle = When(lambda: bytes_to_host(sim) >= 12000, sim.power_cycle)
         cycle.start()
         report = fetch(sim, tmp_path)
@@ -110,7 +110,7 @@ def test_a_power_cycle_mid_download(tmp_path):
 
 
 def test_a_line_that_stays_dead_names_exactly_what_is_missing(tmp_path):
-    with SimLogger(flights=FLIGHTS, speed=SPEED, seed=6) as sim:
+    with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, seed=6) as sim:
         cut = When(lambda: bytes_to_host(sim) >= 15000, sim.disconnect)
         cut.start()
         r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path),

@@ -36,7 +36,7 @@ def _logger_id(sim):
 
 
 def test_sigkill_mid_stream_then_run_again(tmp_path):
-    with SimLogger(flights=[60], speed=SPEED, start_time=START, seed=8) as sim:
+    with SimLogger(encoding="plain", flights=[60], speed=SPEED, start_time=START, seed=8) as sim:
         lid = _logger_id(sim)
         proc = _spawn(sim.port, tmp_path)
         try:
@@ -62,7 +62,7 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
 
 
 def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):
-    with SimLogger(flights=[60], speed=SPEED, start_time=START, seed=9) as sim:
+    with SimLogger(encoding="plain", flights=[60], speed=SPEED, start_time=START, seed=9) as sim:
         lid = _logger_id(sim)
         proc = _spawn(sim.port, tmp_path)
         try:
@@ -86,7 +86,7 @@ def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):
 
 
 def test_incremental_after_more_recording_refetches_the_grown_page(tmp_path):
-    with SimLogger(flights=[9], speed=SPEED, start_time=START, seed=10) as sim:
+    with SimLogger(encoding="plain", flights=[9], speed=SPEED, start_time=START, seed=10) as sim:
         first = fetch(sim, tmp_path)
         assert first.fetched == 4
         with Client.open(sim.port) as client:

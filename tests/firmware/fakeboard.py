@@ -116,6 +116,13 @@ class FakeBoard:
         pass
 
 
+def plain(logger):
+    """The logger set to the plain encoding: for tests whose arithmetic is plain pages
+    (60 frames each); the compressed encoding has its own tests (test_codec.py)."""
+    logger.set_config({"encoding": "plain"})
+    return logger
+
+
 def run_ticks(logger, board, n):
     """n oversample ticks (5 ms each), draining frames as the main loop would."""
     for i in range(n):

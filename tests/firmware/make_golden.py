@@ -13,7 +13,7 @@ import sys
 from ledlfw import pages
 from ledlfw.logger import Logger
 from ledlfw.ring import page_address
-from fakeboard import FakeBoard, run_ticks, packet, parse_packets
+from fakeboard import FakeBoard, run_ticks, packet, parse_packets, plain
 
 
 def _levels(board, tick):
@@ -171,7 +171,7 @@ def make_rice_pages():
 
 def main(outdir):
     board = FakeBoard(logger_id=0x4C450007)
-    lg = Logger(board)
+    lg = plain(Logger(board))  # pages.bin is the plain encoding; rice_pages.bin the other
     made = make_pages(board, lg)
     with open(outdir + "/pages.bin", "wb") as f:
         for page, _status in made:

@@ -218,7 +218,9 @@ def test_power_cuts_in_compressed_flights_keep_every_commit():
     from ledlfw.board_unix import PowerCut
     frames = _frames("flight", 1500, seed=9)
     q = _Queue(frames)
+    import gc
     for cut in list(range(2100, 2900, 7)) + list(range(3000, 15000, 397)):
+        gc.collect()  # a 512 KiB memory per cut
         memory = RamMemory(cut_after_bytes=cut)
         ring = Ring(memory, 0, 1)
         rec = Recorder(memory, ring, NCH, 0x4C450007)

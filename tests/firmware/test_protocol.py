@@ -7,12 +7,12 @@ from mpytest import run
 from ledlfw import pages
 from ledlfw.logger import Logger
 from ledlfw.ring import page_address
-from fakeboard import FakeBoard, run_ticks, packet, parse_packets
+from fakeboard import FakeBoard, run_ticks, packet, parse_packets, plain
 
 
 def _logger():
     board = FakeBoard()
-    return board, Logger(board)
+    return board, plain(Logger(board))
 
 
 def _ask(board, lg, ptype, seq=1, payload=b"", polls=4000):

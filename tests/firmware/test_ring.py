@@ -7,7 +7,7 @@ from ledlfw.board_unix import PowerCut
 from ledlfw.logger import Logger
 from ledlfw.ring import RING_PAGES, page_address
 from ledlfw.commands import CommandError
-from fakeboard import FakeBoard, RamMemory, run_ticks
+from fakeboard import FakeBoard, RamMemory, run_ticks, plain
 
 FRAMES_PER_PAGE = 60
 
@@ -33,7 +33,7 @@ def _decoded(memory, seq):
 
 def _ramp_logger(memory=None):
     board = FakeBoard(memory)
-    lg = Logger(board)
+    lg = plain(Logger(board))
     return board, lg
 
 
@@ -132,9 +132,10 @@ def test_power_cut_at_random_points_keeps_everything_committed():
     # cuts inside a slot, an event entry and the magic are all tried
     cuts += list(range(2040, 2048 + 128 + 3 * 332 + 64, 3))
     for cut in cuts:
-        memory = RamMemory(cut_after_bytes=cut)
+        memory = RamMemory()
         board = FakeBoard(memory)
-        lg = Logger(board)
+        lg = plain(Logger(board))
+        memory.budget = cut  # the power cut counts from here
         committed = -1
         try:
             lg.start()
