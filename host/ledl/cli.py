@@ -213,8 +213,26 @@ def _simple(name, doc, action):
     return command
 
 
-_simple("start", "Start a new flight.\n\nExample: ledl start --port /dev/ttyUSB0",
-        lambda c: f"recording flight {c.start()}")
+@cli.command()
+@port_option
+@baud_option
+@click.option("--no-clock", is_flag=True,
+              help="Do not set the logger's clock to this PC's time first.")
+def start(port, baud, no_clock):
+    """Start a new flight; sets the logger's clock first, so that the flight's header
+    records its start time (UTC).
+
+    Example: ledl start --port /dev/ttyUSB0
+    """
+    with _client(port, baud) as client:
+        if not no_clock:
+            client.set_clock()
+        click.echo(f"recording flight {client.start()}")
+
+
+_simple("clock", "Set the logger's clock to this PC's time (UTC).\n\n"
+        "Example: ledl clock --port /dev/ttyUSB0",
+        lambda c: (c.set_clock(), "clock set")[1])
 _simple("stop", "Stop recording.\n\nExample: ledl stop --port /dev/ttyUSB0",
         lambda c: "stopped flight {} after {} frames".format(*c.stop()))
 _simple("mark", "Put a pilot mark on the current frame.\n\nExample: ledl mark --port /dev/ttyUSB0",
@@ -242,6 +260,54 @@ def flash(port, logger_id, config_file, bundle):
     fl.flash(port, logger_id, config, bundle or fl.BUNDLE,
              log=lambda m: click.echo(m, err=True))
     click.echo(f"flashed {port}; the board restarts into the logger")
+
+
+def _axis(ctx, param, values):
+    out = {}
+    for item in values:
+        name, sep, axis = item.partition("=")
+        if not sep or axis not in ("x", "y", "z", "none"):
+            raise click.BadParameter(f"{item!r}: use CHANNEL=x|y|z|none")
+        out[name] = None if axis == "none" else axis
+    return out
+
+
+@cli.command()
+@port_option
+@baud_option
+@click.option("--axis", "axes", multiple=True, callback=_axis, metavar="CHANNEL=AXIS",
+              help="Body axis a rotatable gyro or accelerometer measures (x, y, z or none),"
+                   " e.g. --axis gyro1=y; repeatable.")
+@click.option("--ring/--stop-when-full", default=None,
+              help="Overwrite the oldest pages when full, or stop recording.")
+@click.option("--encoding", type=click.Choice(["rice", "plain"]),
+              help="Data pages compressed (rice) or plain 16-bit.")
+@click.option("--notes", help="Free text copied into every new flight's header.")
+@click.option("--logger-id", type=click.IntRange(0, 0xFFFFFFFF))
+@click.option("--commit-frames", type=click.IntRange(1, 60),
+              help="Frames between commits: at most this many are lost at a power cut.")
+def config(port, baud, axes, ring, encoding, notes, logger_id, commit_frames):
+    """Show the logger's configuration, or change it (not while recording).
+
+    Example: ledl config --port /dev/ttyUSB0 --axis gyro1=y --axis accel1=z --notes "towed glide"
+    """
+    import json
+
+    with _client(port, baud) as client:
+        current = client.get_config()
+        changes = {k: v for k, v in (("ring", ring), ("encoding", encoding), ("notes", notes),
+                                     ("logger_id", logger_id),
+                                     ("commit_frames", commit_frames)) if v is not None}
+        if axes:
+            names = [ch["name"] for ch in current["channels"]]
+            unknown = sorted(set(axes) - set(names))
+            if unknown:
+                raise _Failure(f"no channel named {', '.join(unknown)} "
+                               f"(channels: {', '.join(names)})", 2)
+            changes["channels"] = [{"axis": axes[n]} if n in axes else None for n in names]
+        if changes:
+            current = client.set_config(changes)
+    click.echo(json.dumps(current, indent=1))
 
 
 @cli.command(context_settings=dict(ignore_unknown_options=True, allow_extra_args=True,

@@ -76,7 +76,7 @@ def test_usage_error_exit_code():
 
 
 def test_device_commands_and_download(fake_logger, tmp_path):
-    assert "recording flight 7" in run("start", "--port", fake_logger.port).output
+    assert "recording flight 7" in run("start", "--port", fake_logger.port, "--no-clock").output
     assert "stopped flight 7 after 1234" in run("stop", "--port", fake_logger.port).output
     line = one_line_error(run("mark", "--port", fake_logger.port), code=4)
     assert "NOT_RECORDING" in line
