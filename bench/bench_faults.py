@@ -8,7 +8,7 @@ memory delivered verified to the dump (255 ring pages + the config area), capaci
 16 random bytes (64 flipped bits on average) at the rate giving the same mean bit error
 rate. Goals: >= 0.99, >= 0.95, >= 0.60.
 
-    .venv/bin/python bench/bench_faults.py [--speed 20] [--downloads 100]
+    .venv/bin/python bench/bench_faults.py [--speed 20] [--full-speed 10] [--downloads 100]
 """
 import argparse
 import random
@@ -129,17 +129,23 @@ def after_disconnects(speed):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--speed", type=float, default=20.0)
+    p.add_argument("--speed", type=float, default=20.0,
+                   help="simulated-time speed-up of the small downloads")
+    p.add_argument("--full-speed", type=float, default=10.0,
+                   help="speed-up of the full-memory downloads: the host's own CPU time "
+                        "between requests counts this many times over in simulated time, "
+                        "so a lower one measures the line more faithfully")
     p.add_argument("--downloads", type=int, default=100)
     p.add_argument("--skip-full", action="store_true", help="only the counts")
     args = p.parse_args()
     print(f"command: {' '.join([sys.executable, *sys.argv])}")
-    print(f"full-memory download at 9600 baud, faults both ways (simulated x{args.speed:g}):")
+    print(f"full-memory download at 9600 baud, faults both ways "
+          f"(simulated x{args.full_speed:g}):")
     ok = True
     for ber, bursty in ([] if args.skip_full else
                         [(0, False), (1e-5, False), (1e-5, True), (1e-4, False),
                          (1e-4, True)]):
-        report, eff, sim_s, wrong = full_memory(args.speed, ber, bursty)
+        report, eff, sim_s, wrong = full_memory(args.full_speed, ber, bursty)
         goal = GOALS[ber]
         ok &= eff >= goal and wrong == 0 and report.complete
         label = f"BER {ber:g}" + (" bursty" if bursty else (" uniform" if ber else ""))
