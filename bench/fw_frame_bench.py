@@ -5,14 +5,14 @@ import time
 import array
 import micropython
 from ledlfw.logger import Logger
-from ledlfw.board_unix import FileMemory, _pick
+from ledlfw.board_unix import FileMemory
 sys.path.append("tests/firmware")
 from fakeboard import FakeBoard, RamMemory
 
 
 class BufferAdc:
-    """16 inputs from a preallocated buffer, picked by the same viper code as the unix
-    board: what the sampler costs without the simulator's FIFO I/O."""
+    """16 input words a tick from a preallocated buffer, handed over as the unix board's
+    FIFO ADC does: what the sampler costs without the simulator's FIFO I/O."""
 
     def __init__(self):
         self.buf = bytearray(32 * 200)
@@ -25,16 +25,14 @@ class BufferAdc:
         self.n = 16
 
     def configure(self, inputs):
-        self.inputs = bytearray(inputs)
-        self.n = len(inputs)
+        pass  # the sampler picks the inputs from the words, as with the unix board
 
     @micropython.native
-    def read(self, raw):
-        _pick(raw, self.buf, self.pos, self.inputs, self.n)
-        self.pos += 32
-        if self.pos == len(self.buf):
-            self.pos = 0
-        return True
+    def read(self):
+        pos = self.pos
+        nxt = pos + 32
+        self.pos = 0 if nxt == len(self.buf) else nxt
+        return pos
 
 
 def bench(memory, frames, encoding):

@@ -247,6 +247,7 @@ class Mcp3208Pair:
         self.bus = bus
         self.cs = (Pin(cs0_pin, Pin.OUT, value=1), Pin(cs1_pin, Pin.OUT, value=1))
         self.rx = bytearray(3)
+        self.buf = bytearray(32)  # one uint16 word per ADC input, as the sampler reads
         self.tx = []
         self.chip = []
         self.n = 0
@@ -254,29 +255,34 @@ class Mcp3208Pair:
 
     def configure(self, inputs):
         # one preallocated 3-byte command per channel: the callback only indexes these
-        tx, chip = [], []
+        tx, chip, words = [], [], []
         for i in inputs:
+            words.append(2 * (i & 15))
             ch = i & 7
             tx.append(bytearray((_MCP_START_SGL | (ch >> 2), (ch & 3) << 6, 0)))
             chip.append(self.cs[(i >> 3) & 1])
-        self.tx, self.chip, self.n = tx, chip, len(tx)
+        self.tx, self.chip, self.words, self.n = tx, chip, words, len(tx)
 
-    def read(self, raw):
-        """Convert every configured channel into raw[0:n]; False if a converter did
-        not answer (the sampler records a gap)."""
+    def read(self):
+        """Convert every configured input into its word of `buf` and return 0 (the
+        words' offset), or -1 if a converter did not answer (the sampler records a gap)."""
         spi = self.bus.spi
         rx = self.rx
         tx = self.tx
         chip = self.chip
-        ok = True
+        words = self.words
+        buf = self.buf
+        ok = 0
         for i in range(self.n):
             cs = chip[i]
             cs(0)
             spi.write_readinto(tx[i], rx)
             cs(1)
             if rx[1] & _MCP_NULL_BIT:
-                ok = False
-            raw[i] = ((rx[1] & 0x0F) << 8) | rx[2]
+                ok = -1
+            w = words[i]
+            buf[w] = rx[2]
+            buf[w + 1] = rx[1] & 0x0F
         return ok
 
 

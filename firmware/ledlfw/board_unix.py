@@ -122,16 +122,16 @@ class FifoAdc:
             self.fill += k
 
     @micropython.native
-    def read(self, raw):
+    def read(self):
+        """Offset in `buf` of the next tick's 16 input words, or -1 (no data in time)."""
         pos = self.pos
         if self.fill - pos < 32:
             self._refill()
             pos = 0
             if self.fill < 32:
-                return False
-        _pick(raw, self.buf, pos, self.inputs, self.n)
+                return -1
         self.pos = pos + 32
-        return True
+        return pos
 
 
 class FailingFifoAdc(FifoAdc):
@@ -141,17 +141,10 @@ class FailingFifoAdc(FifoAdc):
         super().__init__(path, clock)
         self.left = fail_after
 
-    def read(self, raw):
-        ok = super().read(raw)
+    def read(self):
+        pos = super().read()
         self.left -= 1
-        return ok and self.left >= 0
-
-
-@micropython.viper
-def _pick(raw: ptr16, buf: ptr8, pos: int, inputs: ptr8, n: int):
-    for i in range(n):
-        j = pos + 2 * int(inputs[i])
-        raw[i] = buf[j] | (buf[j + 1] << 8)
+        return pos if self.left >= 0 else -1
 
 
 class PtyUart:

@@ -14,11 +14,17 @@ Q_BITS = const(12)
 ADC_MAX = const(4095)
 
 
+# The ADC hands over one little-endian uint16 word per ADC input (buf[pos + 2 * input]);
+# channel c of the channel table reads input inputs[c]. Picking the inputs inside the
+# filter pass keeps the 200 Hz callback to one viper call.
+
+
 @micropython.viper
-def filter_init(state: ptr32, raw: ptr16, n: int):
+def filter_init(state: ptr32, buf: ptr8, pos: int, inputs: ptr8, n: int):
     # Start the filter at the first sample: no start-up transient.
     for i in range(n):
-        x = int(raw[i])
+        j = pos + 2 * int(inputs[i])
+        x = buf[j] | (buf[j + 1] << 8)
         if x > 32767:  # a negative int16 from a misbehaving source
             x = 0
         elif x > 4095:
@@ -27,9 +33,10 @@ def filter_init(state: ptr32, raw: ptr16, n: int):
 
 
 @micropython.viper
-def filter_step(state: ptr32, raw: ptr16, n: int):
+def filter_step(state: ptr32, buf: ptr8, pos: int, inputs: ptr8, n: int):
     for i in range(n):
-        x = int(raw[i])
+        j = pos + 2 * int(inputs[i])
+        x = buf[j] | (buf[j + 1] << 8)
         if x > 32767:
             x = 0
         elif x > 4095:

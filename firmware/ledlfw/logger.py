@@ -56,7 +56,8 @@ class Logger:
         self.n_channels = len(cfg["channels"])
         self.board.adc.configure([c["input"] for c in cfg["channels"]])
         self.queue = FrameQueue(self.n_channels, QUEUE_FRAMES)
-        self.sampler = Sampler(self.board.adc, self.n_channels, OVERSAMPLE, self.queue)
+        self.sampler = Sampler(self.board.adc, [c["input"] for c in cfg["channels"]],
+                               OVERSAMPLE, self.queue)
         self.recorder = Recorder(self.board.memory, self.ring, self.n_channels,
                                  cfg["logger_id"])
 

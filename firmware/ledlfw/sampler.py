@@ -12,14 +12,18 @@ from ledlfw.filter import filter_init, filter_step, decimate
 
 
 class Sampler:
-    def __init__(self, adc, n_channels, oversample, queue):
+    """`adc.read()` converts the inputs the channel table uses and returns where in
+    `adc.buf` this tick's words are (one uint16 per ADC input), or -1 if it failed."""
+
+    def __init__(self, adc, inputs, oversample, queue):
         self.adc = adc
         self.read = adc.read  # bound once: the callback runs 200 times a second
-        self.n = n_channels
+        self.buf = adc.buf
+        self.inputs = bytearray(inputs)  # channel c reads ADC input inputs[c]
+        self.n = len(inputs)
         self.oversample = oversample
         self.queue = queue
-        self.raw = array.array("H", bytes(2 * n_channels))
-        self.state = array.array("i", bytes(4 * n_channels))
+        self.state = array.array("i", bytes(4 * self.n))
         self.running = False
         self.fresh = True
         self.phase = 0  # oversample ticks since the last frame
@@ -42,12 +46,13 @@ class Sampler:
     def tick(self, _timer=None):
         if not self.running:
             return
-        if self.read(self.raw):
+        pos = self.read()
+        if pos >= 0:
             if self.fresh:
-                filter_init(self.state, self.raw, self.n)
+                filter_init(self.state, self.buf, pos, self.inputs, self.n)
                 self.fresh = False
             else:
-                filter_step(self.state, self.raw, self.n)
+                filter_step(self.state, self.buf, pos, self.inputs, self.n)
         else:
             self.failed = True
         phase = self.phase

@@ -29,26 +29,28 @@ class RamMemory:
 
 
 class FakeAdc:
-    """Every tick returns `value(tick, input)`; reads fail while `failing` is true."""
+    """Every tick hands over `levels` (one count per ADC input); reads fail while
+    `failing` is true."""
 
     def __init__(self, n_inputs=16):
         self.levels = array.array("H", [2048] * n_inputs)
-        self.inputs = list(range(n_inputs))
+        self.buf = bytearray(2 * n_inputs)
         self.failing = False
         self.ticks = 0
 
     def configure(self, inputs):
-        self.inputs = list(inputs)
+        pass  # every input is "converted"
 
-    def read(self, raw):
+    def read(self):
         self.ticks += 1
         if self.failing:
-            return False
+            return -1
+        buf = self.buf
         levels = self.levels
-        inputs = self.inputs
-        for i in range(len(inputs)):
-            raw[i] = levels[inputs[i]]
-        return True
+        for i in range(len(levels)):
+            buf[2 * i] = levels[i] & 255
+            buf[2 * i + 1] = levels[i] >> 8
+        return 0
 
 
 class FakeUart:

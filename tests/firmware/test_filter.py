@@ -9,14 +9,16 @@ FS = 200
 
 def _run(samples):
     """Filter a single channel; return the rounded output after every sample."""
-    raw = array.array("H", [samples[0]])
+    word = bytearray(2)  # the ADC's word for input 0
+    one = bytearray([0])  # channel 0 reads input 0
     state = array.array("i", [0])
     out = array.array("H", [0])
-    filter_init(state, raw, 1)
+    word[0], word[1] = samples[0] & 255, samples[0] >> 8
+    filter_init(state, word, 0, one, 1)
     ys = []
     for x in samples:
-        raw[0] = x
-        filter_step(state, raw, 1)
+        word[0], word[1] = x & 255, (x >> 8) & 255
+        filter_step(state, word, 0, one, 1)
         decimate(out, 0, state, 1)
         ys.append(out[0])
     return ys

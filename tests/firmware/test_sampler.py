@@ -9,7 +9,7 @@ from fakeboard import FakeAdc
 def _sampler(depth=40):
     adc = FakeAdc()
     q = FrameQueue(16, depth)
-    s = Sampler(adc, 16, 10, q)
+    s = Sampler(adc, range(16), 10, q)
     return adc, q, s
 
 
