@@ -16,21 +16,10 @@ from ledl.cli import cli
 from ledl.client import Client
 from ledl.dump import read_dump
 from ledlsim.server import SimLogger
+from reference import reference_samples
 
 SPEED = 25
 START = 1765600000
-
-
-def reference_samples(counts, oversample=10):
-    """The logger's filter and decimation re-implemented from FORMAT.md, in numpy."""
-    x = np.clip(counts.astype(np.int64), 0, 4095) << 12
-    y = x[0].copy()
-    out = [(y + 2048) >> 12]
-    for i in range(1, len(x)):
-        y = y + (((x[i] - y) * 37) >> 8)
-        if i % oversample == 0:
-            out.append((y + 2048) >> 12)
-    return np.array(out, dtype=np.int16)
 
 
 def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):

@@ -9,18 +9,7 @@ from click.testing import CliRunner
 
 from ledl.cli import cli
 from ledlsim.server import SimLogger
-
-
-def reference_samples(counts, oversample=10):
-    """The logger's filter and decimation re-implemented from FORMAT.md, in numpy."""
-    x = np.clip(counts.astype(np.int64), 0, 4095) << 12
-    y = x[0].copy()
-    out = [(y + 2048) >> 12]
-    for i in range(1, len(x)):
-        y = y + (((x[i] - y) * 37) >> 8)
-        if i % oversample == 0:
-            out.append((y + 2048) >> 12)
-    return np.array(out, dtype=np.int16)
+from reference import reference_samples
 
 
 def _download(tmp_path, scenario, seconds, seed=2):
