@@ -30,10 +30,9 @@ Unplugging (`unplug_host()` / `replug_host(fd)`): the host-side pty disappears, 
 USB-serial adapter's device node does; bytes the logger sends meanwhile are lost, and
 the line moves bytes for the new pty once it is plugged in again.
 
-Faults: each direction has a list of `Fault` objects; every delivered chunk of bytes
-goes through them in order (`Fault.apply(data, t_sim) -> bytes`), so a fault can flip
-bits, drop, insert or swallow bytes. `BitErrors`, `DropBytes`, `InsertBytes`, `Bursts`
-and `Silence` are provided; all random faults take a seed.
+Faults: each direction has a list of `Fault` objects (ledlsim/faults.py); every
+delivered chunk of bytes goes through them in order (`Fault.apply(data, t_sim) ->
+bytes`), so a fault can flip bits, drop, insert or swallow bytes.
 """
 
 import errno
@@ -46,6 +45,9 @@ import time
 import tty
 
 import numpy as np
+
+from ledlsim.faults import (  # noqa: F401  (re-exported: line.BitErrors etc.)
+    BitErrors, Bursts, DropBytes, Fault, InsertBytes, Silence)
 
 FIFO_SIZE = 256
 BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
@@ -84,129 +86,6 @@ def set_speed(fd, baud):
 
 
 # --- faults -------------------------------------------------------------------------
-
-
-class Fault:
-    """Transforms the bytes of one direction as they are delivered.
-
-    `apply(data, t_sim)` gets each delivered chunk and the simulated time (seconds since
-    the line started) and returns what the receiver gets instead.
-    """
-
-    def apply(self, data, t_sim):
-        return data
-
-
-class BitErrors(Fault):
-    """Flips each bit independently with probability `ber` (seeded)."""
-
-    def __init__(self, ber, seed=0):
-        self.ber = float(ber)
-        self.rng = np.random.default_rng(seed)
-        self.flipped = 0
-        self._skip = self._next_skip()  # bits to pass before the next flip
-
-    def _next_skip(self):
-        return int(self.rng.geometric(self.ber)) - 1 if self.ber > 0 else None
-
-    def apply(self, data, t_sim):
-        if self._skip is None:
-            return data
-        nbits = 8 * len(data)
-        if self._skip >= nbits:
-            self._skip -= nbits
-            return data
-        out = bytearray(data)
-        bit = self._skip
-        while bit < nbits:
-            out[bit >> 3] ^= 1 << (bit & 7)
-            self.flipped += 1
-            bit += 1 + self._next_skip()
-        self._skip = bit - nbits
-        return bytes(out)
-
-
-class Bursts(Fault):
-    """Error bursts: each byte starts a burst with probability `rate`; a burst replaces
-    `length` bytes with random ones (seeded)."""
-
-    def __init__(self, rate, length=8, seed=0):
-        self.rate, self.length = float(rate), int(length)
-        self.rng = np.random.default_rng(seed)
-        self._left = 0
-        self.bursts = 0
-
-    def apply(self, data, t_sim):
-        out = bytearray(data)
-        starts = self.rng.random(len(out)) < self.rate
-        for i in range(len(out)):
-            if self._left == 0 and starts[i]:
-                self._left = self.length
-                self.bursts += 1
-            if self._left:
-                out[i] = int(self.rng.integers(256))
-                self._left -= 1
-        return bytes(out)
-
-
-class DropBytes(Fault):
-    """Drops each byte with probability `rate` (seeded): a byte lost to a framing error."""
-
-    def __init__(self, rate, seed=0):
-        self.rate = float(rate)
-        self.rng = np.random.default_rng(seed)
-        self.dropped = 0
-
-    def apply(self, data, t_sim):
-        keep = self.rng.random(len(data)) >= self.rate
-        self.dropped += int(len(data) - keep.sum())
-        return bytes(np.frombuffer(data, np.uint8)[keep])
-
-
-class InsertBytes(Fault):
-    """After each byte, inserts a random byte with probability `rate` (seeded)."""
-
-    def __init__(self, rate, seed=0):
-        self.rate = float(rate)
-        self.rng = np.random.default_rng(seed)
-        self.inserted = 0
-
-    def apply(self, data, t_sim):
-        extra = self.rng.random(len(data)) < self.rate
-        if not extra.any():
-            return data
-        out = bytearray()
-        for byte, add in zip(data, extra):
-            out.append(byte)
-            if add:
-                out.append(int(self.rng.integers(256)))
-                self.inserted += 1
-        return bytes(out)
-
-
-class Silence(Fault):
-    """Swallows every byte delivered inside the windows `(start, duration)` of simulated
-    time (seconds). `open(t_sim, duration)` adds a window; `duration = None` (a
-    disconnect) lasts until `close(t_sim)`."""
-
-    def __init__(self, windows=()):
-        self.windows = [tuple(w) for w in windows]
-        self.swallowed = 0
-
-    def open(self, t_sim, duration=None):
-        self.windows.append((t_sim, float("inf") if duration is None else duration))
-
-    def close(self, t_sim):
-        self.windows = [(s, min(d, max(0.0, t_sim - s))) for s, d in self.windows]
-
-    def apply(self, data, t_sim):
-        if any(s <= t_sim < s + d for s, d in self.windows):
-            self.swallowed += len(data)
-            return b""
-        return data
-
-
-# --- one direction --------------------------------------------------------------------
 
 
 class Direction:
