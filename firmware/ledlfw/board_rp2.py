@@ -25,9 +25,10 @@ import os
 import struct
 import time
 import binascii
-import micropython
 from micropython import const
 from machine import Pin, SPI, UART, Timer, ADC, unique_id, disable_irq, enable_irq
+from ledlfw.mb85rs4mt import Fram, BoardFault, FRAM_ID, MEMORY_SIZE  # noqa: F401
+from ledlfw.mcp3208 import Mcp3208Pair
 
 _SPI_ID = const(0)
 _PIN_MISO = const(16)
@@ -50,25 +51,6 @@ _BAUD = const(9600)
 _TXBUF = const(256)
 _RXBUF = const(1024)
 _TX_CHUNK = const(16)  # bytes offered to UART.write at a time (see Uart.write)
-
-# MB85RS4MT opcodes and status bits (datasheet DS501-00045)
-_WREN = const(0x06)
-_WRDI = const(0x04)
-_RDSR = const(0x05)
-_WRSR = const(0x01)
-_READ = const(0x03)
-_WRITE = const(0x02)
-_RDID = const(0x9F)
-_SR_WEL = const(0x02)
-_SR_BP = const(0x0C)
-FRAM_ID = b"\x04\x7f\x49\x03"  # Fujitsu, continuation code, 4 Mbit, MB85RS4MT
-MEMORY_SIZE = const(524288)
-
-# MCP3208: start bit and single-ended mode in the first byte; the null bit in reply
-# byte 1 is low whenever a converter answered (MISO has a pull-up: an absent chip
-# reads all ones).
-_MCP_START_SGL = const(0x06)
-_MCP_NULL_BIT = const(0x10)
 
 # buttons: a level must hold this long to count (a press lasts 100 ms or more)
 _DEBOUNCE_MS = const(30)
@@ -98,10 +80,6 @@ _VSYS_DEN = const(4096)
 
 def _no_tick():
     pass
-
-
-class BoardFault(Exception):
-    """The board cannot run: a part is missing or not the one expected."""
 
 
 class SharedSpi:
@@ -137,153 +115,6 @@ class SharedSpi:
             if not self.deferred:
                 return
             self.busy = True
-
-
-class Fram:
-    """MB85RS4MT, 512 K x 8 FRAM: WREN before every write (the chip clears its write
-    enable latch after each WRITE), READ/WRITE with 3-byte addresses, no write wait."""
-
-    def __init__(self, bus, cs_pin):
-        self.bus = bus
-        self.cs = Pin(cs_pin, Pin.OUT, value=1)
-        self.size = MEMORY_SIZE
-        self._cmd = bytearray(4)
-        self._one = bytearray(1)
-        self._reply = bytearray(4)
-
-    def check(self):
-        """Raise BoardFault unless an MB85RS4MT answers and takes write enables; clear
-        any block protection (writes there would be ignored without a word)."""
-        ident = self._reply
-        self._command(_RDID, ident)
-        if ident != FRAM_ID:
-            what = "no FRAM answers" if ident in (b"\xff" * 4, b"\x00" * 4) \
-                else "not an MB85RS4MT"
-            raise BoardFault("%s on SPI0 CS GP%d: RDID %s, expected %s" % (
-                what, _PIN_FRAM_CS, binascii.hexlify(bytes(ident)).decode(),
-                binascii.hexlify(FRAM_ID).decode()))
-        if self.status() & _SR_BP:
-            self._simple(_WREN)
-            self._command(_WRSR, bytearray(1))  # status 0: no protection
-        self._simple(_WREN)
-        wel = self.status() & _SR_WEL
-        self._simple(_WRDI)
-        if not wel or self.status() & (_SR_WEL | _SR_BP):
-            raise BoardFault("FRAM ignores WREN/WRSR (status %02x)" % self.status())
-
-    def _simple(self, opcode):
-        self.bus.acquire()
-        try:
-            self._one[0] = opcode
-            self.cs(0)
-            self.bus.spi.write(self._one)
-            self.cs(1)
-        finally:
-            self.bus.release()
-
-    def _command(self, opcode, reply):
-        """opcode, then: read into `reply` (RDID, RDSR) or, for WRSR, send it."""
-        self.bus.acquire()
-        try:
-            self._one[0] = opcode
-            self.cs(0)
-            self.bus.spi.write(self._one)
-            if opcode == _WRSR:
-                self.bus.spi.write(reply)
-            else:
-                self.bus.spi.readinto(reply)
-            self.cs(1)
-        finally:
-            self.bus.release()
-
-    def _address(self, opcode, addr):
-        if addr < 0 or addr >= MEMORY_SIZE:
-            raise ValueError("FRAM address")
-        c = self._cmd
-        c[0] = opcode
-        c[1] = addr >> 16
-        c[2] = (addr >> 8) & 0xFF
-        c[3] = addr & 0xFF
-        return c
-
-    def read(self, addr, buf):
-        cmd = self._address(_READ, addr)
-        self.bus.acquire()
-        try:
-            self.cs(0)
-            self.bus.spi.write(cmd)
-            self.bus.spi.readinto(buf)
-            self.cs(1)
-        finally:
-            self.bus.release()
-
-    def write(self, addr, data):
-        cmd = self._address(_WRITE, addr)
-        self.bus.acquire()
-        try:
-            spi = self.bus.spi
-            self._one[0] = _WREN
-            self.cs(0)
-            spi.write(self._one)
-            self.cs(1)
-            self.cs(0)
-            spi.write(cmd)
-            spi.write(data)
-            self.cs(1)
-        finally:
-            self.bus.release()
-
-    def status(self):
-        self._command(_RDSR, self._one)
-        return self._one[0]
-
-
-class Mcp3208Pair:
-    """Two MCP3208 (inputs 0-7 on the first, 8-15 on the second). One conversion is a
-    3-byte exchange: send [0x06 | ch >> 2, (ch & 3) << 6, 0], result
-    ((rx[1] & 0x0F) << 8) | rx[2]. `read` runs in the timer interrupt."""
-
-    def __init__(self, bus, cs0_pin, cs1_pin):
-        self.bus = bus
-        self.cs = (Pin(cs0_pin, Pin.OUT, value=1), Pin(cs1_pin, Pin.OUT, value=1))
-        self.rx = bytearray(3)
-        self.buf = bytearray(32)  # one uint16 word per ADC input, as the sampler reads
-        self.tx = []
-        self.chip = []
-        self.n = 0
-        self.configure(range(16))
-
-    def configure(self, inputs):
-        # one preallocated 3-byte command per channel: the callback only indexes these
-        tx, chip, words = [], [], []
-        for i in inputs:
-            words.append(2 * (i & 15))
-            ch = i & 7
-            tx.append(bytearray((_MCP_START_SGL | (ch >> 2), (ch & 3) << 6, 0)))
-            chip.append(self.cs[(i >> 3) & 1])
-        self.tx, self.chip, self.words, self.n = tx, chip, words, len(tx)
-
-    def read(self):
-        """Convert every configured input into its word of `buf` and return 0 (the
-        words' offset), or -1 if a converter did not answer (the sampler records a gap)."""
-        spi = self.bus.spi
-        rx = self.rx
-        tx = self.tx
-        chip = self.chip
-        words = self.words
-        buf = self.buf
-        ok = 0
-        for i in range(self.n):
-            cs = chip[i]
-            cs(0)
-            spi.write_readinto(tx[i], rx)
-            cs(1)
-            if rx[1] & _MCP_NULL_BIT:
-                ok = -1
-            w = words[i]
-            buf[w] = rx[2]
-            buf[w + 1] = rx[1] & 0x0F
-        return ok
 
 
 class Uart:
@@ -391,8 +222,10 @@ class Rp2Board:
     def __init__(self, baud=_BAUD):
         self._led = StatusLed(_led_pin())
         self.bus = SharedSpi()
-        self.memory = Fram(self.bus, _PIN_FRAM_CS)
-        self.adc = Mcp3208Pair(self.bus, _PIN_ADC0_CS, _PIN_ADC1_CS)
+        self.memory = Fram(self.bus, Pin(_PIN_FRAM_CS, Pin.OUT, value=1),
+                           "SPI0 CS GP%d" % _PIN_FRAM_CS)
+        self.adc = Mcp3208Pair(self.bus, Pin(_PIN_ADC0_CS, Pin.OUT, value=1),
+                               Pin(_PIN_ADC1_CS, Pin.OUT, value=1))
         self.memory.check()
         self.uart = Uart(baud)
         self._buttons = Buttons((_PIN_BUTTON_START, _PIN_BUTTON_MARK), time.ticks_ms())

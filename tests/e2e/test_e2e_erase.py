@@ -30,12 +30,13 @@ def test_erase_refuses_without_a_dump_and_after_more_recording(tmp_path):
             client.start()
             wait_until(lambda: client.status().frames >= 70, what="70 frames")
             client.stop()
+        used = _pages_used(sim)  # 10, or 11 if the machine was slow to stop at 70 frames
         r = _ledl("erase", "--port", sim.port, "--out", tmp_path)
-        assert r.exit_code == 5 and "seq 7-9" in r.output, r.output
-        assert _pages_used(sim) == 10  # nothing erased
+        assert r.exit_code == 5 and f"seq 7-{used - 1}" in r.output, r.output
+        assert _pages_used(sim) == used  # nothing erased
         fetch(sim, tmp_path)
         r = _ledl("erase", "--port", sim.port, "--out", tmp_path)
-        assert r.exit_code == 0 and "10 pages erased" in r.output, r.output
+        assert r.exit_code == 0 and f"{used} pages erased" in r.output, r.output
         assert _pages_used(sim) == 0
 
 

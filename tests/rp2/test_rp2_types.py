@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-CHECKED = ["ledlfw/board_rp2.py", "main.py"]
+CHECKED = ["ledlfw/board_rp2.py", "ledlfw/mb85rs4mt.py", "ledlfw/mcp3208.py", "main.py"]
 
 
 def _typings(out):
