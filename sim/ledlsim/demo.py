@@ -18,7 +18,6 @@ import numpy as np
 
 from ledlsim.server import SimLogger
 
-START_TIME = 1765600000.0  # 2025-12-13 04:26:40 UTC, a dawn flight at Rogers Dry Lake
 LEDL = ["-c", "import sys; from ledl.cli import main; sys.exit(main())"]
 
 
@@ -64,7 +63,8 @@ def main(argv=None):
         memory.unlink()  # a fresh logger every run
     print(f"simulated logger: recording a {args.flight:g} s flight ...", flush=True)
     with SimLogger(baud=args.baud, speed=args.speed, flights=[args.flight], memory=memory,
-                   seed=args.seed, start_time=START_TIME) as sim:
+                   seed=args.seed, start_time=time.time() - args.flight - 60) as sim:
+        # the logger's clock has the flight ending a minute ago, as if it just landed
         print(f"logger on {sim.port} at {args.baud} baud; downloading ...", flush=True)
         t0 = time.monotonic()
         code = run_ledl("download", "--port", sim.port, "--baud", str(args.baud),
