@@ -147,15 +147,22 @@ class FailingFifoAdc(FifoAdc):
         return pos if self.left >= 0 else -1
 
 
+def open_raw_tty(path):
+    """A tty (a pty slave) opened raw and non-blocking: reads return what has arrived.
+    (The unix port's termios has no VMIN/VTIME names: Linux's indices are 6 and 5.)"""
+    f = open(path, "r+b")
+    fd = f.fileno()
+    termios.setraw(fd)
+    attrs = termios.tcgetattr(fd)
+    attrs[6][getattr(termios, "VMIN", 6)] = 0
+    attrs[6][getattr(termios, "VTIME", 5)] = 0
+    termios.tcsetattr(fd, termios.TCSANOW, attrs)
+    return f
+
+
 class PtyUart:
     def __init__(self, path, clock, baud):
-        self.f = open(path, "r+b")
-        fd = self.f.fileno()
-        termios.setraw(fd)
-        attrs = termios.tcgetattr(fd)
-        attrs[6][termios.VMIN if hasattr(termios, "VMIN") else 6] = 0
-        attrs[6][termios.VTIME if hasattr(termios, "VTIME") else 5] = 0
-        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        self.f = open_raw_tty(path)
         self.clock = clock
         self.bytes_per_us = baud / 10 / 1e6 if baud else 0
         self.level = 0.0  # bytes in the modelled transmit FIFO

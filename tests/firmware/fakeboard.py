@@ -135,6 +135,16 @@ def run_ticks(logger, board, n):
     logger.drain()
 
 
+def ask(board, logger, ptype, seq=1, payload=b"", polls=4000):
+    """Send one command packet over the fake UART; every well-formed packet sent back."""
+    board.uart.inbox.extend(packet(ptype, seq, payload))
+    for _ in range(polls):
+        logger.server.poll()
+        if not logger.server.busy() and not board.uart.inbox:
+            break
+    return parse_packets(board.uart.take())
+
+
 def packet(ptype, seq, payload=b""):
     import binascii
     body = bytes([ptype, seq]) + struct.pack("<H", len(payload)) + payload

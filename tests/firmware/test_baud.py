@@ -3,7 +3,7 @@
 import struct
 from mpytest import run
 from ledlfw.logger import Logger
-from fakeboard import FakeBoard, FakeUart, packet, parse_packets
+from fakeboard import ask, FakeBoard, FakeUart, packet, parse_packets
 
 
 class BaudUart(FakeUart):
@@ -31,13 +31,8 @@ def _logger():
     return board, Logger(board)
 
 
-def _ask(board, lg, ptype, seq=1, payload=b"", polls=200):
-    board.uart.inbox.extend(packet(ptype, seq, payload))
-    for _ in range(polls):
-        lg.server.poll()
-        if not lg.server.busy() and not board.uart.inbox:
-            break
-    return parse_packets(board.uart.take())
+def _ask(board, lg, ptype, seq=1, payload=b""):
+    return ask(board, lg, ptype, seq, payload, polls=200)
 
 
 def _set(board, lg, baud, seq=1):

@@ -4,10 +4,9 @@ import json
 import random
 import struct
 from mpytest import run
-from ledlfw import pages
 from ledlfw.logger import Logger
 from ledlfw.ring import page_address
-from fakeboard import FakeBoard, run_ticks, packet, parse_packets, plain
+from fakeboard import ask, FakeBoard, run_ticks, packet, parse_packets, plain
 
 
 def _logger():
@@ -15,13 +14,8 @@ def _logger():
     return board, plain(Logger(board))
 
 
-def _ask(board, lg, ptype, seq=1, payload=b"", polls=4000):
-    board.uart.inbox.extend(packet(ptype, seq, payload))
-    for _ in range(polls):
-        lg.server.poll()
-        if not lg.server.busy() and not board.uart.inbox:
-            break
-    return parse_packets(board.uart.take())
+def _ask(board, lg, ptype, seq=1, payload=b""):
+    return ask(board, lg, ptype, seq, payload)
 
 
 def _one(board, lg, ptype, payload=b"", seq=1):

@@ -31,7 +31,6 @@ for p in (_PARTS, _ROOT + "/firmware"):
         sys.path.append(p)
 
 import select
-import termios
 from rp2sim import world
 import wiring
 from mb85rs4mt import SIZE
@@ -41,13 +40,8 @@ TICK_US = 5000
 
 class PtyPort:
     def __init__(self, path):
-        self.f = open(path, "r+b")
-        fd = self.f.fileno()
-        termios.setraw(fd)
-        attrs = termios.tcgetattr(fd)
-        attrs[6][termios.VMIN if hasattr(termios, "VMIN") else 6] = 0
-        attrs[6][termios.VTIME if hasattr(termios, "VTIME") else 5] = 0
-        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+        from ledlfw.board_unix import open_raw_tty
+        self.f = open_raw_tty(path)
         self.poller = select.poll()
         self.poller.register(self.f, select.POLLIN)
 
