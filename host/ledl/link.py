@@ -360,7 +360,10 @@ def _open_port(url, baud):
     try:
         return serial.serial_for_url(url, baudrate=baud, timeout=POLL_S)
     except (serial.SerialException, ValueError, OSError) as exc:
-        raise LinkError(f"cannot open {url}: {exc}") from None
+        # pyserial wraps the OS error ("could not open port X: [Errno 2] ..."): say it once
+        cause = getattr(exc.__context__, "strerror", None) or \
+            getattr(exc, "strerror", None) or str(exc)
+        raise LinkError(f"cannot open {url}: {cause}") from None
 
 
 def device_error(packet, ptype):
