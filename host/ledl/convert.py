@@ -164,14 +164,14 @@ def _hex_grown_from(path, image):
     """UPDATED when every byte of the existing HEX file is in the new image unchanged."""
     import bincopy
 
+    from .ihex import memory_binfile
+
     old = bincopy.BinFile()
     try:
         old.add_ihex_file(str(path))
     except (bincopy.Error, UnicodeDecodeError, ValueError):
         return KEPT
-    new = bincopy.BinFile()
-    for address in sorted(image):
-        new.add_binary(bytes(image[address]), address)
+    new = memory_binfile(image)
     if old.as_ihex() == new.as_ihex():
         return UP_TO_DATE
     for segment in old.segments:

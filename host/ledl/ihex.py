@@ -7,8 +7,8 @@ from .atomic import atomic_path
 from .errors import FormatError
 
 
-def memory_hex(image, bytes_per_record=16):
-    """Intel HEX text of `image` (address -> bytes, non-overlapping)."""
+def memory_binfile(image):
+    """A bincopy BinFile of `image` (address -> bytes, non-overlapping)."""
     import bincopy  # imported here: only the HEX output needs it
 
     binfile = bincopy.BinFile()
@@ -17,7 +17,13 @@ def memory_hex(image, bytes_per_record=16):
             binfile.add_binary(bytes(image[address]), address)
         except bincopy.AddDataError as exc:
             raise FormatError(f"overlapping memory at 0x{address:05X}: {exc}") from None
-    return binfile.as_ihex(number_of_data_bytes=bytes_per_record, address_length_bits=32)
+    return binfile
+
+
+def memory_hex(image, bytes_per_record=16):
+    """Intel HEX text of `image` (address -> bytes, non-overlapping)."""
+    return memory_binfile(image).as_ihex(number_of_data_bytes=bytes_per_record,
+                                         address_length_bits=32)
 
 
 def write_hex(path, image, force=False):

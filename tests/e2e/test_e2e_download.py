@@ -4,13 +4,10 @@ line (ledlsim), and the `ledl` command as a user runs it.
 The line runs in simulated time (SPEED times real time) so that the tests are quick;
 every figure the line reports is in simulated time.
 """
-import json
 import random
 import shutil
 import signal
-import struct
 import subprocess
-import sys
 import time
 
 import h5py
@@ -24,6 +21,7 @@ from ledl.client import Client
 from ledl.dump import read_dump
 from ledl.pages import check_page
 from ledlsim.server import SimLogger
+from faulthelpers import ring_pages
 
 SPEED = 25
 START = 1765600000.0
@@ -59,8 +57,7 @@ def test_download_reproduces_the_logger_memory_bit_for_bit(tmp_path):
     dump = read_dump(out / f"{out.name}.dump" if (out / f"{out.name}.dump").exists()
                      else next(out.glob("*.dump")))
     pages = dump.best_pages()
-    in_memory = [i for i in range(1, 256) if memory[2048 * i:2048 * i + 4] == b"LEDP"]
-    assert len(pages) == len(in_memory) >= 4  # every page the logger holds
+    assert len(pages) == len(ring_pages(memory)) >= 4  # every page the logger holds
     assert {info.flight for info, _ in pages} == {1, 2}
     for info, rec in pages:
         assert info.valid
@@ -95,8 +92,7 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
         ch0 = f["rwing"][:]
     # the samples are those in the logger's pages (decoded by the host's page checker)
     from ledl.decode import decode_pages
-    infos = [check_page(memory[2048 * i:2048 * (i + 1)]) for i in range(1, 256)
-             if memory[2048 * i:2048 * i + 4] == b"LEDP"]
+    infos = [check_page(raw) for raw in ring_pages(memory).values()]
     (flight,), _damaged = decode_pages(infos)
     assert np.array_equal(ch0, flight.samples[:, 0])
     objcopy = shutil.which("objcopy")
@@ -108,8 +104,7 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
                    check=True)
     image = binary.read_bytes()  # starts at the lowest address, 0: the config area
     assert image == memory[:len(image)]
-    used = sum(memory[2048 * i:2048 * i + 4] == b"LEDP" for i in range(1, 256))
-    assert len(image) == 2048 * (1 + used)
+    assert len(image) == 2048 * (1 + len(ring_pages(memory)))
 
 
 def test_second_download_fetches_only_what_is_new(tmp_path):
