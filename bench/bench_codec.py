@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ledl import codec
-from ledlsim.flightmodel import scenario_names, scenario_source
+from ledl.store import codec
+from ledlmodel import scenario_names, scenario_source
 from ledlsim.signals import get_source
 
 ROOT = Path(__file__).resolve().parents[1]

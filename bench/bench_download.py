@@ -16,8 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from ledl.client import Client
-from ledl.download import download
+from ledl.link.client import Client
+from ledl.transfer.download import download
 from ledlsim.server import SimLogger
 
 # 254 plain data pages of 3 s + the header page fill the ring. The link does not care

@@ -16,9 +16,9 @@ import sys
 import tempfile
 import time
 
-from ledl.client import Client
-from ledl.download import download
-from ledl.dump import read_dump
+from ledl.link.client import Client
+from ledl.transfer.download import download
+from ledl.store.dump import read_dump
 from ledlsim.line import BitErrors, Bursts, DropBytes, InsertBytes
 from ledlsim.server import SimLogger
 

@@ -12,7 +12,7 @@ import argparse
 import os
 import time
 
-from ledlsim.flightmodel import scenario_source
+from ledlmodel import scenario_source
 
 SCENARIOS = ("rudder-doublet", "steady-turn", "powered-cruise", "day")
 

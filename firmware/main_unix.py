@@ -3,7 +3,8 @@
 import sys
 from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, FailingFifoAdc, \
     Clock, PowerCut
-from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE, BUTTON_MARK
+from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE
+from ledlfw.panel import BUTTON_MARK
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
         " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \

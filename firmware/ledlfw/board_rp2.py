@@ -29,6 +29,7 @@ from micropython import const
 from machine import Pin, SPI, UART, Timer, ADC, unique_id, disable_irq, enable_irq
 from ledlfw.mb85rs4mt import Fram, BoardFault, FRAM_ID, MEMORY_SIZE  # noqa: F401
 from ledlfw.mcp3208 import Mcp3208Pair
+from ledlfw.panel import LED_IDLE, LED_RECORDING, LED_NEARLY_FULL, LED_FAULT  # noqa: F401
 
 _SPI_ID = const(0)
 _PIN_MISO = const(16)
@@ -54,16 +55,10 @@ _TX_CHUNK = const(16)  # bytes offered to UART.write at a time (see Uart.write)
 
 # buttons: a level must hold this long to count (a press lasts 100 ms or more)
 _DEBOUNCE_MS = const(30)
-BUTTON_START_STOP = const(1)
-BUTTON_MARK = const(2)
 
-# LED: the logger's states (ledlfw.logger LED_*) as 2-second patterns of twenty 100 ms
+# LED: the logger's states (ledlfw.panel LED_*) as 2-second patterns of twenty 100 ms
 # slots, bit i = slot i. Recording with less than a tenth of the ring free shows
 # "nearly full".
-LED_IDLE = const(0)
-LED_RECORDING = const(1)
-LED_NEARLY_FULL = const(2)
-LED_FAULT = const(3)
 _LED_SLOT_MS = const(100)
 _LED_SLOTS = const(20)
 LED_PATTERNS = (

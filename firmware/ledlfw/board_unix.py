@@ -15,12 +15,12 @@ import termios
 import time
 import micropython
 from micropython import const
+from ledlfw.config import N_INPUTS
+from ledlfw.mb85rs4mt import MEMORY_SIZE  # the chip the unix board's memory file stands for
 
-MEMORY_SIZE = const(524288)
 TICKS_PERIOD = const(0x40000000)
 TICKS_HALF = const(0x20000000)
 TX_FIFO = const(256)
-N_INPUTS = const(16)
 
 
 class PowerCut(BaseException):

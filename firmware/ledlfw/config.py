@@ -4,11 +4,11 @@ import struct
 import binascii
 from micropython import const
 
-SLOT_SIZE = const(1024)
+CONFIG_SLOT_SIZE = const(1024)
 SLOT_HEADER = const(16)
 MAX_JSON = const(1008)
 MAX_NOTES = const(200)
-MAGIC = b"LECF"
+CONFIG_MAGIC = b"LECF"
 N_INPUTS = const(16)
 AXES = ("x", "y", "z")
 # Data-page encodings (docs/FORMAT.md) for the "encoding" key. Compressed by default:
@@ -152,7 +152,7 @@ def _read_slot(memory, at):
     head = bytearray(SLOT_HEADER)
     memory.read(at, head)
     magic, version, _r, length, generation, crc = struct.unpack("<4sBBHII", head)
-    if magic != MAGIC or version != 1 or length > MAX_JSON:
+    if magic != CONFIG_MAGIC or version != 1 or length > MAX_JSON:
         return None
     body = bytearray(length)
     memory.read(at + SLOT_HEADER, body)
@@ -169,7 +169,7 @@ class ConfigStore:
 
     def __init__(self, memory, default_logger_id):
         self.memory = memory
-        slots = [s for s in (_read_slot(memory, 0), _read_slot(memory, SLOT_SIZE)) if s]
+        slots = [s for s in (_read_slot(memory, 0), _read_slot(memory, CONFIG_SLOT_SIZE)) if s]
         if slots:
             slots.sort(key=lambda s: s[0])
             self.generation, stored = slots[-1]
@@ -187,9 +187,9 @@ class ConfigStore:
         if len(body) > MAX_JSON:
             raise ConfigError("configuration too long")
         gen = self.generation + 1
-        at = SLOT_SIZE if gen & 1 else 0  # always the slot not holding the current one
+        at = CONFIG_SLOT_SIZE if gen & 1 else 0  # always the slot not holding the current one
         head = bytearray(SLOT_HEADER)
-        struct.pack_into("<4sBBHI", head, 0, MAGIC, 1, 0, len(body), gen)
+        struct.pack_into("<4sBBHI", head, 0, CONFIG_MAGIC, 1, 0, len(body), gen)
         struct.pack_into("<I", head, 12, binascii.crc32(body, binascii.crc32(head[0:12])))
         self.memory.write(at + SLOT_HEADER, body)
         self.memory.write(at, head)

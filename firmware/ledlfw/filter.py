@@ -1,6 +1,6 @@
 # Fixed-point single-pole low-pass and 20 Hz decimation, one state per channel.
 #
-#   y += ((x << 12) - y) * 37 >> 8        (state y in Q12, alpha = 37/256)
+#   y += ((x << Q_BITS) - y) * ALPHA_NUM >> ALPHA_SHIFT   (state y in Q12, alpha = 37/256)
 #
 # At 200 Hz oversampling this is a -3 dB point of 4.979 Hz and a low-frequency group
 # delay of (1 - alpha) / alpha = 5.92 samples = 29.6 ms (docs/FORMAT.md, "Sampling").
@@ -29,7 +29,7 @@ def filter_init(state: ptr32, buf: ptr8, pos: int, inputs: ptr8, n: int):
             x = 0
         elif x > 4095:
             x = 4095
-        state[i] = x << 12
+        state[i] = x << Q_BITS
 
 
 @micropython.viper
@@ -42,14 +42,16 @@ def filter_step(state: ptr32, buf: ptr8, pos: int, inputs: ptr8, n: int):
         elif x > 4095:
             x = 4095
         y = int(state[i])
-        state[i] = y + ((((x << 12) - y) * 37) >> 8)
+        # the constants are the declared ones: const() names are inlined by the compiler,
+        # so the flight header's filter attributes always describe this arithmetic
+        state[i] = y + ((((x << Q_BITS) - y) * ALPHA_NUM) >> ALPHA_SHIFT)
 
 
 @micropython.viper
 def decimate(out: ptr16, base: int, state: ptr32, n: int):
     # Rounded 12-bit counts into out[base : base + n].
     for i in range(n):
-        out[base + i] = (int(state[i]) + 2048) >> 12
+        out[base + i] = (int(state[i]) + (1 << (Q_BITS - 1))) >> Q_BITS
 
 
 @micropython.viper

@@ -11,6 +11,7 @@ from ledlfw.ring import Ring, RING_PAGES
 from ledlfw.framequeue import FrameQueue
 from ledlfw.sampler import Sampler
 from ledlfw.recorder import Recorder, RingFull
+from ledlfw.panel import LED_IDLE, LED_RECORDING, LED_FAULT, BUTTON_START_STOP, BUTTON_MARK
 from ledlfw.filter import ALPHA_NUM, ALPHA_SHIFT, ALPHA, cutoff_hz, group_delay_s
 from ledlfw.commands import Server, CommandError, E_RECORDING, E_FULL, \
     E_NOT_RECORDING, E_BUSY
@@ -18,12 +19,6 @@ from ledlfw.commands import Server, CommandError, E_RECORDING, E_FULL, \
 RATE_HZ = const(20)
 OVERSAMPLE = const(10)
 QUEUE_FRAMES = const(40)  # 2 s of frames between the timer and the main loop
-LED_IDLE = const(0)
-LED_RECORDING = const(1)
-LED_NEARLY_FULL = const(2)
-LED_FAULT = const(3)
-BUTTON_START_STOP = const(1)
-BUTTON_MARK = const(2)
 
 
 class Logger:

@@ -31,6 +31,10 @@ PACKET_OVERHEAD = PACKET_HEADER_SIZE + 4  # header + CRC
 MAX_PAYLOAD = 4096 + 16  # 4112
 PROTOCOL_VERSION = 1
 PAGE_DATA_OVERHEAD = 6  # seq u32 + offset u16 in front of the data
+DEFAULT_BAUD = 9600  # every session starts here; a logger reverts to it (PROTOCOL.md)
+BAUDS = (9600, 57600, 115200, 230400)  # PROTOCOL.md SET_BAUD: the speeds a logger may take
+PROBATION_S = 2.0  # PROTOCOL.md SET_BAUD: a logger reverts to 9600 without a good packet
+FLIGHTS_PER_REPLY = 128  # PROTOCOL.md 0x83 FLIGHTS: entries per reply
 
 
 def crc32(*parts):
@@ -59,6 +63,7 @@ class PageKind(enum.IntEnum):
 class Encoding(enum.IntEnum):
     JSON = 0
     PLAIN = 1
+    RICE = 2  # FORMAT.md "encoding 2"
 
 
 class EventKind(enum.IntEnum):

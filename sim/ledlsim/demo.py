@@ -18,12 +18,12 @@ import numpy as np
 
 from ledlsim.server import SimLogger
 
-LEDL = ["-c", "import sys; from ledl.cli import main; sys.exit(main())"]
-
-
 def run_ledl(*args):
-    """Run the host's `ledl` command in a child process; returns its exit code."""
-    return subprocess.call([sys.executable, *LEDL, *args])
+    """Run the host's `ledl` console script (installed beside this Python) in a child
+    process, as a user would; returns its exit code."""
+    script = Path(sys.executable).with_name("ledl")
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "ledl"]
+    return subprocess.call([*command, *args])
 
 
 def summarise(h5_path, out=None):

@@ -9,7 +9,7 @@ writes `next_ticks(...).tobytes()` into the firmware's ADC FIFO.
 slow rigid-body motion, the structural modes of the seed's Table 4 as lightly damped
 narrow-band responses to turbulence, the pilot's ~2 Hz pedalling in powered flight,
 sensor noise and 12-bit quantisation. `get_source(name, seed)` returns it for
-"synthetic" (and "synthetic-glide") and hands other names to `ledlsim.flightmodel`
+"synthetic" (and "synthetic-glide") and hands other names to `ledlmodel`
 (`scenario_names()`, `scenario_source(name, seed)`); a source that has
 `write_truth(path)` can record the true states behind its ticks (`ledl sim --truth`).
 """
@@ -174,9 +174,9 @@ def synthetic(seed=0, powered=True):
 
 def _flightmodel():
     try:
-        from ledlsim import flightmodel
+        import ledlmodel as flightmodel
     except ModuleNotFoundError as e:
-        if e.name != "ledlsim.flightmodel":
+        if e.name != "ledlmodel":
             raise  # the flight model is there but broken: say so
         return None
     if hasattr(flightmodel, "scenario_source") and hasattr(flightmodel, "scenario_names"):

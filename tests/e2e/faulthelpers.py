@@ -4,10 +4,10 @@ simulator, compare the dump with the logger's memory file, trigger faults on con
 import threading
 import time
 
-from ledl.client import Client
-from ledl.download import download
-from ledl.dump import dump_path, read_dump
-from ledl.pages import check_page
+from ledl.link.client import Client
+from ledl.transfer.download import download
+from ledl.store.dump import dump_path, read_dump
+from ledl.store.pages import check_page
 
 SPEED = 25
 START = 1765600000.0

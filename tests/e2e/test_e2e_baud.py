@@ -2,8 +2,8 @@
 SET_BAUD, checks the new speed with a probe, and falls back to 9600 when it misbehaves.
 The simulator's line follows the speed each end sets on its pty (termios)."""
 from faulthelpers import SPEED, When, bytes_to_host, check_against_memory, fetch
-from ledl.client import Client
-from ledl.session import Session
+from ledl.link.client import Client
+from ledl.link.session import Session
 from ledlsim.line import Fault
 from ledlsim.server import SimLogger
 

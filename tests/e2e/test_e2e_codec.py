@@ -13,8 +13,8 @@ import numpy as np
 from click.testing import CliRunner
 
 from ledl.cli import cli
-from ledl.client import Client
-from ledl.dump import read_dump
+from ledl.link.client import Client
+from ledl.store.dump import read_dump
 from ledlsim.server import SimLogger
 from reference import reference_samples
 

@@ -17,9 +17,9 @@ import xarray as xr
 from click.testing import CliRunner
 
 from ledl.cli import cli
-from ledl.client import Client
-from ledl.dump import read_dump
-from ledl.pages import check_page
+from ledl.link.client import Client
+from ledl.store.dump import read_dump
+from ledl.store.pages import check_page
 from ledlsim.server import SimLogger
 from faulthelpers import ring_pages
 
@@ -91,7 +91,7 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
         assert abs(float(f["rwing"].attrs["filter_delay_s"]) - 0.0296) < 1e-3
         ch0 = f["rwing"][:]
     # the samples are those in the logger's pages (decoded by the host's page checker)
-    from ledl.decode import decode_pages
+    from ledl.store.decode import decode_pages
     infos = [check_page(raw) for raw in ring_pages(memory).values()]
     (flight,), _damaged = decode_pages(infos)
     assert np.array_equal(ch0, flight.samples[:, 0])

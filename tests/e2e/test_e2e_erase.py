@@ -5,8 +5,8 @@ from click.testing import CliRunner
 
 from faulthelpers import SPEED, START, fetch, wait_until
 from ledl.cli import cli
-from ledl.client import Client
-from ledl.dump import DumpWriter, read_dump
+from ledl.link.client import Client
+from ledl.store.dump import DumpWriter, read_dump
 from ledl.formats import page_address
 from ledlsim.server import SimLogger
 

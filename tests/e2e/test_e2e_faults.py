@@ -119,14 +119,14 @@ def test_a_line_that_stays_dead_names_exactly_what_is_missing(tmp_path):
         memory = sim.memory_path.read_bytes()
     assert r.exit_code == 3, r.output
     assert "not read: seq" in r.output and "run download again" in r.output
-    from ledl.dump import read_dump
+    from ledl.store.dump import read_dump
 
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
     have = {info.seq for info, rec in dump.best_pages()
             if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
     missing = sorted(set(ring_pages(memory)) - have)
     assert 0 < len(have) < 17 and missing
-    from ledl.download import seq_ranges
+    from ledl.transfer.download import seq_ranges
 
     assert f"not read: seq {seq_ranges(missing)} " in r.output, r.output
 

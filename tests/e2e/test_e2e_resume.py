@@ -11,8 +11,8 @@ from click.testing import CliRunner
 from faulthelpers import (SPEED, START, check_against_memory, dump_records, fetch,
                           ring_pages, wait_until)
 from ledl.cli import cli
-from ledl.client import Client
-from ledl.dump import read_dump
+from ledl.link.client import Client
+from ledl.store.dump import read_dump
 from ledlsim.server import SimLogger
 
 LEDL = [sys.executable, "-m", "ledl.cli"]

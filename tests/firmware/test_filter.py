@@ -86,3 +86,20 @@ def test_out_of_range_inputs_are_clamped():
 
 
 run(globals())
+
+
+def test_viper_arithmetic_is_the_declared_coefficient():
+    # The flight header states alpha = ALPHA_NUM / 2**ALPHA_SHIFT; the viper pass must do
+    # exactly that arithmetic (a literal written next to the constant could drift from it).
+    from ledlfw.filter import ALPHA_NUM, ALPHA_SHIFT, Q_BITS
+    xs = [0] * 3 + [4095] * 40 + [1234] * 40 + [17] * 20
+    word = bytearray(2)
+    one = bytearray([0])
+    state = array.array("i", [0])
+    y = 0
+    for x in xs:
+        word[0], word[1] = x & 255, x >> 8
+        filter_step(state, word, 0, one, 1)
+        y = y + ((((x << Q_BITS) - y) * ALPHA_NUM) >> ALPHA_SHIFT)
+        assert state[0] == y, (x, state[0], y)
+    assert ALPHA == ALPHA_NUM / (1 << ALPHA_SHIFT)

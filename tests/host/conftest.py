@@ -9,7 +9,7 @@ sys.path.insert(0, str(Path(__file__).parent))  # pagebuilder, fakelogger
 import pagebuilder as pb  # noqa: E402
 
 from ledl import formats as f  # noqa: E402
-from ledl.dump import DumpWriter  # noqa: E402
+from ledl.store.dump import DumpWriter  # noqa: E402
 
 
 def two_flights():

@@ -11,13 +11,16 @@ import struct
 import threading
 import tty
 
-from ledl.link import Receiver
+from ledl.link.framing import Receiver
 from pagebuilder import packet
 
 PAGE = 2048
 
 
 class FakeLogger:
+    memory_size = 524288  # the geometry IDENTIFY reports (a test may change it)
+    page_size = PAGE
+
     def __init__(self, memory, logger_id=0x12345678):
         self.memory = bytearray(memory)
         self.logger_id = logger_id
@@ -97,8 +100,8 @@ class FakeLogger:
     def _answer(self, pkt):
         t, s, p = pkt.type, pkt.seq, pkt.payload
         if t == 0x01:
-            ident = struct.pack("<IBBBBIHHHH", self.logger_id, 1, 1, 16, 0, 524288, PAGE, 1,
-                                255, 4112)
+            ident = struct.pack("<IBBBBIHHHH", self.logger_id, 1, 1, 16, 0, self.memory_size,
+                                self.page_size, 1, 255, 4112)
             self._send(0x81, s, ident + b"0.1.0-fake")
         elif t == 0x03:
             self._send(0x83, s, self.flights())

@@ -4,8 +4,8 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledl.adapt import ChunkPolicy, efficiency
-from ledl.link import Packet, Receiver, encode_packet
+from ledl.link.adapt import ChunkPolicy, efficiency
+from ledl.link.framing import Packet, Receiver, encode_packet
 
 
 def test_clean_line_keeps_whole_pages():

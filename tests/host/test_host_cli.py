@@ -23,9 +23,9 @@ def one_line_error(result, code=None):
 
 
 def test_every_command_has_help_with_an_example():
-    assert set(COMMANDS) <= set(cli.commands)
+    assert set(COMMANDS) <= set(cli.list_commands(None))
     for name in COMMANDS:
-        cmd = cli.commands[name]
+        cmd = cli.get_command(None, name)
         assert cmd.help and "Example: ledl" in cmd.help, name
         if name != "sim":  # sim hands --help to the simulator
             result = run(name, "--help")
@@ -97,3 +97,10 @@ def test_sim_delegates(args):
     result = CliRunner().invoke(cli, args)
     # The simulator's own parser answers (exit 0) or, without it, a one-line error.
     assert result.exit_code in (0, 1) and "Traceback" not in result.output
+
+
+def test_a_logger_of_another_geometry_is_refused_with_what_differs(fake_logger):
+    fake_logger.page_size = 4096
+    result = run("info", fake_logger.port)
+    message = one_line_error(result, code=4)
+    assert "page size 4096" in message and "2048" in message

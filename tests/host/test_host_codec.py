@@ -10,11 +10,11 @@ from click.testing import CliRunner
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 
-from ledl import codec
+from ledl.store import codec
 from ledl.cli import cli
-from ledl.decode import decode_pages
+from ledl.store.decode import decode_pages
 from ledl.errors import FormatError
-from ledl.pages import PageStatus, check_page
+from ledl.store.pages import PageStatus, check_page
 from micropython_runner import micropython_cmd, micropython_env
 
 # Records frames with the firmware's Recorder (RAM memory) and writes the memory image.

@@ -2,8 +2,8 @@
 import numpy as np
 
 import pagebuilder as pb
-from ledl.decode import LOST, NOT_SAMPLED, Gap, decode_pages
-from ledl.pages import check_page
+from ledl.store.decode import LOST, NOT_SAMPLED, Gap, decode_pages
+from ledl.store.pages import check_page
 
 
 def decode(pages):

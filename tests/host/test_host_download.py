@@ -3,10 +3,10 @@ import pytest
 
 import pagebuilder as pb
 from ledl import formats as f
-from ledl.client import Client
-from ledl.convert import load
-from ledl.download import download, plan, runs
-from ledl.dump import dump_path, read_dump
+from ledl.link.client import Client
+from ledl.store.convert import load
+from ledl.transfer.download import download, plan, runs
+from ledl.store.dump import dump_path, read_dump
 from ledl.errors import DeviceError
 
 BAUD = 115200  # a pty has no speed; the baud only sets the timeouts

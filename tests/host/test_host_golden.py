@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ledl import codec
-from ledl.decode import decode_pages
-from ledl.pages import check_page
+from ledl.store import codec
+from ledl.store.decode import decode_pages
+from ledl.store.pages import check_page
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 BIN, META = GOLDEN / "pages.bin", GOLDEN / "pages.json"

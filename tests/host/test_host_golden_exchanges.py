@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from ledl import formats as f
-from ledl.link import Receiver, encode_packet
+from ledl.link.framing import Receiver, encode_packet
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "exchanges.json"
 EXCHANGES = {x["name"]: x for x in json.loads(GOLDEN.read_text())}

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 import pagebuilder as pb
 from ledl import formats as f
 from ledl.errors import DeviceError, LinkError
-from ledl.link import Link, Packet, Receiver, TraceLog, encode_packet
+from ledl.link.framing import Packet, Receiver, encode_packet
+from ledl.link.port import Link, TraceLog
 
 
 def packets_in(data, chunk=None):

@@ -8,10 +8,10 @@ import pytest
 import xarray as xr
 
 import pagebuilder as pb
-from ledl.convert import convert, load
+from ledl.store.convert import convert, load
 from ledl.errors import OutputExistsError
-from ledl.hdf5 import write_flight
-from ledl.ihex import memory_hex, write_hex
+from ledl.store.hdf5 import write_flight
+from ledl.store.ihex import memory_hex, write_hex
 
 
 def _flight(dump_file, number):
@@ -56,8 +56,8 @@ def test_hdf5_raw_layout(dump_file, tmp_path):
 
 
 def test_unknown_start_time_gives_plain_seconds(tmp_path):
-    from ledl.decode import decode_pages
-    from ledl.pages import check_page
+    from ledl.store.decode import decode_pages
+    from ledl.store.pages import check_page
 
     pages = pb.flight_pages(9, 1, 20, start_time=None)
     (fl,), _ = decode_pages([check_page(r) for _, r in pages])
@@ -128,7 +128,7 @@ def test_convert_writes_everything(dump_file, tmp_path):
 
 
 def test_update_rewrites_only_what_ledl_made_from_less_of_the_dump(tmp_path, dump_file):
-    from ledl.convert import UPDATE, convert as run
+    from ledl.store.convert import UPDATE, convert as run
 
     out = tmp_path / "upd"
     first = run(dump_file, out)

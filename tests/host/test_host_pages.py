@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pagebuilder as pb
-from ledl.pages import PageStatus, check_config_area, check_page, header_json
+from ledl.store.pages import PageStatus, check_config_area, check_page, header_json
 
 DATA = pb.build_page(42, 3, first_frame=120, samples=pb.ramp(60, 16, 120),
                      events=[(130, pb.MARK, 1, 1), (180, pb.GAP, 0, 4)])

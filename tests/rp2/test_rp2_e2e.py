@@ -6,7 +6,7 @@ import re
 from click.testing import CliRunner
 
 from ledl.cli import cli
-from ledl.dump import read_dump
+from ledl.store.dump import read_dump
 from ledlsim.parts import RP2_FIRMWARE
 from ledlsim.server import SimLogger
 

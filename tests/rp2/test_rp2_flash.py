@@ -12,7 +12,7 @@ import threading
 import pytest
 from click.testing import CliRunner
 
-from ledl import flash as fl
+from ledl.transfer import flash as fl
 from ledl.cli import cli
 from ledlsim import build_firmware
 from ledlsim.line import open_pty

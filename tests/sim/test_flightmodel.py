@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from ledlsim.flightmodel import FlightSource, Params, scenario_names, scenario_source
-from ledlsim.flightmodel.calibrate import calm
-from ledlsim.flightmodel.lateral import steady_turn
-from ledlsim.flightmodel.linsys import Stepper, run_loop
-from ledlsim.flightmodel.model import Model
-from ledlsim.flightmodel.sensors import NAMES, SensorConfig
+from ledlmodel import FlightSource, Params, scenario_names, scenario_source
+from ledlmodel.tune import calm
+from ledlmodel.lateral import steady_turn
+from ledlmodel.linsys import Stepper, run_loop
+from ledlmodel.model import Model
+from ledlmodel.sensors import NAMES, SensorConfig
 
 
 def fly(name, P=None, **kw):
@@ -59,7 +59,7 @@ def test_simulated_modes_ring_at_the_configured_frequency_and_damping():
     """Free response of every mode filter in the discrete-time run: it follows
     exp(-zeta w t)(cos wd t + zeta w / wd sin wd t) to 1e-8, and the zero crossings give
     the damped frequency to 0.5 %."""
-    from ledlsim.flightmodel.structure import SHARES
+    from ledlmodel.structure import SHARES
     model = Model()
     Ad, Bd = model.discrete(0.005)
     st = model.sys.states

@@ -4,9 +4,9 @@ import h5py
 import numpy as np
 import pytest
 
-from ledlsim.flightmodel import calibration, scenario_source
-from ledlsim.flightmodel.calibrate import calm
-from ledlsim.flightmodel.sensors import NAMES, SensorConfig
+from ledlmodel import calibration, scenario_source
+from ledlmodel.tune import calm
+from ledlmodel.sensors import NAMES, SensorConfig
 
 
 def test_calibration_has_every_channel_in_table_order():
@@ -19,7 +19,7 @@ def test_calibration_has_every_channel_in_table_order():
 def test_counts_convert_back_to_engineering_units():
     """Without noise, (counts - offset) / gain is the true value to half a count, once
     the analog filter has settled on a slow signal (steady turn, after 30 s)."""
-    from ledlsim.flightmodel import FlightSource
+    from ledlmodel import FlightSource
     src = FlightSource("steady-turn", params=calm(), sensor_config=SensorConfig(noise=False))
     c = src.next_ticks(int(src.seconds * 200)).astype(float)
     tr = src.truth()

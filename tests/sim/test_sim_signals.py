@@ -75,10 +75,7 @@ class _StandInModel:
 
 
 def test_other_scenarios_go_to_the_flight_model(monkeypatch):
-    import ledlsim
-
-    monkeypatch.setitem(__import__("sys").modules, "ledlsim.flightmodel", _StandInModel)
-    monkeypatch.setattr(ledlsim, "flightmodel", _StandInModel, raising=False)
+    monkeypatch.setitem(__import__("sys").modules, "ledlmodel", _StandInModel)
     assert signals.scenario_names() == ["synthetic", "synthetic-glide", "rudder-doublet"]
     source = signals.get_source("rudder-doublet", 5, axes="lateral")
     assert source.kw == {"axes": "lateral"} and source.next_ticks(3).shape == (3, 16)

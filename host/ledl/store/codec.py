@@ -12,10 +12,10 @@ import functools
 
 import numpy as np
 
-from . import formats as f
-from .errors import FormatError
+from .. import formats as f
+from ..errors import FormatError
 
-ENC_RICE = 2
+ENC_RICE = f.Encoding.RICE
 MAX_K = 14
 K_ZERO = 15  # k field of a channel whose residuals are all zero in the block
 PARAM_BITS = 6  # order (2 bits) then k (4 bits), per channel

@@ -1,65 +1,10 @@
-"""The `ledl` command: thin click commands over the library.
-
-Library errors (LedlError) and OS errors become one-line messages and a non-zero exit
-status here, and nowhere else.
-"""
+"""Commands that talk to a logger: download, erase, start/stop/mark/clock, config, flash."""
 import sys
-from pathlib import Path
 
 import click
 
-from .errors import DeviceError, LedlError, LinkError
-
-EXIT_CODES = {LinkError: 3, DeviceError: 4}
-
-
-class _Failure(click.ClickException):
-    def __init__(self, message, exit_code=1):
-        super().__init__(message)
-        self.exit_code = exit_code
-
-
-class _Group(click.Group):
-    """Turns library errors into one-line messages at the edge."""
-
-    def invoke(self, ctx):
-        try:
-            return super().invoke(ctx)
-        except LedlError as exc:
-            code = next((v for k, v in EXIT_CODES.items() if isinstance(exc, k)), 1)
-            raise _Failure(str(exc), code) from None
-        except OSError as exc:
-            where = f"{exc.filename}: " if exc.filename else ""
-            raise _Failure(f"{where}{exc.strerror or exc}") from None
-        except KeyboardInterrupt:
-            raise _Failure("interrupted", 130) from None
-
-
-port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
-                           help="Serial port or pyserial URL (/dev/ttyUSB0, socket://h:p, "
-                                "spy:///dev/ttyUSB0). Env: LEDL_PORT.")
-baud_option = click.option("--baud", "-b", default=9600, show_default=True, type=int,
-                           help="Line speed in bits/s.")
-baud_max_option = click.option(
-    "--baud-max", type=int, metavar="BAUD",
-    help="Switch to the fastest speed up to this that both ends offer (checked, and back "
-         "to --baud if it misbehaves), e.g. 115200. Default: stay at --baud.")
-
-
-def _client(port, baud, trace=None):
-    from .client import Client
-    from .link import TraceLog
-
-    return Client.open(port, baud, TraceLog(trace) if trace else None)
-
-
-@click.group(cls=_Group, context_settings=dict(help_option_names=["-h", "--help"]))
-@click.version_option(package_name="ledl")
-def cli():
-    """ledl: download, convert and inspect flight-test data logger memories.
-
-    Example: ledl download --port /dev/ttyUSB0 --out flights/
-    """
+from .common import _Failure, _client, baud_max_option, baud_option, cli, port_option
+from .data import _print_convert
 
 
 @cli.command()
@@ -88,7 +33,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
 
     Example: ledl download --port /dev/ttyUSB0 --baud 9600 --out flights/
     """
-    from .download import download as run_download, report_lines
+    from ..transfer.download import download as run_download, report_lines
 
     with _client(port, baud, trace) as client, _ProgressBar() as bar:
         report = run_download(client, out, everything=everything, chunk=chunk, progress=bar,
@@ -100,7 +45,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
         raise _Failure(f"interrupted: {report.fetched} pages verified are in "
                        f"{report.dump_path}; run the same command to continue", 130)
     if not no_convert:
-        from .convert import UPDATE, convert
+        from ..store.convert import UPDATE, convert
 
         _print_convert(convert(report.dump_path, force=force, existing=UPDATE))
     if report.unread or (report.planned and not report.config_read):
@@ -143,8 +88,8 @@ def erase(port, baud, out, through, force):
 
     Example: ledl erase --port /dev/ttyUSB0 --out flights/
     """
-    from . import formats as f
-    from .erase import NotVerifiedError, verified_erase
+    from .. import formats as f
+    from ..transfer.erase import NotVerifiedError, verified_erase
 
     with _client(port, baud) as client:
         try:
@@ -153,53 +98,6 @@ def erase(port, baud, out, through, force):
             raise _Failure(str(exc), 5) from None
     unverified = f" ({len(r.not_verified)} not verified, --force)" if r.not_verified else ""
     click.echo(f"logger {r.logger_id}: {r.erased} pages erased{unverified}")
-
-
-@cli.command()
-@click.argument("dump", type=click.Path(dir_okay=False))
-@click.option("--out", "-o", type=click.Path(file_okay=False),
-              help="Output directory (files go to OUT/<logger-id>/); default: next to DUMP.")
-@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
-def convert(dump, out, force):
-    """Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
-
-    Example: ledl convert flights/305419896/logger-305419896.dump
-    """
-    from .convert import convert as run_convert
-
-    _print_convert(run_convert(dump, out, force=force))
-
-
-def _print_convert(report):
-    for fl in report.flights:
-        state = fl.action if fl.action != "kept" else "kept (exists; --force overwrites)"
-        click.echo(f"flight {fl.number}: {fl.frames} frames, {fl.gaps} gaps, {fl.marks} marks"
-                   f" -> {fl.path} {state}")
-    hex_state = report.hex_action if report.hex_action != "kept" else "kept (exists)"
-    click.echo(f"memory image -> {report.hex_path} {hex_state}")
-    for note in ([report.torn] if report.torn else []) + report.problems:
-        click.echo(f"warning: {note}", err=True)
-    for page in report.damaged:
-        cost = f", cost frames {page.cost.start_frame}+{page.cost.frames}" if page.cost else ""
-        click.echo(f"warning: damaged page seq {page.seq} (flight {page.flight}{cost}):"
-                   f" {page.problem}", err=True)
-
-
-@cli.command()
-@click.argument("source")
-@baud_option
-def info(source, baud):
-    """Show the flights in a dump file or on a logger (SOURCE: a dump path or a port).
-
-    Example: ledl info flights/305419896/logger-305419896.dump
-    """
-    from . import info as show
-
-    if Path(source).is_file():
-        click.echo(show.dump_table(source))
-    else:
-        with _client(source, baud) as client:
-            click.echo(show.device_table(client))
 
 
 def _simple(name, doc, action):
@@ -254,7 +152,7 @@ def flash(port, logger_id, config_file, bundle):
     """
     import json
 
-    from . import flash as fl
+    from ..transfer import flash as fl
 
     config = json.load(config_file) if config_file else None
     fl.flash(port, logger_id, config, bundle or fl.BUNDLE,
@@ -308,42 +206,3 @@ def config(port, baud, axes, ring, encoding, notes, logger_id, commit_frames):
         if changes:
             current = client.set_config(changes)
     click.echo(json.dumps(current, indent=1))
-
-
-@cli.command(context_settings=dict(ignore_unknown_options=True, allow_extra_args=True,
-                                   help_option_names=[]))
-@click.pass_context
-def sim(ctx):
-    """Run the simulated logger (options are those of ledlsim.server; try: ledl sim --help).
-
-    Example: ledl sim --baud 9600
-    """
-    try:
-        from ledlsim import server  # imported late: the host tools work without it
-    except ImportError as exc:
-        raise _Failure(f"the simulator is not available ({exc})") from None
-    ctx.exit(server.main(list(ctx.args)) or 0)
-
-
-@cli.command("codec")
-@click.argument("npy", type=click.Path(exists=True, dir_okay=False))
-@click.option("--block", default=10, show_default=True, type=click.IntRange(1, 60),
-              help="Frames per compressed block (the logger's commit_frames).")
-def codec_cmd(npy, block):
-    """Compress an int16 array (channels x samples, .npy) as the logger would; prints
-    the bits per sample, every overhead included, as the last line.
-
-    Example: ledl codec flight.npy
-    """
-    from . import codec
-
-    for line in codec.report(codec.measure_file(npy, block)):
-        click.echo(line)
-
-
-def main():
-    cli(prog_name="ledl")
-
-
-if __name__ == "__main__":
-    main()

@@ -4,7 +4,7 @@ Addresses are logger memory addresses; above 64 KiB bincopy emits type-04 (exten
 linear address) records. The image may be sparse: only what was downloaded is there.
 """
 from .atomic import atomic_path
-from .errors import FormatError
+from ..errors import FormatError
 
 
 def memory_binfile(image):

@@ -8,10 +8,10 @@ through the firmware's guarded two-step ERASE_TOKEN / ERASE (PROTOCOL.md).
 """
 import dataclasses
 
-from . import formats as f
+from .. import formats as f
 from .download import final_seqs, seq_ranges
-from .dump import dump_path, read_dump
-from .errors import LedlError
+from ..store.dump import dump_path, read_dump
+from ..errors import LedlError
 
 
 class NotVerifiedError(LedlError):

@@ -11,9 +11,9 @@ from collections import defaultdict
 
 import numpy as np
 
-from . import formats as f
+from .. import formats as f
 from .codec import ENC_RICE, decode_cached
-from .errors import FormatError
+from ..errors import FormatError
 from .pages import PageStatus, header_json
 
 DEFAULT_RATE_HZ = 20  # FORMAT.md sampling; used only when the header page is lost

@@ -4,7 +4,7 @@ Sources are tagged in the comments:
 
 * ``[seed T3]`` etc.: the seed paper (``shared/seed/light-eagle-flight-test.txt``),
   Table 3, Table 4, Table 6, Fig. 5, Fig. 6, or the running text.
-* ``[calibrated Fig. 5]``: not given by the seed; chosen so that the model reproduces a
+* ``[tuned to Fig. 5]``: not given by the seed; chosen so that the model reproduces a
   figure the seed reports (see ``docs/FLIGHTMODEL.md`` for the derivation).
 * ``[estimate]``: not in the seed; a textbook or strip-theory estimate for an aircraft of
   this geometry, stated with its reasoning. Change freely.
@@ -119,10 +119,10 @@ class Lateral:
     Cldr: float = 0.0             # [estimate] fin roughly on the roll axis
     Cnbeta: float = TABLE6["Cnbeta"][2]
     Cnp: float = 0.0              # not estimated in the seed (held fixed in pEst)
-    Cnr: float = -0.0511          # [calibrated Fig. 5] 3 deg rudder -> 3 deg/s turn
+    Cnr: float = -0.0511          # [tuned to Fig. 5] 3 deg rudder -> 3 deg/s turn
     Cndr: float = TABLE6["Cndr"][2]
-    Clda: float = 0.00294         # per deg [calibrated Fig. 6]
-    Cnda: float = -0.00147        # per deg, adverse [calibrated Fig. 6]
+    Clda: float = 0.00294         # per deg [tuned to Fig. 6]
+    Cnda: float = -0.00147        # per deg, adverse [tuned to Fig. 6]
     Cy0: float = 0.0              # Table 6 biases absorb instrument offsets: 0 here
     Cl0: float = 0.0
     Cn0: float = 0.0

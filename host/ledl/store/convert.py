@@ -13,7 +13,7 @@ from pathlib import Path
 from .atomic import check_writable
 from .decode import decode_pages
 from .dump import dump_path, logger_dir, read_dump
-from .errors import DumpError
+from ..errors import DumpError
 
 # What to do with outputs already there (without force): ERROR refuses before writing
 # anything, KEEP leaves them, UPDATE rewrites those that ledl made from this logger's

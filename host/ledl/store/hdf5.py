@@ -13,7 +13,7 @@ import re
 import h5py
 import numpy as np
 
-from . import formats as f
+from .. import formats as f
 from .atomic import atomic_path
 from .decode import LOST, NOT_SAMPLED, iso_time
 

@@ -14,9 +14,9 @@ of a long stream, the rest is asked for again at the new size.
 """
 import time
 
-from . import formats as f
+from .. import formats as f
 from .client import parse_stream_packet
-from .errors import FormatError, LinkError
+from ..errors import FormatError, LinkError
 
 R = f.Reply
 CONFIG = "config"

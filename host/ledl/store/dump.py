@@ -10,8 +10,8 @@ from pathlib import Path
 
 import construct as c
 
-from . import formats as f
-from .errors import DumpError
+from .. import formats as f
+from ..errors import DumpError
 from .pages import PageStatus, check_config_area, check_page
 
 _record_header = f.RecordHeader.compile()

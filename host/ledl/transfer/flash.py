@@ -25,7 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .errors import LedlError
+from ..errors import LedlError
 
 BUNDLE = Path(__file__).resolve().parents[2] / "build" / "firmware"
 CONFIG_NAME = "ledl-config.json"

@@ -8,19 +8,17 @@ rebooting) from a port that vanished (USB adapter unplugged: reopened by name).
 """
 import time
 
-from .errors import DeviceError, LedlError, LinkError
-from .link import SETTLE_S, PortGone
+from .. import formats as f
+from ..errors import DeviceError, LedlError, LinkError
+from .port import SETTLE_S, PortGone
 
-DEFAULT_BAUD = 9600
-BAUDS = (9600, 57600, 115200, 230400)  # PROTOCOL.md SET_BAUD: the speeds a logger may take
-PROBATION_S = 2.0  # PROTOCOL.md: a logger reverts to 9600 without a good packet this soon
 PROBE = bytes([0x00, 0xFF, 0x55, 0xAA, 0xEB, 0x90, 0x0D, 0x0A, 0x11, 0x13]) * 6 + b"ledl"
 
 
 class Session:
     """`connect()` once, then `recover(deadline)` whenever a request brought nothing."""
 
-    def __init__(self, client, baud_max=DEFAULT_BAUD, log=None):
+    def __init__(self, client, baud_max=f.DEFAULT_BAUD, log=None):
         self.client = client
         self.link = client.link
         self.baud_max = baud_max
@@ -51,7 +49,7 @@ class Session:
 
     def speed_up(self):
         """Negotiate the fastest speed both ends allow; True if the link got faster."""
-        for baud in sorted(BAUDS, reverse=True):
+        for baud in sorted(f.BAUDS, reverse=True):
             if self.link.baud < baud <= self.baud_max and baud not in self.bad_bauds:
                 if self._try_baud(baud):
                     return True
@@ -72,7 +70,7 @@ class Session:
             return True
         self.bad_bauds.add(baud)
         self.log(f"{baud} baud failed its check; back to {old}")
-        self._switch_host(DEFAULT_BAUD)
+        self._switch_host(f.DEFAULT_BAUD)
         self._await_probation()
         return False
 
@@ -92,8 +90,8 @@ class Session:
             return False
 
     def _await_probation(self):
-        """After a failed switch the logger reverts to 9600 within PROBATION_S."""
-        deadline = time.monotonic() + PROBATION_S + 1.0
+        """After a failed switch the logger reverts to 9600 within f.PROBATION_S."""
+        deadline = time.monotonic() + f.PROBATION_S + 1.0
         while time.monotonic() < deadline:
             if self._probe(retries=0):
                 return True
@@ -102,16 +100,16 @@ class Session:
     # --- falling back and recovering -------------------------------------------------
     def fall_back(self):
         """Back to 9600 (the faster link misbehaves). True when 9600 answers."""
-        if self.link.baud == DEFAULT_BAUD:
+        if self.link.baud == f.DEFAULT_BAUD:
             return self._probe()
         self.bad_bauds.add(self.link.baud)
         self.fallbacks += 1
-        self.log(f"{self.link.baud} baud misbehaves; falling back to {DEFAULT_BAUD}")
+        self.log(f"{self.link.baud} baud misbehaves; falling back to {f.DEFAULT_BAUD}")
         try:  # blind: its OK may never arrive, and the logger switches anyway
-            self.client.set_baud(DEFAULT_BAUD)
+            self.client.set_baud(f.DEFAULT_BAUD)
         except LedlError:
             pass
-        self._switch_host(DEFAULT_BAUD)
+        self._switch_host(f.DEFAULT_BAUD)
         return self._probe() or self._await_probation()
 
     def recover(self, deadline):
@@ -122,7 +120,7 @@ class Session:
         try:
             if self._probe():
                 return True
-            if self.link.baud != DEFAULT_BAUD and self.fall_back():
+            if self.link.baud != f.DEFAULT_BAUD and self.fall_back():
                 return True
             return False
         except PortGone as exc:
@@ -138,7 +136,7 @@ class Session:
         except PortGone:
             return False
         except LinkError:
-            return self.link.baud != DEFAULT_BAUD and self.fall_back()
+            return self.link.baud != f.DEFAULT_BAUD and self.fall_back()
         if ident.logger_id != self.logger_id:
             raise LinkError(f"the port now leads to logger {ident.logger_id}, "
                             f"not {self.logger_id}")
@@ -146,9 +144,9 @@ class Session:
 
     def close(self):
         """Leave the logger at 9600 for whoever talks to it next (best effort)."""
-        if self.link.baud != DEFAULT_BAUD:
+        if self.link.baud != f.DEFAULT_BAUD:
             try:
-                self.client.set_baud(DEFAULT_BAUD)
+                self.client.set_baud(f.DEFAULT_BAUD)
             except LedlError:
                 pass
-            self._switch_host(DEFAULT_BAUD)
+            self._switch_host(f.DEFAULT_BAUD)

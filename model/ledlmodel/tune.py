@@ -7,7 +7,7 @@
   seed's Fig. 6: peak yaw rate 4 deg/s against the commanded roll, peak roll rate
   1 deg/s in the commanded direction. Calm air, no noise.
 
-    python -m ledlsim.flightmodel.calibrate
+    python -m ledlmodel.tune
 """
 
 import numpy as np

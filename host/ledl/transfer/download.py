@@ -11,13 +11,13 @@ import dataclasses
 import time
 from pathlib import Path
 
-from . import formats as f
-from .adapt import ChunkPolicy
-from .dump import DumpWriter, dump_path, read_dump
-from .errors import LinkError
-from .fetch import CONFIG, Fetcher, Target
-from .pages import check_page
-from .session import Session
+from .. import formats as f
+from ..link.adapt import ChunkPolicy
+from ..store.dump import DumpWriter, dump_path, read_dump
+from ..errors import LinkError
+from ..link.fetch import CONFIG, Fetcher, Target
+from ..store.pages import check_page
+from ..link.session import Session
 
 PATIENCE_S = 60.0  # how long a download waits for a silent or vanished line
 

@@ -7,9 +7,9 @@ import json
 import struct
 import time
 
-from . import formats as f
-from .errors import FormatError, LinkError
-from .link import Link, device_error
+from .. import formats as f
+from ..errors import DeviceError, FormatError, LinkError
+from .port import Link, device_error
 
 R = f.Reply
 
@@ -35,7 +35,6 @@ def _overhead(nbytes, chunk):
     return packets * (f.PACKET_OVERHEAD + f.PAGE_DATA_OVERHEAD)
 
 
-FLIGHTS_PER_REPLY = 128  # PROTOCOL.md, 0x83 FLIGHTS
 STREAM_DATA = {R.PAGE_DATA: f.PageData, R.NO_PAGE: f.NoPage, R.MEMORY_DATA: f.MemoryData,
                R.READ_DONE: f.ReadDone}
 
@@ -52,7 +51,7 @@ class Client:
         self.link = link
 
     @classmethod
-    def open(cls, url, baud=9600, trace=None):
+    def open(cls, url, baud=f.DEFAULT_BAUD, trace=None):
         return cls(Link.open(url, baud, trace))
 
     def close(self):
@@ -70,7 +69,8 @@ class Client:
 
     # --- queries (idempotent: retried) -----------------------------------------------
     def identify(self):
-        return _parse(f.Identity, self._call(f.Cmd.IDENTIFY, expect=R.IDENTITY))
+        """The logger's identity, checked against the geometry this host reads."""
+        return check_identity(_parse(f.Identity, self._call(f.Cmd.IDENTIFY, expect=R.IDENTITY)))
 
     def status(self):
         return _parse(f.Status, self._call(f.Cmd.STATUS, expect=R.STATUS))
@@ -78,14 +78,14 @@ class Client:
     def list_flights(self):
         """Flight entries (oldest first): .flight, .flags.header/.ended/.recording, ...
 
-        A reply holds at most FLIGHTS_PER_REPLY entries; more are fetched by start index."""
+        A reply holds at most f.FLIGHTS_PER_REPLY entries; more are fetched by start index."""
         out = []
         while True:
             arg = struct.pack("<H", len(out)) if out else b""
             page = _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, arg, expect=R.FLIGHTS,
-                                                reply_size=2 + 20 * FLIGHTS_PER_REPLY))
+                                                reply_size=2 + 20 * f.FLIGHTS_PER_REPLY))
             out.extend(page)
-            if len(page) < FLIGHTS_PER_REPLY:
+            if len(page) < f.FLIGHTS_PER_REPLY:
                 return out
 
     def get_config(self):
@@ -191,3 +191,25 @@ class Client:
                 return
             if packet.type in data_types:
                 yield R(packet.type), _parse(data_types[packet.type], packet)
+
+
+# What this host knows how to read (formats.py); a logger reporting anything else is refused
+_GEOMETRY = (("protocol", f.PROTOCOL_VERSION, "protocol version"),
+             ("format", f.FORMAT_VERSION, "format version"),
+             ("memory_size", f.MEMORY_SIZE, "memory size"),
+             ("page_size", f.PAGE_SIZE, "page size"),
+             ("ring_first", f.RING_FIRST, "first ring page"),
+             ("ring_pages", f.RING_PAGES, "ring pages"))
+
+
+def check_identity(ident):
+    """`ident` if this host can read that logger, else DeviceError saying what differs."""
+    for field, known, what in _GEOMETRY:
+        if ident[field] != known:
+            raise DeviceError(f"logger {ident.logger_id} reports {what} {ident[field]}; this "
+                              f"ledl reads {what} {known} only (docs/FORMAT.md): update ledl "
+                              f"or the logger's firmware")
+    if ident.max_payload < f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD:
+        raise DeviceError(f"logger {ident.logger_id} sends at most {ident.max_payload} bytes "
+                          f"a packet; a page needs {f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
+    return ident

@@ -10,9 +10,9 @@ from typing import NamedTuple
 
 import construct as c
 
-from . import formats as f
+from .. import formats as f
 from .codec import ENC_RICE, decode_cached
-from .errors import FormatError
+from ..errors import FormatError
 
 # Compiled parsers: the same declarations, ~10x faster for the 255 pages of a dump.
 _header = f.PageHeader.compile()

@@ -1,0 +1,4 @@
+"""python -m ledl: the ledl command."""
+from .cli import main
+
+main()

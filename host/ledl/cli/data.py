@@ -1,0 +1,69 @@
+"""Commands on files the PC holds: convert, info, codec."""
+from pathlib import Path
+
+import click
+
+from .common import _client, baud_option, cli
+
+
+@cli.command()
+@click.argument("dump", type=click.Path(dir_okay=False))
+@click.option("--out", "-o", type=click.Path(file_okay=False),
+              help="Output directory (files go to OUT/<logger-id>/); default: next to DUMP.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+def convert(dump, out, force):
+    """Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
+
+    Example: ledl convert flights/305419896/logger-305419896.dump
+    """
+    from ..store.convert import convert as run_convert
+
+    _print_convert(run_convert(dump, out, force=force))
+
+
+def _print_convert(report):
+    for fl in report.flights:
+        state = fl.action if fl.action != "kept" else "kept (exists; --force overwrites)"
+        click.echo(f"flight {fl.number}: {fl.frames} frames, {fl.gaps} gaps, {fl.marks} marks"
+                   f" -> {fl.path} {state}")
+    hex_state = report.hex_action if report.hex_action != "kept" else "kept (exists)"
+    click.echo(f"memory image -> {report.hex_path} {hex_state}")
+    for note in ([report.torn] if report.torn else []) + report.problems:
+        click.echo(f"warning: {note}", err=True)
+    for page in report.damaged:
+        cost = f", cost frames {page.cost.start_frame}+{page.cost.frames}" if page.cost else ""
+        click.echo(f"warning: damaged page seq {page.seq} (flight {page.flight}{cost}):"
+                   f" {page.problem}", err=True)
+
+
+@cli.command()
+@click.argument("source")
+@baud_option
+def info(source, baud):
+    """Show the flights in a dump file or on a logger (SOURCE: a dump path or a port).
+
+    Example: ledl info flights/305419896/logger-305419896.dump
+    """
+    from ..store import info as show
+
+    if Path(source).is_file():
+        click.echo(show.dump_table(source))
+    else:
+        with _client(source, baud) as client:
+            click.echo(show.device_table(client))
+
+
+@cli.command("codec")
+@click.argument("npy", type=click.Path(exists=True, dir_okay=False))
+@click.option("--block", default=10, show_default=True, type=click.IntRange(1, 60),
+              help="Frames per compressed block (the logger's commit_frames).")
+def codec_cmd(npy, block):
+    """Compress an int16 array (channels x samples, .npy) as the logger would; prints
+    the bits per sample, every overhead included, as the last line.
+
+    Example: ledl codec flight.npy
+    """
+    from ..store import codec
+
+    for line in codec.report(codec.measure_file(npy, block)):
+        click.echo(line)
