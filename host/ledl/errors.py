@@ -40,3 +40,11 @@ class DumpError(LedlError):
 
 class OutputExistsError(LedlError):
     """An output file is already there and overwriting was not asked for (force)."""
+
+
+class CalibrationError(LedlError):
+    """A calibration file, sheet or fit that cannot be used (docs/CALIBRATION.md)."""
+
+
+class FitRefused(CalibrationError):
+    """`ledl calibrate` refuses a fit (non-monotone, off the line, not steady, ...)."""

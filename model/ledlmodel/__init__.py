@@ -7,14 +7,21 @@ The simulator server uses three names:
   ``n_channels`` (16), ``tick_hz`` (200), ``next_ticks(n)`` -> (n, 16) '<i2' ADC counts in
   the default channel table order, ``write_truth(path)`` (HDF5) and ``event_marks``
   (tick indices of manoeuvre starts).
-* ``calibration()``: channel name -> dict(units, counts_per_unit, offset_counts).
+* ``calibration(logger_id=None)``: channel name -> dict(units, counts_per_unit,
+  offset_counts) of that logger's sensors (``sensors.parts``; None: nominal).
+
+``scenario_source("calibration", logger_id=N)`` is the ground calibration run
+(``rig.py``): it also writes the crew's calibration sheet (``write_sheet(path)``).
+``nominal_calibration.toml`` beside this file is the sensors' datasheet calibration
+as a host calibration file (docs/CALIBRATION.md); ``nominal.py`` makes it.
 
 See docs/FLIGHTMODEL.md for the equations, parameters and the truth file.
 """
 
 from .params import Params
-from .scenarios import scenario_names
+from .scenarios import ground_scenario_names, scenario_names
 from .sensors import calibration
 from .source import FlightSource, scenario_source
 
-__all__ = ["Params", "FlightSource", "calibration", "scenario_names", "scenario_source"]
+__all__ = ["Params", "FlightSource", "calibration", "ground_scenario_names",
+           "scenario_names", "scenario_source"]

@@ -138,10 +138,18 @@ PLANS["powered-cruise"] = Plan("powered-cruise", 120.0, powered=True,
 PLANS["day"] = _day()
 ORDER = ("rudder-doublet", "elevator-doublet", "aileron-doublet", "rudder-sweep",
          "elevator-sweep", "steady-turn", "dutch-roll", "powered-cruise", "day")
+# not a flight: the ground calibration run on the rig (rig.py), a source of its own
+CALIBRATION = "calibration"
 
 
 def scenario_names():
+    """The flights."""
     return list(ORDER)
+
+
+def ground_scenario_names():
+    """Recordings that are not flights (the rig's calibration run)."""
+    return [CALIBRATION]
 
 
 def plan(name):

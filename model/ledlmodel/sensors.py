@@ -3,8 +3,18 @@
 Per channel (default channel table order, docs/ARCHITECTURE.md) a gain (V per
 engineering unit) and an offset (V at zero), white sensor noise, and a pickup of the
 pedalling vibration. The ADC is 12-bit over 0..3.3 V (MCP3208 at 3.3 V); counts are
-rounded and clipped to 0..4095, never wrapped. ``calibration()`` gives each channel's
-counts_per_unit and offset_counts: ``value = (counts - offset_counts) / counts_per_unit``.
+rounded and clipped to 0..4095, never wrapped. ``calibration(logger_id)`` gives each
+channel's counts_per_unit and offset_counts: ``value = (counts - offset_counts) /
+counts_per_unit``.
+
+Each logger's parts (``parts(logger_id)``): the gains and offsets above are the
+datasheets' nominal values; a real logger's sensors differ from them within the parts'
+tolerances (``TOLERANCE``), and so does its ADC reference (the 3.3 V rail, +-1 %). A
+simulated logger draws its own deviations from its logger id, so one logger always has
+the same sensors and nominal values read measurably wrong on it; ``logger_id=None`` is an
+ideal logger whose parts are exactly nominal. ``SensorConfig.adc_ref_drift_per_min``
+lets the ADC reference drift during a flight (what ratiometric correction against the
+2.5 V ``vref`` channel cancels).
 
 Inertial sensors: two rate gyros and two accelerometers on rotatable mounts
 [seed III]. Gyro 1 reads yaw or pitch (z or y), gyro 2 roll or pitch (x or y);
@@ -72,6 +82,21 @@ CHANNELS = {
 }
 NAMES = tuple(CHANNELS)
 
+# the parts' tolerances: name: (gain, fraction; offset, V), uniform within +-these
+TOLERANCE = {
+    "rwing": (0.05, 0.030), "lwing": (0.05, 0.030),         # strain bridge + amplifier
+    "tail_up": (0.05, 0.030), "tail_side": (0.05, 0.030),
+    "gyro1": (0.05, 0.040), "gyro2": (0.05, 0.040),         # rate gyro sensitivity, null
+    "accel1": (0.04, 0.040), "accel2": (0.04, 0.040),       # accelerometer, zero-g
+    "elevator": (0.06, 0.060), "rudder": (0.06, 0.060),     # pots and their linkages
+    "aileron": (0.06, 0.060),
+    "alpha": (0.04, 0.050), "beta": (0.04, 0.050),          # vane pots
+    "airspeed": (0.03, 0.020),                              # differential pressure sensor
+    "vref": (0.002, 0.0),                                   # 2.5 V reference, 0.2 %
+    "spare": (0.0, 0.0),                                    # the ADC input itself
+}
+ADC_REF_TOLERANCE = 0.01           # the 3.3 V rail the ADC references, +-1 %
+
 AXES = {
     "lateral": {"gyro1": "z", "gyro2": "x", "accel1": "y", "accel2": "z"},
     "longitudinal": {"gyro1": "y", "gyro2": "x", "accel1": "x", "accel2": "z"},
@@ -90,6 +115,7 @@ class SensorConfig:
     accel_y_bias_g: float = -0.003343   # Table 6 "a_y bias" (pEst with lag)
     analog_cutoff_hz: float = ANALOG_CUTOFF_HZ
     noise: bool = True
+    adc_ref_drift_per_min: float = 0.0   # fractional change of the ADC reference per minute
 
 
 def resolve_axes(axes):
@@ -103,11 +129,34 @@ def resolve_axes(axes):
     return out
 
 
-def calibration():
-    """name -> dict(units, counts_per_unit, offset_counts)."""
-    k = FULL / VREF
-    return {n: {"units": c[0], "counts_per_unit": c[1] * k, "offset_counts": c[2] * k}
-            for n, c in CHANNELS.items()}
+@dataclass(frozen=True)
+class Parts:
+    """One logger's sensors: gain (V per unit) and offset (V) per channel, ADC reference."""
+    gain: np.ndarray
+    offset: np.ndarray
+    adc_ref: float
+
+
+def parts(logger_id=None):
+    """The sensors of the logger with this id (None: exactly nominal)."""
+    c = np.array([CHANNELS[n][1:3] for n in NAMES])
+    gain, offset = c[:, 0].copy(), c[:, 1].copy()
+    if logger_id is None:
+        return Parts(gain, offset, VREF)
+    rng = np.random.default_rng([int(logger_id), 12])
+    tol = np.array([TOLERANCE[n] for n in NAMES])
+    gain *= 1 + rng.uniform(-1, 1, len(NAMES)) * tol[:, 0]
+    offset += rng.uniform(-1, 1, len(NAMES)) * tol[:, 1]
+    return Parts(gain, offset, VREF * (1 + rng.uniform(-1, 1) * ADC_REF_TOLERANCE))
+
+
+def calibration(logger_id=None):
+    """name -> dict(units, counts_per_unit, offset_counts) of that logger's sensors
+    (the model's units: "g" here is standard gravity)."""
+    pt = parts(logger_id)
+    k = FULL / pt.adc_ref
+    return {n: {"units": CHANNELS[n][0], "counts_per_unit": float(pt.gain[i] * k),
+                "offset_counts": float(pt.offset[i] * k)} for i, n in enumerate(NAMES)}
 
 
 def engineering(sig, P, cfg):
@@ -156,10 +205,14 @@ def _accel(sig, axis, pos, cfg):
 class Converter:
     """Streaming volts -> filter -> counts, with the analog filter's state carried."""
 
-    def __init__(self, cfg, dt, rng):
+    def __init__(self, cfg, dt, rng, logger_id=None, reversed_channels=()):
         self.cfg, self.dt, self.rng = cfg, dt, rng
-        c = np.array([CHANNELS[n][1:] for n in NAMES])
-        self.gain, self.offset, self.noise_u, self.pickup_u = c.T
+        c = np.array([CHANNELS[n][3:] for n in NAMES])
+        self.noise_u, self.pickup_u = c.T
+        pt = parts(logger_id)
+        self.gain, self.offset, self.adc_ref = pt.gain.copy(), pt.offset, pt.adc_ref
+        for n in reversed_channels:          # wired the wrong way round (a fault)
+            self.gain[NAMES.index(n)] *= -1
         self.a = math.exp(-2 * math.pi * cfg.analog_cutoff_hz * dt)
         # white noise before the filter sized to give noise_u rms after it
         self.pre = math.sqrt((1 + self.a) / (1 - self.a))
@@ -176,14 +229,18 @@ class Converter:
             v = v + self.gain * self.pickup_u * np.sin(crank[:, None] + self.pick_phase)
         return v
 
-    def counts(self, volts):
-        """Filter (exact, inputs held per tick), add ADC noise, quantise, clip."""
+    def counts(self, volts, t=None):
+        """Filter (exact, inputs held per tick), add ADC noise, quantise, clip.
+        t: the ticks' times (s), for a drifting ADC reference."""
         a = self.a
         if self.y is None:
             self.y = volts[0].copy()
         X, self.y = self._step.run(self.y, volts)
         filtered = X * a + volts * (1 - a)        # sample at the end of each tick
-        c = filtered * (FULL / VREF)
+        ref = self.adc_ref
+        if self.cfg.adc_ref_drift_per_min and t is not None:
+            ref = ref * (1 + self.cfg.adc_ref_drift_per_min * np.asarray(t)[:, None] / 60)
+        c = filtered * (FULL / ref)
         if self.cfg.noise:
             c = c + self.rng.standard_normal(c.shape) * ADC_NOISE_LSB
         return np.clip(np.rint(c), 0, FULL - 1).astype("<i2")

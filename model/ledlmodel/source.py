@@ -13,7 +13,7 @@ from . import atmosphere, pilot, sensors, truth
 from .linsys import Stepper
 from .model import CONTROLS, Model
 from .params import DEG, Params
-from .scenarios import plan as get_plan
+from .scenarios import CALIBRATION, plan as get_plan
 
 TICK_HZ = 200
 SEGMENT = 4000                   # ticks (20 s)
@@ -26,7 +26,7 @@ class FlightSource:
     tick_hz = TICK_HZ
 
     def __init__(self, name, seed=0, seconds=None, axes=None, params=None,
-                 sensor_config=None):
+                 sensor_config=None, logger_id=None):
         self.plan = get_plan(name)
         self.seed = seed
         self.seconds = float(self.plan.seconds if seconds is None else seconds)
@@ -51,7 +51,9 @@ class FlightSource:
                             if t < self.seconds]
         self._x = np.zeros(self.model.n_states)
         self._rng_gust = np.random.default_rng([seed, 1])
-        self._conv = sensors.Converter(self.cfg, self.dt, np.random.default_rng([seed, 2]))
+        self.logger_id = logger_id   # whose sensors (sensors.parts); None: nominal ones
+        self._conv = sensors.Converter(self.cfg, self.dt, np.random.default_rng([seed, 2]),
+                                       logger_id)
         self._made = 0               # ticks generated
         self._sent = 0               # ticks handed out
         self._pending = []
@@ -102,7 +104,7 @@ class FlightSource:
         sig = self.model.signals(X, U)
         eng = sensors.engineering(sig, self.P, self.cfg)
         crank = pilot.crank_phase(self.P, t, self.seed) if self.P.pilot.powered else None
-        counts = self._conv.counts(self._conv.volts(eng, crank))
+        counts = self._conv.counts(self._conv.volts(eng, crank), t)
         self._made += SEGMENT
         if t[0] < MAX_TRUTH_SECONDS:
             for k, v in (("t", t), ("U", U), ("X", X), ("eng", eng), ("counts", counts)):
@@ -123,7 +125,12 @@ class FlightSource:
 
 
 def scenario_source(name, seed=0, seconds=None, axes=None, **kw):
-    """A FlightSource for the named scenario (see ``scenario_names()``)."""
+    """A FlightSource for the named scenario (see ``scenario_names()``); "calibration" is
+    the ground calibration run on the rig (rig.CalibrationSource). logger_id=N: that
+    logger's own sensors (sensors.parts), default the nominal ones."""
+    if name == CALIBRATION:
+        from .rig import calibration_source
+        return calibration_source(seed=seed, seconds=seconds, **kw)
     return FlightSource(name, seed=seed, seconds=seconds, axes=axes, **kw)
 
 

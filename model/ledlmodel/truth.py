@@ -52,6 +52,7 @@ def write(path, src, tr):
             "analog_cutoff_hz": src.cfg.analog_cutoff_hz,
             "trim": json.dumps(longitudinal.trim(P)),
             "channel_order": json.dumps(list(sensors.NAMES)),
+            "logger_id": -1 if src.logger_id is None else int(src.logger_id),
         })
         time = f.create_dataset("time", data=tr["t"] if len(tr["t"]) else np.zeros(0))
         time.make_scale("time")
@@ -64,7 +65,7 @@ def write(path, src, tr):
         g = f.create_group("signals", track_order=True)
         for n, v in tr["signals"].items():
             _series(g, n, np.asarray(v, dtype=np.float32), time)
-        cal = sensors.calibration()
+        cal = sensors.calibration(getattr(src, "logger_id", None))
         g = f.create_group("channels", track_order=True)
         for i, n in enumerate(sensors.NAMES):
             attrs = dict(cal[n])

@@ -20,6 +20,8 @@ from ledlsim import line as line_mod
 from ledlsim import signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
 
+DEFAULT_LOGGER_ID = 0x4C450001  # firmware/main_unix.py's, for a memory without a config
+
 
 class SimLogger:
     """A running simulated logger: firmware, ADC feed and paced line.
@@ -33,7 +35,7 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None, encoding=None):
+                 ready_timeout=None, encoding=None, sheet=None):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
@@ -41,8 +43,20 @@ class SimLogger:
             # a flight-model scenario is planned for the first flight's length
             kw = {"seconds": self.flights[0]} \
                 if self.flights and scenario not in signals.SYNTHETIC else {}
+            if scenario not in signals.SYNTHETIC:  # the logger's own sensors (by its id)
+                kw["logger_id"] = DEFAULT_LOGGER_ID if logger_id is None else logger_id
+                if scenario == "calibration":
+                    kw["start_time"] = start_time
             source = signals.get_source(scenario, seed, **kw)
         self.source = source
+        # a recording that is not a flight (the calibration run) records itself
+        if not self.flights and getattr(source, "own_flight_seconds", None):
+            self.flights = [source.own_flight_seconds]
+            flights = self.flights
+        if sheet is not None:  # the ground crew's calibration sheet
+            if not callable(getattr(source, "write_sheet", None)):
+                raise ValueError(f"scenario {scenario!r} has no calibration sheet")
+            source.write_sheet(sheet)
         if encoding is not None:  # the logger's data-page encoding (FORMAT.md)
             extra_args = (*extra_args, "--encoding", encoding)
         # the pilot's event mark at each manoeuvre start (the flight model's `day`)
@@ -211,6 +225,9 @@ def build_parser():
     p.add_argument("--link", metavar="PATH", help="also make a symlink PATH to the pty")
     p.add_argument("--truth", metavar="FILE",
                    help="have the flight-model scenario write its true states here")
+    p.add_argument("--sheet", metavar="FILE",
+                   help="--scenario calibration: write the ground crew's calibration sheet "
+                        "(the known value held after each mark) here, for ledl calibrate")
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -328,6 +345,7 @@ def main(argv=None):
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
             logger_id=args.logger_id, link=args.link, truth=args.truth, encoding=args.encoding,
+            sheet=args.sheet,
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=args.firmware_arg,

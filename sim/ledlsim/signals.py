@@ -187,7 +187,10 @@ def _flightmodel():
 def scenario_names():
     """Every scenario `get_source` knows: the synthetic ones, then the flight model's."""
     model = _flightmodel()
-    return list(SYNTHETIC) + (list(model.scenario_names()) if model else [])
+    if model is None:
+        return list(SYNTHETIC)
+    ground = getattr(model, "ground_scenario_names", lambda: [])
+    return list(SYNTHETIC) + list(model.scenario_names()) + list(ground())
 
 
 def supports_truth(source):
@@ -202,6 +205,6 @@ def get_source(name="synthetic", seed=0, **kw):
     if name in SYNTHETIC:
         return synthetic(seed, powered=(name == "synthetic"), **kw)
     model = _flightmodel()
-    if model is None or name not in model.scenario_names():
+    if model is None or name not in scenario_names():
         raise KeyError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}")
     return model.scenario_source(name, seed, **kw)

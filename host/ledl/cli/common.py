@@ -61,6 +61,19 @@ baud_max_option = click.option(
          "to --baud if it misbehaves), e.g. 115200. Default: stay at --baud.")
 
 
+calibration_option = click.option(
+    "--calibration", type=click.Path(dir_okay=False), metavar="FILE",
+    help="Calibration file to convert with (default: calibration.toml in the logger's "
+         "folder, when there is one). See docs/CALIBRATION.md.")
+
+
+def _calibration(path):
+    """The look-up store.convert uses for each flight's calibration."""
+    from ..analysis.calibration import finder
+
+    return finder(path)
+
+
 def _client(port, baud, trace=None):
     from ..link.client import Client
     from ..link.port import TraceLog

@@ -3,22 +3,26 @@ from pathlib import Path
 
 import click
 
-from .common import _client, baud_option, cli
+from .common import _calibration, _client, baud_option, calibration_option, cli
 
 
 @cli.command()
 @click.argument("dump", type=click.Path(dir_okay=False))
 @click.option("--out", "-o", type=click.Path(file_okay=False),
               help="Output directory (files go to OUT/<logger-id>/); default: next to DUMP.")
-@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
-def convert(dump, out, force):
+@click.option("--force", is_flag=True,
+              help="Overwrite existing outputs (and so apply the calibration again).")
+@calibration_option
+def convert(dump, out, force, calibration):
     """Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
+
+    Calibrated channels are written in engineering units, their raw counts kept beside.
 
     Example: ledl convert flights/305419896/logger-305419896.dump
     """
     from ..store.convert import convert as run_convert
 
-    _print_convert(run_convert(dump, out, force=force))
+    _print_convert(run_convert(dump, out, force=force, calibration=_calibration(calibration)))
 
 
 def _print_convert(report):

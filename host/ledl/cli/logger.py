@@ -3,7 +3,8 @@ import sys
 
 import click
 
-from .common import _Failure, _client, baud_max_option, baud_option, cli, port_option
+from .common import (_Failure, _calibration, _client, baud_max_option, baud_option,
+                     calibration_option, cli, port_option)
 from .data import _print_convert
 
 
@@ -23,8 +24,9 @@ from .data import _print_convert
 @click.option("--patience", default=60.0, show_default=True, type=click.FloatRange(0),
               help="Seconds to wait for a silent line or a vanished port before giving up "
                    "on what is left (run again to fetch only that).")
+@calibration_option
 def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_max,
-             patience):
+             patience, calibration):
     """Download new pages into the dump, then convert it.
 
     Only pages not yet verified on this PC are fetched; an interrupted download (cable,
@@ -35,6 +37,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
     """
     from ..transfer.download import download as run_download, report_lines
 
+    cal = _calibration(calibration)  # a bad --calibration file stops before the download
     with _client(port, baud, trace) as client, _ProgressBar() as bar:
         report = run_download(client, out, everything=everything, chunk=chunk, progress=bar,
                               baud_max=baud_max or baud, patience=patience,
@@ -47,7 +50,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
     if not no_convert:
         from ..store.convert import UPDATE, convert
 
-        _print_convert(convert(report.dump_path, force=force, existing=UPDATE))
+        _print_convert(convert(report.dump_path, force=force, existing=UPDATE, calibration=cal))
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
 

@@ -81,15 +81,19 @@ def _place_dump(source, target, force):
     shutil.copyfile(source, target)
 
 
-def convert(path, out_dir=None, force=False, existing=ERROR):
+def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
     """Convert the dump at `path`.
 
     out_dir: outputs go to OUT_DIR/<logger-id>/; default: the dump's own directory.
     force: overwrite existing outputs. existing: without force, ERROR (raise
     OutputExistsError before writing anything), KEEP (leave those files, report them) or
     UPDATE (rewrite what ledl made from less of this dump; see above).
+    calibration: None (counts only), or a look-up (folder, logger id, flight, dataset
+    names) -> FlightCalibration or None (ledl.analysis.calibration.finder): calibrated
+    channels are written in engineering units. What a flight was calibrated with is part
+    of its digest, so a download after a new calibration rewrites the flight.
     """
-    from .hdf5 import write_flight  # h5py and bincopy only when converting
+    from .hdf5 import channel_names, write_flight  # h5py and bincopy only when converting
     from .ihex import write_hex
 
     path = Path(path)
@@ -104,20 +108,27 @@ def convert(path, out_dir=None, force=False, existing=ERROR):
             check_writable(target, force)
     if out_dir:
         _place_dump(path, dump_path(out_dir, dump.logger_id), force)
-    reports = []
+    reports, notes = [], []
     for fl in flights:
         target = targets[fl.number]
+        cal = calibration(target_dir, dump.logger_id, fl, channel_names(fl.channels)) \
+            if calibration else None
+        cal = cal if cal is not None and cal.channels else None
         digest = flight_digest(fl)
+        if cal is not None:
+            digest = hashlib.sha256((digest + cal.digest()).encode()).hexdigest()
+            notes += [f"flight {fl.number}: calibration: {n}" for n in cal.notes]
         action = _decide(target, force, existing, lambda: _h5_made_from(target, dump.logger_id,
                                                                       fl.number, digest))
         if action in (WRITTEN, UPDATED):
-            write_flight(target, fl, dump.logger_id, force=True, source_digest=digest)
+            write_flight(target, fl, dump.logger_id, force=True, source_digest=digest,
+                         calibration=cal)
         reports.append(flight_report(fl, target, action))
     image = dump.memory_image()
     hex_action = _decide(hex_path, force, existing, lambda: _hex_grown_from(hex_path, image))
     if hex_action in (WRITTEN, UPDATED):
         write_hex(hex_path, image, force=True)
-    problems = [f"flight {fl.number}: {p}" for fl in flights for p in fl.problems]
+    problems = [f"flight {fl.number}: {p}" for fl in flights for p in fl.problems] + notes
     problems += [f"{r.path} exists and was not made by ledl from this dump; kept "
                  "(--force overwrites)" for r in reports if r.action == KEPT
                  and existing == UPDATE]

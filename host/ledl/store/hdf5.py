@@ -2,7 +2,10 @@
 
 Layout (all 1-D, fletcher32-checksummed so a corrupted chunk fails loudly):
   time             float64 seconds since the flight's frame 0, a dimension scale (CF attrs)
-  <channel> ...    int16 ADC counts on `time`, in channel-table order (track_order=True)
+  <channel> ...    on `time`, in channel-table order (track_order=True): float64 in
+                   engineering units when the channel has a calibration (attrs units,
+                   calibration, calibration_coefficients, ...), its raw int16 ADC counts
+                   then kept as <channel>_counts; else the int16 counts, units "count"
   gap              index dimension scale; gap_start_frame, gap_frames, gap_start_time,
                    gap_cause (CF flags) on it
   mark             index dimension scale; mark_frame, mark_time, mark_source, mark_number
@@ -18,6 +21,7 @@ from .atomic import atomic_path
 from .decode import LOST, NOT_SAMPLED, iso_time
 
 RESERVED_NAMES = {"time", "gap", "mark"}
+COUNTS_SUFFIX = "_counts"  # the raw counts of a calibrated channel
 GAP_CAUSES = {LOST: 1, NOT_SAMPLED: 2}
 _NAME_OK = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
@@ -27,7 +31,8 @@ def channel_names(channels):
     names, seen = [], set()
     for i, ch in enumerate(channels):
         name = str(ch.get("name") or "")
-        bad = not _NAME_OK.match(name) or name in seen or name.split("_")[0] in RESERVED_NAMES
+        bad = not _NAME_OK.match(name) or name in seen or name.split("_")[0] in RESERVED_NAMES \
+            or name.endswith(COUNTS_SUFFIX)
         name = f"ch{i:02d}" if bad else name
         seen.add(name)
         names.append(name)
@@ -80,16 +85,64 @@ def _channel_attrs(flight, ch, column):
 
 
 def _write_channels(h5, flight, time_scale, calibration):
-    if calibration:
-        # Hook for engineering units: a mapping name -> calibration, to be designed
-        # (NCAR CalibrationCoefficients); counts stay the stored truth either way.
-        raise NotImplementedError("calibration to engineering units is not implemented yet")
+    """calibration: None, or an object with `channels` (name -> Applied: .entry,
+    .text()), `reference_channel`, `convert(name, counts, vref)` and
+    `needs_reference(name)`, `reference(counts, rate_hz)` (the reference channel as
+    the ratiometric correction uses it) (ledl.analysis.calibration.FlightCalibration)."""
     names = channel_names(flight.channels)
+    cal = calibration.channels if calibration is not None else {}
+    vref = None
+    ref = getattr(calibration, "reference_channel", None)
     for i, (name, ch) in enumerate(zip(names, flight.channels)):
         column = np.ascontiguousarray(flight.samples[:, i])
-        d = _dataset(h5, name, column, fillvalue=np.int16(f.FILL_VALUE))
-        _attrs(d, **_channel_attrs(flight, ch, column))
+        attrs = _channel_attrs(flight, ch, column)
+        if name not in cal:
+            attrs["calibration"] = "none: raw ADC counts"
+            d = _dataset(h5, name, column, fillvalue=np.int16(f.FILL_VALUE))
+            _attrs(d, **attrs)
+            d.dims[0].attach_scale(time_scale)
+            continue
+        twin = name + COUNTS_SUFFIX
+        d = _dataset(h5, twin, column, fillvalue=np.int16(f.FILL_VALUE))
+        _attrs(d, **{**attrs, "long_name": f"{attrs['long_name']} (raw ADC counts)"})
         d.dims[0].attach_scale(time_scale)
+        if vref is None and calibration.needs_reference(name):
+            vref = calibration.reference(_as_float(flight.samples[:, names.index(ref)]),
+                                         flight.rate_hz)
+        values = calibration.convert(name, _as_float(column), vref)
+        d = _dataset(h5, name, values, fillvalue=np.nan)
+        _attrs(d, **_engineering_attrs(attrs, cal[name], values, twin, ref))
+        d.dims[0].attach_scale(time_scale)
+
+
+def _as_float(column):
+    x = column.astype(np.float64)
+    x[column == f.FILL_VALUE] = np.nan
+    return x
+
+
+def _engineering_attrs(counts_attrs, applied, values, twin, ref):
+    e = applied.entry
+    ok = values[np.isfinite(values)]
+    keep = {k: counts_attrs.get(k) for k in (
+        "long_name", "sensor_axis", "adc_input", "sample_rate_hz", "filter_cutoff_hz",
+        "filter_delay_s", "TimeLag", "TimeLagUnits", "SampledRate")}
+    coeffs = np.array(e.table_counts + e.table_values if e.conversion == "table"
+                      else e.coefficients, np.float64)
+    attrs = dict(
+        keep, units=e.units, calibration=applied.text(), calibration_date=e.date_text,
+        calibration_conversion=e.conversion, calibration_coefficients=coeffs,
+        CalibrationCoefficients=coeffs if e.conversion != "table" else None,  # NCAR
+        calibration_sensor=e.sensor or None, calibration_serial=e.serial or None,
+        calibration_ratiometric=f"counts * {e.vref_counts!r} / {ref} (1 s mean)"
+        if e.ratiometric else None,
+        valid_range=np.array(e.valid_range, np.float64) if e.valid_range else None,
+        actual_range=np.array([ok.min(), ok.max()]) if ok.size else None,
+        ancillary_variables=twin, _FillValue=np.float64(np.nan))
+    if e.valid_range and ok.size:
+        attrs["samples_outside_valid_range"] = int(
+            ((ok < e.valid_range[0]) | (ok > e.valid_range[1])).sum())
+    return attrs
 
 
 def _index_table(h5, dim, columns, attrs):
@@ -176,16 +229,27 @@ def _root_attrs(h5, flight, logger_id, source_digest):
     )
 
 
+def _calibration_attrs(h5, calibration):
+    if calibration is None:
+        _attrs(h5, calibration_file="none: every channel in raw ADC counts")
+        return
+    _attrs(h5, calibration_file=str(calibration.source) or "given",
+           calibration_notes="; ".join(calibration.notes) or None)
+
+
 def write_flight(path, flight, logger_id, force=False, calibration=None, source_digest=None):
     """Write one flight to `path` atomically; refuses to overwrite unless force=True.
 
-    calibration: reserved for engineering-unit conversion (not implemented yet).
+    calibration: None (every channel stays in counts) or a FlightCalibration
+    (ledl.analysis.calibration.for_flight): its channels are written in engineering
+    units, their raw counts kept as <channel>_counts.
     source_digest: what the file was made from (convert.flight_digest), kept as an
     attribute so that an incremental download knows whether the file is up to date.
     """
     with atomic_path(path, force) as tmp:
         with h5py.File(tmp, "w", track_order=True) as h5:
             _root_attrs(h5, flight, logger_id, source_digest)
+            _calibration_attrs(h5, calibration)
             scale = _write_time(h5, flight)
             _write_channels(h5, flight, scale, calibration)
             _write_gaps(h5, flight)
