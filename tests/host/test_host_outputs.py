@@ -79,10 +79,12 @@ def test_never_overwrites_without_force(dump_file, tmp_path):
     assert list(out.iterdir()) == [path]  # no temp files left
 
 
-def test_calibration_hook_is_reserved(dump_file, tmp_path):
-    with pytest.raises(NotImplementedError):
-        write_flight(tmp_path / "o" / "f.h5", _flight(dump_file, 1), 1, calibration={"c0": 1})
-    assert list((tmp_path / "o").iterdir()) == []
+def test_without_a_calibration_channels_stay_counts_and_say_so(dump_file, tmp_path):
+    path = write_flight(tmp_path / "o" / "f.h5", _flight(dump_file, 1), 1)
+    with h5py.File(path) as f:
+        assert f["c0"].dtype == np.int16 and f["c0"].attrs["units"] == "count"
+        assert "none" in f["c0"].attrs["calibration"] and "c0_counts" not in f
+        assert "none" in f.attrs["calibration_file"]
 
 
 @pytest.mark.skipif(not shutil.which("objcopy"), reason="objcopy not installed")

@@ -103,15 +103,15 @@ def _write_channels(h5, flight, time_scale, calibration):
             d.dims[0].attach_scale(time_scale)
             continue
         twin = name + COUNTS_SUFFIX
-        d = _dataset(h5, twin, column, fillvalue=np.int16(f.FILL_VALUE))
-        _attrs(d, **{**attrs, "long_name": f"{attrs['long_name']} (raw ADC counts)"})
-        d.dims[0].attach_scale(time_scale)
         if vref is None and calibration.needs_reference(name):
             vref = calibration.reference(_as_float(flight.samples[:, names.index(ref)]),
                                          flight.rate_hz)
         values = calibration.convert(name, _as_float(column), vref)
         d = _dataset(h5, name, values, fillvalue=np.nan)
         _attrs(d, **_engineering_attrs(attrs, cal[name], values, twin, ref))
+        d.dims[0].attach_scale(time_scale)
+        d = _dataset(h5, twin, column, fillvalue=np.int16(f.FILL_VALUE))
+        _attrs(d, **{**attrs, "long_name": f"{attrs['long_name']} (raw ADC counts)"})
         d.dims[0].attach_scale(time_scale)
 
 
