@@ -2,15 +2,20 @@
 
     python -m ledlsim.demo --out demo-out
 
-Starts a simulated logger that has recorded a 60-second flight, runs
+First the logger's ground calibration: the rig's calibration run (`--scenario
+calibration`, fast-forwarded) is downloaded into a scratch folder and fitted with
+`ledl calibrate ... --sheet`, which writes OUT/<logger-id>/calibration.toml. Then a
+simulated logger that has recorded a 60-second flight (the flight model's `day`), runs
 `ledl download --port <pty> --out OUT` against it at true 9600-baud speed (with the
-progress bar), then prints where the outputs are and the minimum, mean and maximum of
-every channel of every flight, read back from the HDF5 files.
+progress bar), which applies that calibration, and prints where the outputs are and the
+minimum, mean and maximum of every channel of every flight in engineering units, read
+back from the HDF5 files.
 """
 
 import argparse
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,13 +43,39 @@ def summarise(h5_path, out=None):
               file=out)
         print(f"  {'channel':<12}{'min':>8}{'mean':>10}{'max':>8}  units", file=out)
         for name, d in h5.items():
-            if name == "time" or not hasattr(d, "shape") or d.shape != (n,):
+            if name == "time" or not hasattr(d, "shape") or d.shape != (n,) \
+                    or name.endswith("_counts"):
                 continue
             x = np.asarray(d[...], float)
             units = d.attrs.get("units", "")
             units = units.decode() if isinstance(units, bytes) else units
             print(f"  {name:<12}{np.nanmin(x):>8.1f}{np.nanmean(x):>10.2f}"
                   f"{np.nanmax(x):>8.1f}  {units}", file=out)
+
+
+def calibrate(out, seed, start_time):
+    """The ground calibration run on the rig, downloaded to a scratch folder and fitted:
+    OUT/<logger-id>/calibration.toml (and the crew's sheet beside it)."""
+    print("ground calibration: the rig holds each sensor at known values ...", flush=True)
+    with tempfile.TemporaryDirectory(prefix="ledl-demo-") as scratch:
+        sheet = Path(scratch) / "calibration-sheet.toml"
+        with SimLogger(scenario="calibration", speed=40, seed=seed, sheet=sheet,
+                       start_time=start_time) as sim:
+            code = run_ledl("download", "--port", sim.port, "--out", scratch)
+        flights = sorted(Path(scratch).rglob("flight-001.h5"))
+        if code != 0 or not flights:
+            print(f"ledl download of the calibration run failed (exit code {code})",
+                  file=sys.stderr)
+            return code or 1
+        target = out / flights[0].parent.name
+        target.mkdir(parents=True, exist_ok=True)
+        (target / sheet.name).write_bytes(sheet.read_bytes())
+        (target / "calibration.toml").unlink(missing_ok=True)  # a fresh logger every run
+        code = run_ledl("calibrate", str(flights[0]), "--sheet", str(sheet), "--quiet",
+                        "--out", str(target / "calibration.toml"))
+    if code != 0:
+        print(f"ledl calibrate failed (exit code {code})", file=sys.stderr)
+    return code
 
 
 def main(argv=None):
@@ -55,15 +86,23 @@ def main(argv=None):
     p.add_argument("--speed", type=float, default=1.0,
                    help="simulated time speed-up (default 1: a true 9600-baud download)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenario", default="day", help="what the logger recorded (default day)")
+    p.add_argument("--no-calibration", action="store_true",
+                   help="skip the ground calibration: channels stay in ADC counts")
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     memory = out / "logger-memory.bin"
     if memory.exists():
         memory.unlink()  # a fresh logger every run
+    if not args.no_calibration:
+        code = calibrate(out, args.seed, time.time() - args.flight - 3600)
+        if code != 0:
+            return code
     print(f"simulated logger: recording a {args.flight:g} s flight ...", flush=True)
     with SimLogger(baud=args.baud, speed=args.speed, flights=[args.flight], memory=memory,
-                   seed=args.seed, start_time=time.time() - args.flight - 60) as sim:
+                   seed=args.seed, start_time=time.time() - args.flight - 60,
+                   scenario=args.scenario) as sim:
         # the logger's clock has the flight ending a minute ago, as if it just landed
         print(f"logger on {sim.port} at {args.baud} baud; downloading ...", flush=True)
         t0 = time.monotonic()

@@ -84,7 +84,7 @@ def test_the_fit_recovers_each_sensor(calibrated):
            for n in true if n != "spare"]
     assert max(off) > 0.02
     print(f"worst gain error {worst_gain:.5f}, worst offset error {worst_offset:.2f} counts")
-    assert "residuals" in calibrated["fitted"].output
+    assert "residuals rms" in calibrated["fitted"].output and "mark  11" in calibrated["fitted"].output
 
 
 def _mean(path, name, t0=30, t1=44, group=""):

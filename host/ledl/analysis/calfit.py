@@ -73,12 +73,11 @@ class Fit:
                + " + ".join(f"{c:.6g}*counts^{i}" if i > 1 else
                             (f"{c:.6g}*counts" if i == 1 else f"{c:.6g}")
                             for i, c in enumerate(self.coefficients))
-               + f" {self.units}"]
+               + f" {self.units}, residuals rms {self.rms:.3g} max {self.max_residual:.3g}"]
         if len(self.coefficients) >= 2 and self.coefficients[1]:
             c0, c1 = self.coefficients[0], self.coefficients[1]
             out.append(f"  {1 / c1:.6g} counts per {self.units}, zero at {-c0 / c1:.2f} counts")
-        out.append(f"  residuals: rms {self.rms:.3g}, max {self.max_residual:.3g} {self.units}"
-                   f" (tolerance {self.tolerance:.3g})")
+        out.append(f"  tolerance {self.tolerance:.3g} {self.units}; per point:")
         for p in self.points:
             out.append(f"    mark {p.mark:>3}: {p.value:>10.4g} {self.units}  "
                        f"{p.counts:9.2f} counts (sd {p.std:.2f})  residual {p.residual:+.3g}"

@@ -50,8 +50,9 @@ def _ints(ctx, param, value):
 @click.option("--out", "-o", type=click.Path(dir_okay=False),
               help="Calibration file to add the entries to (default: calibration.toml in "
                    "the flight's logger folder).")
+@click.option("--quiet", "-q", is_flag=True, help="One line per channel, not every point.")
 def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tolerance,
-              ratiometric, out):
+              ratiometric, out, quiet):
     """Fit calibrations from a calibration recording and add them to the calibration file.
 
     After each event mark the steady stretch is averaged; a least-squares fit through
@@ -84,7 +85,7 @@ def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tol
         raise _Failure("say what was held: --sheet FILE, or --channel NAME --points a,b,c", 2)
     outcome = calrun.calibrate(flight, card, out)
     for fit in outcome.fits:
-        for line in fit.lines():
+        for line in fit.lines()[:1 if quiet else None]:
             click.echo(line)
     for note in outcome.notes:
         click.echo(f"note: {note}", err=True)
