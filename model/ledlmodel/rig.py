@@ -202,8 +202,6 @@ class CalibrationSource:
                 lines.append(f"values = [{', '.join(_num(v) for v in vals[:len(marks)])}]")
                 if c == "vref":
                     lines.append('fit = "scale"       # one value: counts -> volts through 0')
-                else:
-                    lines.append("ratiometric = true  # corrected against vref")
                 lines.append("")
         return "\n".join(lines)
 

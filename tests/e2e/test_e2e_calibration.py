@@ -84,7 +84,21 @@ def test_the_fit_recovers_each_sensor(calibrated):
            for n in true if n != "spare"]
     assert max(off) > 0.02
     print(f"worst gain error {worst_gain:.5f}, worst offset error {worst_offset:.2f} counts")
-    assert "residuals rms" in calibrated["fitted"].output and "mark  11" in calibrated["fitted"].output
+    out = calibrated["fitted"].output
+    assert "residuals rms" in out and "mark  11" in out
+
+
+def test_a_ratiometric_fit_keeps_the_reference_reading(calibrated, tmp_path):
+    other = tmp_path / "ratio.toml"
+    r = _ledl("calibrate", calibrated["folder"] / "flight-001.h5", "--channel", "rwing",
+              "--points", "0,500,1000,1500,2000", "--marks", "21,22,23,24,25",
+              "--units", "N m", "--ratiometric", "--out", other)
+    assert r.exit_code == 0, r.stderr
+    (e,) = calfile.read(other).entries["rwing"]
+    true = true_calibration(DEFAULT_LOGGER_ID)
+    assert e.ratiometric and e.vref_counts == pytest.approx(
+        2.5 * true["vref"]["counts_per_unit"], abs=0.5)
+    assert 1 / e.coefficients[1] == pytest.approx(true["rwing"]["counts_per_unit"], rel=0.005)
 
 
 def _mean(path, name, t0=30, t1=44, group=""):

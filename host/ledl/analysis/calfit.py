@@ -151,9 +151,9 @@ def fit_channel(rec, ch, marks, expect_rising=None):
                          f"needs at least {need})")
     missing = [m for m in marks if m not in rec.marks]
     if missing:
-        have = sorted(rec.marks)
+        have = ", ".join(map(str, sorted(rec.marks)[:12]))
         raise FitRefused(f"{ch.name}: mark {missing[0]} is not in the recording (it has "
-                         f"{len(have)} marks{': ' + ', '.join(map(str, have[:12])) if have else ''})")
+                         f"{len(rec.marks)} marks{': ' + have if have else ''})")
     vref = reference_counts(rec, marks) if ch.ratiometric else None
     meas = measure(rec, ch, marks, vref)
     c = np.array([m[1] for m in meas])
