@@ -195,13 +195,30 @@ def fit_channel(rec, ch, marks, expect_rising=None):
     for p, f in zip(pts, fitted):
         p.residual = float(f - p.value)
     res = np.array([p.residual for p in pts])
-    worst = pts[int(np.argmax(np.abs(res)))]
-    if abs(worst.residual) > tol:
-        raise FitRefused(f"{ch.name}: point off the line: mark {worst.mark} ({worst.value:g}"
-                         f" {ch.units}) is {abs(worst.residual):.3g} {ch.units} off the fit "
-                         f"(tolerance {tol:.3g})")
+    if np.abs(res).max() > tol:
+        k, off = _culprit(c, v, ch, res, need)
+        where = "line through the others" if len(pts) > need else "fit"
+        raise FitRefused(f"{ch.name}: point off the line: mark {pts[k].mark} ({pts[k].value:g}"
+                         f" {ch.units}) is {off:.3g} {ch.units} off the {where}"
+                         f" (tolerance {tol:.3g})")
     return Fit(ch.name, ch.units, pts, coeffs, tol, float(np.sqrt(np.mean(res ** 2))),
                float(np.abs(res).max()), vref)
+
+
+def _culprit(c, v, ch, res, need):
+    """(index, deviation) of the point farthest off the fit through the other points
+    (one bad point pulls a least-squares line towards itself, so its own residual need
+    not be the largest); with no point to spare, the largest residual."""
+    if len(c) <= need:
+        k = int(np.argmax(np.abs(res)))
+        return k, float(abs(res[k]))
+    dev = []
+    for k in range(len(c)):
+        keep = np.arange(len(c)) != k
+        cs = _fit_poly(c[keep], v[keep], ch)
+        dev.append(abs(float(np.polynomial.polynomial.polyval(c[k], cs)) - v[k]))
+    k = int(np.argmax(dev))
+    return k, dev[k]
 
 
 def entry(fit, ch, rec, when, note=""):
