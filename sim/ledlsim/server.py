@@ -56,7 +56,10 @@ class SimLogger:
         if sheet is not None:  # the ground crew's calibration sheet
             if not callable(getattr(source, "write_sheet", None)):
                 raise ValueError(f"scenario {scenario!r} has no calibration sheet")
-            source.write_sheet(sheet)
+            try:
+                source.write_sheet(sheet)
+            except OSError as e:
+                raise ValueError(f"--sheet {sheet}: {e.strerror or e}") from None
         if encoding is not None:  # the logger's data-page encoding (FORMAT.md)
             extra_args = (*extra_args, "--encoding", encoding)
         # the pilot's event mark at each manoeuvre start (the flight model's `day`)

@@ -130,7 +130,7 @@ def measure(rec, ch, marks, vref_counts=None):
 def _reference(rec):
     ref = rec.reference_channel
     if ref not in rec.counts:
-        raise CalibrationError(f"ratiometric, but the recording has no {ref} channel")
+        raise FitRefused(f"ratiometric, but the recording has no {ref} channel in counts")
     return calibration.smooth_reference(rec.counts[ref], rec.rate_hz)
 
 
@@ -141,14 +141,20 @@ def _fit_poly(c, v, ch):
     return tuple(float(x) for x in cs)
 
 
-def fit_channel(rec, ch, marks, expect_rising=None):
-    """Fit one sheet channel (calsheet.SheetChannel) on the recording; FitRefused with
-    the reason when the fit is bad. expect_rising: the sense of the previous calibration
-    (True: counts rise with the value), None: the usual rising sense or the sheet's."""
+def check_points(ch):
+    """The number of points the sheet channel's fit needs; FitRefused with fewer."""
     need = {"scale": 1, "linear": 3, "polynomial": ch.order + 2}[ch.fit]
     if len(ch.values) < need:
         raise FitRefused(f"{ch.name}: too few points: {len(ch.values)} (a {ch.fit} fit "
                          f"needs at least {need})")
+    return need
+
+
+def fit_channel(rec, ch, marks, expect_rising=None):
+    """Fit one sheet channel (calsheet.SheetChannel) on the recording; FitRefused with
+    the reason when the fit is bad. expect_rising: the sense of the previous calibration
+    (True: counts rise with the value), None: the usual rising sense or the sheet's."""
+    need = check_points(ch)
     missing = [m for m in marks if m not in rec.marks]
     if missing:
         have = ", ".join(map(str, sorted(rec.marks)[:12]))

@@ -41,6 +41,7 @@ def _rising(entry):
 
 
 def _marks_for(ch, rec):
+    calfit.check_points(ch)
     if ch.marks is not None:
         return list(ch.marks)
     have = sorted(rec.marks)
