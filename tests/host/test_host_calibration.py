@@ -184,3 +184,21 @@ def test_csv_export_has_units_and_iso_times(dump_file, tmp_path):
     r = CliRunner().invoke(cli, ["export", str(h5), "--csv"])
     assert r.exit_code != 0 and "exists" in r.output
     assert pb.LOGGER_ID == 305419896
+
+
+def test_the_units_ledl_writes_are_udunits():
+    """What the parser accepts, the crew units it translates to and the nominal file's
+    parse in UDUNITS-2 (CF readers); what it refuses as not UDUNITS does not."""
+    udunits = pytest.importorskip("pyudunits2")
+    system = udunits.UnitSystem.from_udunits2_xml()
+    written = {u for u, _f in calfile.CREW_UNITS.values()}
+    written |= {e.units for es in calfile.read(NOMINAL).entries.values() for e in es}
+    written |= {"degree", "degree/s", "m s-2", "N m", "m/s", "V", "count", "rad", "1e-6",
+                "kPa", "degC", "Hz"}
+    for units in sorted(written):
+        assert calfile.udunits_problem(units) is None, units
+        system.unit(units)                                  # raises if not UDUNITS
+    for units in ("deg", "deg/s", "furl", "m/ss"):
+        assert calfile.udunits_problem(units) is not None
+        with pytest.raises(Exception):
+            system.unit(units)
