@@ -202,3 +202,20 @@ def test_the_units_ledl_writes_are_udunits():
         assert calfile.udunits_problem(units) is not None
         with pytest.raises(Exception):
             system.unit(units)
+
+
+def test_csv_per_manoeuvre(dump_file):
+    assert _convert(dump_file).exit_code == 0
+    h5 = dump_file.parent / "flight-001.h5"
+    with h5py.File(h5, "a") as f:                    # a manoeuvre table (issue 13's layout)
+        f["manoeuvre_start_time"] = np.array([1.0, 4.0])
+        f["manoeuvre_end_time"] = np.array([2.0, 6.0])
+        f["manoeuvre_type"] = np.array([b"rudder_doublet", b"steady_turn"])
+    out = dump_file.parent / "f1.csv"
+    r = CliRunner().invoke(cli, ["export", str(h5), "--csv", "--out", str(out),
+                                 "--per-manoeuvre"])
+    assert r.exit_code == 0, r.output
+    parts = sorted(dump_file.parent.glob("f1-m*.csv"))
+    assert [p.name for p in parts] == ["f1-m01-rudder_doublet.csv", "f1-m02-steady_turn.csv"]
+    assert len(parts[1].read_text().splitlines()) == 1 + 41     # 4.0 .. 6.0 s at 20 Hz
+    assert len(out.read_text().splitlines()) == 1 + 150

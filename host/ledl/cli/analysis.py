@@ -45,7 +45,7 @@ def _ints(ctx, param, value):
 @click.option("--order", type=click.IntRange(2, 3), help="Order of a polynomial fit.")
 @click.option("--tolerance", type=float,
               help="Largest residual or drift during a hold accepted, in the --units "
-                   "(default 1 %% of the points' span).")
+                   "(default 1 % of the points' span).")
 @click.option("--ratiometric", is_flag=True, help="Correct against the vref channel.")
 @click.option("--out", "-o", type=click.Path(dir_okay=False),
               help="Calibration file to add the entries to (default: calibration.toml in "
