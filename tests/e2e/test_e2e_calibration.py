@@ -181,3 +181,19 @@ def test_bad_calibration_runs_are_refused_with_the_reason(tmp_path):
     r = _ledl("calibrate", flight, "--channel", "elevator", "--points", "-10,-5,0,5,10",
               "--marks", "1,2,3,4,5", "--tolerance", "0.5")
     assert r.exit_code == 0, r.stderr
+
+
+def test_new_entries_are_added_to_the_file_as_a_person_left_it(calibrated, tmp_path):
+    path = tmp_path / "campaign.toml"
+    path.write_text("# spring campaign, rudder pot replaced in May  (a person's note)\n"
+                    f"logger_id = {DEFAULT_LOGGER_ID}\n\n[[channels.rudder]]\n"
+                    'date = 2025-01-01\nunits = "degree"\ncoefficients = [-27.0, 0.0132]\n')
+    args = ("calibrate", calibrated["folder"] / "flight-001.h5", "--channel", "rudder",
+            "--points", "-10,-5,0,5,10", "--marks", "1,2,3,4,5", "--out", path)
+    assert _ledl(*args).exit_code == 0
+    text = path.read_text()
+    assert text.startswith("# spring campaign") and text.count("[[channels.rudder]]") == 2
+    assert [e.date.year for e in calfile.read(path).entries["rudder"]] == [2025, 2025]
+    assert _ledl(*args).exit_code == 0                 # a refit of the same recording
+    assert len(calfile.read(path).entries["rudder"]) == 2
+    assert path.with_name("campaign.toml.bak").read_text() == text

@@ -263,8 +263,26 @@ def _value(v):
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
-def _float(v):
-    return float(v)
+def entry_text(e):
+    """TOML text of one entry, a [[channels.NAME]] table."""
+    lines = [f"[[channels.{e.channel}]]", f"date = {e.date_text}",
+             f"units = {_value(e.units)}", f"conversion = {_value(e.conversion)}"]
+    if e.conversion == "table":
+        lines.append(f"counts = {_value([float(v) for v in e.table_counts])}")
+        lines.append(f"values = {_value([float(v) for v in e.table_values])}")
+    else:
+        lines.append(f"coefficients = {_value([float(v) for v in e.coefficients])}")
+    if e.valid_range is not None:
+        lines.append(f"valid_range = {_value([float(v) for v in e.valid_range])}")
+    for key in ("sensor", "serial", "method"):
+        if getattr(e, key):
+            lines.append(f"{key} = {_value(getattr(e, key))}")
+    if e.ratiometric:
+        lines.append("ratiometric = true")
+        lines.append(f"vref_counts = {_value(float(e.vref_counts))}")
+    if e.fit:
+        lines.append(f"fit = {_value(e.fit)}")
+    return "\n".join(lines) + "\n"
 
 
 def dumps(cal):
@@ -276,35 +294,49 @@ def dumps(cal):
     if cal.logger_id is not None:
         lines.append(f"logger_id = {int(cal.logger_id)}")
     lines += [f"reference_channel = {_value(cal.reference_channel)}", ""]
-    for name, entries in cal.entries.items():
-        for e in entries:
-            lines.append(f"[[channels.{name}]]")
-            lines.append(f"date = {e.date_text}")
-            lines.append(f"units = {_value(e.units)}")
-            lines.append(f"conversion = {_value(e.conversion)}")
-            if e.conversion == "table":
-                lines.append(f"counts = {_value([_float(v) for v in e.table_counts])}")
-                lines.append(f"values = {_value([_float(v) for v in e.table_values])}")
-            else:
-                lines.append(f"coefficients = {_value([_float(v) for v in e.coefficients])}")
-            if e.valid_range is not None:
-                lines.append(f"valid_range = {_value([_float(v) for v in e.valid_range])}")
-            for key in ("sensor", "serial", "method"):
-                if getattr(e, key):
-                    lines.append(f"{key} = {_value(getattr(e, key))}")
-            if e.ratiometric:
-                lines.append("ratiometric = true")
-                lines.append(f"vref_counts = {_value(float(e.vref_counts))}")
-            if e.fit:
-                lines.append(f"fit = {_value(e.fit)}")
-            lines.append("")
+    for entries in cal.entries.values():
+        lines += [entry_text(e) for e in entries]
     return "\n".join(lines)
 
 
-def write(path, cal, force=True):
-    """Write atomically (store/atomic.py): a reader never sees half a file."""
+def add_entries(path, entries, logger_id=None, reference_channel="vref"):
+    """Add entries to the calibration file at `path` (created if absent). New entries
+    are appended to the text as it is, so a person's comments and layout stay; only a
+    refit (an entry of the same channel and date) rewrites the file, after keeping the
+    old one as `<name>.bak`. Returns the CalFile now in the file."""
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.exists():
+        cal = CalFile({}, logger_id, reference_channel)
+        for e in entries:
+            cal.add(e)
+        write(path, cal)
+        return cal
+    old_text = path.read_text()
+    cal = parse(old_text, str(path))
+    refit = any(e.date == old.date for e in entries for old in cal.entries.get(e.channel, []))
+    for e in entries:
+        cal.add(e)
+    if refit:
+        (path.parent / (path.name + ".bak")).write_text(old_text)
+        write(path, cal)
+        return cal
+    text = old_text.rstrip("\n") + "\n\n" + "\n".join(entry_text(e) for e in entries)
+    if parse(text, str(path)) != cal:                 # appending must mean adding
+        raise CalibrationError(f"{path}: cannot add to it as written; move it away")
+    _write_text(path, text)
+    return cal
+
+
+def _write_text(path, text):
     from ..store.atomic import atomic_path
 
-    with atomic_path(path, force) as tmp:
-        tmp.write_text(dumps(cal))
+    with atomic_path(path, True) as tmp:
+        tmp.write_text(text)
+
+
+def write(path, cal):
+    """Write atomically (store/atomic.py): a reader never sees half a file."""
+    _write_text(path, dumps(cal))
     return path

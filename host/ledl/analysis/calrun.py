@@ -90,9 +90,5 @@ def calibrate(flight_path, sheet, out=None, now=None):
         entries.append(calfit.entry(fit, ch, rec, when, "; ".join(notes)))
     if not entries:
         return Outcome(None, fits, refused, when, notes)
-    for e in entries:
-        cal.add(e)
-    if cal.logger_id is None:
-        cal.logger_id = rec.logger_id
-    calfile.write(path, cal)
+    calfile.add_entries(path, entries, rec.logger_id, sheet.reference_channel)
     return Outcome(path, fits, refused, when, notes)
