@@ -26,6 +26,7 @@ SETTLE_S = 1.0      # waiting for it to settle before pressing the mark
 HOLD_S = 3.0        # held after the mark
 LEAD_S = 4.0        # recording before the first point
 TAIL_S = 2.0
+SEGMENT = 4000      # ticks generated at a time (20 s)
 G = 9.80665
 
 # (group, how, channels -> (sensor description, crew units, factor to model units, values))
@@ -104,9 +105,9 @@ class CalibrationSource:
         self._conv = sensors.Converter(self.cfg, 1.0 / TICK_HZ,
                                        np.random.default_rng([seed, 22]), logger_id,
                                        reversed_channels)
-        self._made = 0
-        self._eng = []
-        self._counts = []
+        self._made = self._sent = self._pending_n = 0
+        self._pending = []
+        self._eng, self._counts = [], []
 
     def values(self, t):
         """What the rig holds each channel at, model units, shape (len(t), 16)."""
@@ -129,18 +130,30 @@ class CalibrationSource:
         return out
 
     def next_ticks(self, n):
-        t = (self._made + np.arange(n)) / TICK_HZ
-        eng = self.values(t)
-        counts = self._conv.counts(self._conv.volts(eng), t)
-        self._made += n
-        self._eng.append(eng.astype(np.float32))
-        self._counts.append(counts)
-        return np.ascontiguousarray(counts, dtype="<i2")
+        """The next n ticks of ADC counts, (n, 16) '<i2'; made in fixed segments, so the
+        same seed gives the same ticks whatever block sizes are read."""
+        while self._pending_n < n:
+            t = (self._made + np.arange(SEGMENT)) / TICK_HZ
+            eng = self.values(t)
+            counts = self._conv.counts(self._conv.volts(eng), t)
+            self._pending.append(counts)
+            self._counts.append(counts)
+            self._eng.append(eng.astype(np.float32))
+            self._made += SEGMENT
+            self._pending_n += SEGMENT
+        buf = np.concatenate(self._pending)
+        out, rest = buf[:n], buf[n:]
+        self._pending, self._pending_n = [rest], len(rest)
+        self._sent += n
+        return np.ascontiguousarray(out, dtype="<i2")
 
     def truth(self):
-        eng = np.concatenate(self._eng) if self._eng else np.zeros((0, 16))
-        counts = np.concatenate(self._counts) if self._counts else np.zeros((0, 16), "<i2")
-        return {"t": np.arange(len(eng)) / TICK_HZ, "eng": eng, "counts": counts}
+        """The values held and the counts of the ticks handed out so far."""
+        n = self._sent
+        eng = np.concatenate(self._eng)[:n] if self._eng else np.zeros((0, 16))
+        t = np.arange(n) / TICK_HZ
+        counts = np.concatenate(self._counts)[:n] if self._counts else np.zeros((0, 16), "<i2")
+        return {"t": t, "eng": eng, "counts": counts}
 
     def write_truth(self, path):
         """The rig's truth: the values held, the counts, this logger's true calibration."""

@@ -80,3 +80,11 @@ def test_ratiometric_correction_cancels_a_drifting_reference():
         lsb = 1 / t["counts_per_unit"]
         assert abs(err_plain) > 15 * lsb, (name, err_plain)          # the drift reads as load
         assert abs(err_ratio) < 1.5 * lsb, (name, err_ratio)
+
+
+def test_same_seed_same_run_whatever_the_block_size():
+    a = rig.CalibrationSource(seed=3, logger_id=9).next_ticks(9000)
+    src = rig.CalibrationSource(seed=3, logger_id=9)
+    b = np.concatenate([src.next_ticks(n) for n in (1, 199, 4000, 4800)])
+    assert np.array_equal(a, b)
+    assert np.array_equal(src.truth()["counts"], b) and len(src.truth()["eng"]) == 9000
