@@ -94,7 +94,14 @@ class CalibrationSource:
     tick_hz = TICK_HZ
 
     def __init__(self, seed=0, seconds=None, logger_id=None, start_time=None, moved=None,
-                 reversed_channels=(), sensor_config=None, **_ignored):
+                 reversed_channels=(), sensor_config=None, faults=(), **_ignored):
+        moved, reversed_channels = dict(moved or {}), list(reversed_channels)
+        for text in faults:                 # `ledl sim --rig-fault`
+            kind, channel, value = parse_fault(text)
+            if kind == "slip":
+                moved[channel] = value
+            else:
+                reversed_channels.append(channel)
         self.seed, self.logger_id, self.start_time = seed, logger_id, start_time
         self.seconds = float(SECONDS if seconds is None else seconds)
         self.own_flight_seconds = self.seconds     # the run records itself (ledl sim)
@@ -221,6 +228,25 @@ class CalibrationSource:
     def write_sheet(self, path):
         with open(path, "w") as f:
             f.write(self.sheet())
+
+
+def parse_fault(text):
+    """("slip", channel, (point index, delta)) from "slip:CH:POINT:DELTA" (POINT from 1,
+    DELTA in the model's units), ("reversed", channel, None) from "reversed:CH"."""
+    parts = str(text).split(":")
+    try:
+        if parts[0] == "slip" and len(parts) == 4 and int(parts[2]) >= 1:
+            kind, value = "slip", (int(parts[2]) - 1, float(parts[3]))
+        elif parts[0] == "reversed" and len(parts) == 2:
+            kind, value = "reversed", None
+        else:
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"rig fault {text!r}: slip:CHANNEL:POINT:DELTA or "
+                         "reversed:CHANNEL") from None
+    if parts[1] not in sensors.NAMES:
+        raise ValueError(f"rig fault {text!r}: no channel {parts[1]!r}")
+    return kind, parts[1], value
 
 
 def _num(v):

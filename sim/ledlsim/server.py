@@ -35,7 +35,7 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None, encoding=None, sheet=None):
+                 ready_timeout=None, encoding=None, sheet=None, rig_faults=()):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
@@ -46,7 +46,7 @@ class SimLogger:
             if scenario not in signals.SYNTHETIC:  # the logger's own sensors (by its id)
                 kw["logger_id"] = DEFAULT_LOGGER_ID if logger_id is None else logger_id
                 if scenario == "calibration":
-                    kw["start_time"] = start_time
+                    kw.update(start_time=start_time, faults=tuple(rig_faults))
             source = signals.get_source(scenario, seed, **kw)
         self.source = source
         # a recording that is not a flight (the calibration run) records itself
@@ -231,6 +231,11 @@ def build_parser():
     p.add_argument("--sheet", metavar="FILE",
                    help="--scenario calibration: write the ground crew's calibration sheet "
                         "(the known value held after each mark) here, for ledl calibrate")
+    p.add_argument("--rig-fault", action="append", default=[],
+                   metavar="slip:CH:POINT:DELTA|reversed:CH",
+                   help="--scenario calibration: a bad run. slip: channel CH slips by DELTA "
+                        "(its units) during the hold of its POINT-th point (from 1); "
+                        "reversed: CH is wired the wrong way round (repeatable)")
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -348,7 +353,7 @@ def main(argv=None):
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
             logger_id=args.logger_id, link=args.link, truth=args.truth, encoding=args.encoding,
-            sheet=args.sheet,
+            sheet=args.sheet, rig_faults=args.rig_fault,
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=args.firmware_arg,

@@ -150,19 +150,17 @@ def test_the_calibration_flight_itself_was_updated_by_the_next_download(calibrat
         assert f["rudder"].attrs["units"] == "degree"
 
 
-def _bad_run(tmp_path, **faults):
-    src = rig.CalibrationSource(logger_id=DEFAULT_LOGGER_ID, start_time=START, **faults)
-    sheet = tmp_path / "sheet.toml"
-    with SimLogger(speed=40, source=src, start_time=START, sheet=sheet,
-                   logger_id=DEFAULT_LOGGER_ID) as sim:
+def _bad_run(tmp_path, faults):
+    sheet = tmp_path / "sheet.toml"            # faults as `ledl sim --rig-fault` takes them
+    with SimLogger(speed=40, scenario="calibration", start_time=START, sheet=sheet,
+                   rig_faults=faults) as sim:
         r = _ledl("download", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0, r.output + r.stderr
     return tmp_path / str(DEFAULT_LOGGER_ID) / "flight-001.h5", sheet
 
 
 def test_bad_calibration_runs_are_refused_with_the_reason(tmp_path):
-    flight, sheet = _bad_run(tmp_path, moved={"rudder": (3, 1.5)},
-                             reversed_channels=("aileron",))
+    flight, sheet = _bad_run(tmp_path, ["slip:rudder:4:1.5", "reversed:aileron"])
     r = _ledl("calibrate", flight, "--sheet", sheet)
     assert r.exit_code == 6, r.output + r.stderr
     assert "rudder: not steady: after mark 4" in r.stderr
@@ -197,3 +195,12 @@ def test_new_entries_are_added_to_the_file_as_a_person_left_it(calibrated, tmp_p
     assert _ledl(*args).exit_code == 0                 # a refit of the same recording
     assert len(calfile.read(path).entries["rudder"]) == 2
     assert path.with_name("campaign.toml.bak").read_text() == text
+
+
+def test_a_bad_rig_fault_is_one_line():
+    proc = _sim_process("--scenario", "calibration", "--rig-fault", "slip:rudder")
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1 and out == "" and "slip:CHANNEL:POINT:DELTA" in err
+    assert "Traceback" not in err
+    with pytest.raises(ValueError, match="no channel"):
+        rig.CalibrationSource(faults=["reversed:tail"])
