@@ -251,6 +251,40 @@ class Params:
             new[name] = replace(getattr(self, name), **changes)
         return replace(self, **new)
 
+    def with_flat(self, overrides):
+        """Override by the dotted names of ``flat()`` (the truth file's ``parameters``):
+        ``p.with_flat({"lateral.Cnbeta": 0.0007, "control_through_boom": False})``.
+        Values may be strings (from a command line); they are converted to the field's
+        type. Unknown names raise ValueError."""
+        known = flat(self)
+        groups, top = {}, {}
+        for name, value in overrides.items():
+            if name not in known:
+                raise ValueError(f"unknown flight-model parameter {name!r}")
+            value = _convert(value, known[name], name)
+            if "." in name:
+                group, key = name.split(".", 1)
+                groups.setdefault(group, {})[key] = value
+            else:
+                top[name] = value
+        return replace(self.with_(**groups), **top)
+
+
+def _convert(value, current, name):
+    if not isinstance(value, str):
+        return type(current)(value)
+    text = value.strip().lower()
+    if isinstance(current, bool):
+        if text in ("true", "1", "yes", "on"):
+            return True
+        if text in ("false", "0", "no", "off"):
+            return False
+        raise ValueError(f"{name} takes true or false, not {value!r}")
+    try:
+        return type(current)(float(text)) if isinstance(current, float) else int(text)
+    except ValueError:
+        raise ValueError(f"{name} takes a number, not {value!r}") from None
+
 
 def flat(obj, prefix=""):
     """Flatten a params dataclass into {dotted.name: number} (for the truth file)."""

@@ -35,7 +35,7 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None, encoding=None, sheet=None, rig_faults=()):
+                 ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
@@ -47,6 +47,8 @@ class SimLogger:
                 kw["logger_id"] = DEFAULT_LOGGER_ID if logger_id is None else logger_id
                 if scenario == "calibration":
                     kw.update(start_time=start_time, faults=tuple(rig_faults))
+            if params:  # flight-model overrides by truth-file name (--param NAME=VALUE)
+                kw["params"] = _flight_params(params, scenario)
             source = signals.get_source(scenario, seed, **kw)
         self.source = source
         # a recording that is not a flight (the calibration run) records itself
@@ -203,6 +205,21 @@ def _window(text):
         raise argparse.ArgumentTypeError("AT:MS, e.g. 12.5:300") from None
 
 
+def _param(text):
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError("NAME=VALUE, e.g. lateral.Cnbeta=0.0007")
+    return name.strip(), value.strip()
+
+
+def _flight_params(overrides, scenario):
+    """Params of the flight model with overrides {dotted name: value} applied."""
+    if scenario in signals.SYNTHETIC:
+        raise ValueError(f"--param needs a flight-model scenario, not {scenario!r}")
+    from ledlsim.flightmodel import Params
+    return Params().with_flat(dict(overrides))
+
+
 def build_parser():
     p = argparse.ArgumentParser(
         prog="ledl sim", description="Run the simulated logger on a pty. Prints the pty "
@@ -236,6 +253,10 @@ def build_parser():
                    help="--scenario calibration: a bad run. slip: channel CH slips by DELTA "
                         "(its units) during the hold of its POINT-th point (from 1); "
                         "reversed: CH is wired the wrong way round (repeatable)")
+    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="override a flight-model parameter, named as in the truth file's "
+                        "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
+                        "repeatable")
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -357,7 +378,7 @@ def main(argv=None):
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=args.firmware_arg,
-            ready_timeout=args.ready_timeout)
+            ready_timeout=args.ready_timeout, params=args.param)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
