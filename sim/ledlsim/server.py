@@ -216,7 +216,7 @@ def _flight_params(overrides, scenario):
     """Params of the flight model with overrides {dotted name: value} applied."""
     if scenario in signals.SYNTHETIC:
         raise ValueError(f"--param needs a flight-model scenario, not {scenario!r}")
-    from ledlsim.flightmodel import Params
+    from ledlmodel import Params
     return Params().with_flat(dict(overrides))
 
 

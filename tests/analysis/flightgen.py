@@ -13,7 +13,7 @@ import json
 import h5py
 import numpy as np
 
-from ledlsim.flightmodel import Params, calibration, scenario_source
+from ledlmodel import Params, calibration, scenario_source
 
 G0 = 9.80665
 UNITS = {"N m": "N m", "deg/s": "degree/s", "g": "m s-2", "deg": "degree", "m/s": "m/s",

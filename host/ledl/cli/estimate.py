@@ -1,0 +1,106 @@
+"""`ledl estimate`: stability derivatives from calibrated flights (docs/ESTIMATION.md)."""
+from pathlib import Path
+
+import click
+
+from .common import cli
+
+
+def _names(text):
+    return [n.strip() for n in (text or "").split(",") if n.strip()]
+
+
+def _window(text):
+    if text is None:
+        return None
+    a, sep, b = text.partition(":")
+    try:
+        start, end = float(a), float(b)
+    except ValueError:
+        raise click.BadParameter("START:END in seconds, e.g. 12.5:30") from None
+    if not sep or end <= start:
+        raise click.BadParameter("START:END with END after START")
+    return start, end
+
+
+def _prior(items):
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise click.BadParameter(f"NAME=NUMBER, not {item!r}", param_hint="--prior")
+        if not sep:
+            raise click.BadParameter(f"NAME=NUMBER, not {item!r}", param_hint="--prior")
+    return out
+
+
+def _flights(paths):
+    out = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted(p.rglob("flight-*.h5"))
+            if not found:
+                raise click.BadParameter(f"{p}: no flight-*.h5 files in this folder")
+            out += found
+        else:
+            out.append(p)
+    return out
+
+
+@cli.command()
+@click.argument("flights", nargs=-1, required=True, type=click.Path(exists=True))
+@click.option("--model", "kind", type=click.Choice(["lag", "rigid"]), default="lag",
+              show_default=True, help="rigid: the seed's rigid-body equations; lag: with a "
+              "first-order lag tau between rudder and its forces.")
+@click.option("--compare/--no-compare", default=False,
+              help="Also fit the other model and show both side by side (Table 6).")
+@click.option("--manoeuvre", "numbers", type=int, multiple=True, metavar="N",
+              help="Row N of the flight's manoeuvre table (repeatable). Default: every "
+                   "rudder doublet judged usable for estimation, or, without a table, the "
+                   "rudder doublets found in the data.")
+@click.option("--window", metavar="START:END", help="Fit this time window (s) instead.")
+@click.option("--free", "free", metavar="NAMES", help="Comma-separated parameters to "
+              "estimate instead of the model's default set (see docs/ESTIMATION.md).")
+@click.option("--also", metavar="NAMES", help="Estimate these as well as the defaults.")
+@click.option("--fix", metavar="NAMES", help="Hold these at their priors.")
+@click.option("--prior", "prior_items", multiple=True, metavar="NAME=VALUE",
+              help="A prior (starting or fixed value), seed units (repeatable).")
+@click.option("--priors", "priors_file", type=click.Path(exists=True, dir_okay=False),
+              help="TOML file of priors (NAME = VALUE), and optionally free = [...].")
+@click.option("--aircraft", "aircraft_file", type=click.Path(exists=True, dir_okay=False),
+              help="TOML file overriding the aircraft constants (mass, inertias, rho, "
+                   "sensor positions; docs/ESTIMATION.md).")
+@click.option("--outputs", metavar="NAMES",
+              help="Outputs to fit (default: all recorded of beta,p,r,ay,tail_side).")
+@click.option("--output-filter", type=click.Choice(["auto", "on", "off"]), default="auto",
+              show_default=True, help="Recording filter on the model outputs: auto applies "
+              "only what the rudder channel did not also go through.")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False),
+              help="Write the result as JSON here.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Fit plot (PNG) here (default: next to the flight).")
+@click.option("--save/--no-save", default=True, show_default=True,
+              help="Save JSON, plot and an HDF5 group `estimate/<model>` next to the "
+                   "flight (one flight only).")
+def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_items,
+             priors_file, aircraft_file, outputs, output_filter, json_path, plot_path,
+             save):
+    """Estimate lateral stability derivatives by output error, with corrected bounds.
+
+    Example: ledl estimate OUT/7/flight-003.h5 --model lag --compare
+    """
+    from ..analysis.estimate import run
+
+    paths = _flights(flights)
+    request = run.Request(
+        kind=kind, compare=compare, numbers=tuple(numbers), window=_window(window),
+        free=_names(free) or None, also=_names(also), fix=_names(fix),
+        priors=_prior(prior_items), priors_file=priors_file, aircraft_file=aircraft_file,
+        outputs=_names(outputs) or None, output_filter=output_filter)
+    done = run.run(paths, request)
+    click.echo(done.text)
+    written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save)
+    for what, path in written:
+        click.echo(f"{what}: {path}")
