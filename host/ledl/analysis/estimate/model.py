@@ -63,6 +63,9 @@ AERO = {
     "Cn_dr":   (-0.00095,  0.001),
     "Cn_da":   (0.0,       0.0015),
     "tau":     (0.3,       0.1),      # s; the seed's starting value
+    # s: a first-order lag on the tail-side gauge alone (the boom bending between the
+    # fin's load and the gauge; not in the seed's equations, estimated on request)
+    "tail_lag": (0.0,      0.05),
 }
 BIAS_TYPICAL = {"beta": 1.0, "p": 0.5, "r": 0.5, "ay": 0.01, "tail_side": 5.0}
 INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
@@ -71,12 +74,14 @@ INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
 # carries a rudder doublet and QUADPAN gives no value) and the tail-side bias, less
 # Cl_p (the seed's lag fit kept it at QUADPAN's -0.79: roll subsidence takes ~0.06 s,
 # so a doublet sees only Cl_beta/Cl_p and Cl_r/Cl_p) and Cy0 (a side force at zero
-# sideslip looks exactly like the accelerometer's bias plus a bank angle).
+# sideslip looks exactly like the accelerometer's bias plus a bank angle). The lag
+# model also estimates the tail gauge's own lag (tail_lag): without it the boom's
+# bending, which only the gauge sees, is read as aerodynamic lag (+0.01 s on tau).
 FREE = {
     "rigid": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0",
               "Cn_beta", "Cn_r", "Cn_dr", "bias_ay", "bias_tail_side"),
     "lag": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0",
-            "Cn_beta", "Cn_r", "Cn_dr", "tau", "bias_ay", "bias_tail_side"),
+            "Cn_beta", "Cn_r", "Cn_dr", "tau", "tail_lag", "bias_ay", "bias_tail_side"),
 }
 MODELS = tuple(FREE)
 

@@ -13,8 +13,10 @@ the residuals, again, until R and the cost settle.
 Bounds: the Cramer-Rao bound from the information matrix M = sum J' R^-1 J, and the
 bound corrected for coloured residuals (Morelli & Klein 1995):
     Cov = M^-1 [ sum_i sum_j J_i' R^-1/2 Ree(i-j) R^-1/2 J_j ] M^-1
-with Ree the residuals' auto- and cross-correlation within each segment (all lags, the
-biased estimate, which keeps the bracket positive semi-definite).
+with Ree the residuals' auto- and cross-correlation within each segment (the biased
+estimate under a Bartlett window of max_lag samples, which keeps the bracket positive
+semi-definite; Grauer & Morelli 2016: a few lags suffice; all lags of a short record
+are noisy, see docs/ESTIMATION.md for the measured choice).
 """
 from dataclasses import dataclass, field
 import math
@@ -90,8 +92,11 @@ def information(sens, R):
     return Js.T @ Js
 
 
-def coloured_bracket(res, sens, R):
-    """sum_i sum_j J_i' W Ree(i-j) W J_j over segments, W = R^-1/2 (Morelli & Klein)."""
+def coloured_bracket(res, sens, R, max_lag=None):
+    """sum_i sum_j J_i' W Ree(i-j) W J_j over segments, W = R^-1/2 (Morelli & Klein).
+
+    max_lag: lags beyond it are left out, those inside weighted by the Bartlett window
+    1 - k/(max_lag + 1) (which keeps the bracket positive semi-definite); None: all."""
     w = 1.0 / np.sqrt(R)
     n_p = sens[0].shape[-1]
     out = np.zeros((n_p, n_p))
@@ -105,6 +110,9 @@ def coloured_bracket(res, sens, R):
         for o in range(ny):
             for q in range(ny):
                 c[o, q] = np.fft.irfft(F[:, o] * np.conj(F[:, q]), 2 * n)[:n] / n
+        if max_lag is not None and max_lag < n:
+            wk = np.clip(1.0 - np.arange(n) / (max_lag + 1.0), 0.0, 1.0)
+            c *= wk[None, None, :]
         for o in range(ny):
             for q in range(ny):
                 T = toeplitz(c[o, q], c[q, o])     # T[i, j] = E[e_i,o e_j,q]
@@ -135,7 +143,7 @@ def fit(problem, **kw):
 
 
 def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
-         unidentified_ratio=1.0):
+         unidentified_ratio=1.0, max_lag=None):
     p = problem
     scale = np.asarray(p.scale, float)
     theta = np.asarray(p.theta0, float).copy()
@@ -175,7 +183,7 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     res = p.residuals(theta)
     sens = p.sensitivities(theta)
     M = information(sens, R)
-    B = coloured_bracket(res, sens, R)
+    B = coloured_bracket(res, sens, R, max_lag)
     cov, cov_c, Mi = _bounds(M, B, scale)
     cr = np.sqrt(np.maximum(np.diag(cov), 0.0))
     crc = np.sqrt(np.maximum(np.diag(cov_c), 0.0))

@@ -15,6 +15,7 @@ from . import oe
 
 INITIAL = ("beta0", "p0", "r0", "phi0")
 MIN_SAMPLES = 40
+CORRELATION_WINDOW_S = 1.0   # residual lags used by the coloured-residual correction
 
 
 @dataclass
@@ -103,7 +104,8 @@ class Layout:
         self.names, start, scale, self.slots = [], [], [], []
         for n in self.shared:
             self.names.append(n)
-            start.append(values[n])
+            # a lag is started off its bound of 0, where its sensitivity is one-sided
+            start.append(max(values[n], 0.05) if n in ("tau", "tail_lag") else values[n])
             scale.append(m.AERO[n][1])
         for i in range(nseg):
             for j, n in enumerate(INITIAL):
@@ -149,8 +151,11 @@ def _simulate(kind, th, ac, seg, outputs, x0, bias_vec):
     if kind == "lag":
         xs[4] = seg.u[0, 0]
     y0 = C @ xs + D @ seg.u[0] + k
-    A2, B2, e2, C2, D2, k2 = m.with_output_filter(A, B, e, C, D, k, seg.lags)
-    x_full = np.concatenate([xs, y0[seg.lags > 0]])
+    lags = seg.lags.copy()
+    if "tail_side" in outputs and th.get("tail_lag", 0.0) > 0:
+        lags[outputs.index("tail_side")] += th["tail_lag"]
+    A2, B2, e2, C2, D2, k2 = m.with_output_filter(A, B, e, C, D, k, lags)
+    x_full = np.concatenate([xs, y0[lags > 0]])
     Ad, B0, B1, ed = m.discretize(A2, B2, e2, float(np.median(np.diff(seg.time))))
     return m.simulate(Ad, B0, B1, ed, C2, D2, k2, x_full, seg.u) + bias_vec
 
@@ -200,6 +205,9 @@ def build(kind, segs, outputs, ac, free, values):
     if "tau" in lay.shared:
         j = lay.shared.index("tau")
         lower[j], upper[j] = 0.005, 3.0
+    if "tail_lag" in lay.shared:
+        j = lay.shared.index("tail_lag")
+        lower[j], upper[j] = 0.0, 3.0
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
                       list(outputs), lower, upper)
     return prob, lay, outputs_of
@@ -226,7 +234,8 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
     unidentified, notes = [], []
     for _ in range(6):
         prob, lay, outputs_of = build(kind, segs, outputs, ac, free, values)
-        fit = oe.fit(prob)
+        dt = float(np.median(np.diff(segs[0].time)))
+        fit = oe.fit(prob, max_lag=int(round(CORRELATION_WINDOW_S / dt)))
         # worst first, one at a time: parameters that only their ratios identify
         # (Cl_beta, Cl_r, Cl_p from a doublet) must not all be dropped together
         newly = [n.split("[")[0] for n in fit.unidentified if n.split("[")[0] in free][:1]

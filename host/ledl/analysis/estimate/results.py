@@ -132,7 +132,7 @@ def _fmt(v):
 def table(results, priors_label="prior"):
     """results: {model: dict from to_dict}. Table 6 layout: prior | each model."""
     models = list(results)
-    first = results[models[0]]["parameters"]
+    first = results[models[-1]]["parameters"]   # the lag model's priors include tau
     head = f"{'parameter':<16}{priors_label:>12}" + "".join(
         f"{k:>26}" for k in models)
     lines = [head, "-" * len(head)]
