@@ -46,8 +46,8 @@ AERO = {
     #  name      prior      typical
     "Cy0":     (0.0,       0.01),
     "Cy_beta": (-0.0070,   0.005),
-    "Cy_p":    (0.0,       0.2),
-    "Cy_r":    (0.0,       0.2),
+    "Cy_p":    (0.0,       0.02),     # fin: 2 z_f/b |Cy_beta| ~ 0.013 per rad
+    "Cy_r":    (0.0,       0.1),      # fin: 2 l_f/b |Cy_beta| ~ 0.08 per rad
     "Cy_dr":   (0.0053,    0.004),
     "Cy_da":   (0.0,       0.002),
     "Cl0":     (0.0,       0.001),

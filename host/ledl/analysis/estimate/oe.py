@@ -187,6 +187,9 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     cov, cov_c, Mi = _bounds(M, B, scale)
     cr = np.sqrt(np.maximum(np.diag(cov), 0.0))
     crc = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
+    seen = np.sqrt(np.diag(M)) * scale                 # a column the data never move
+    blind = ~(seen > 1e-10 * max(float(seen.max()), 1e-300))
+    cr[blind] = crc[blind] = np.inf
     d = np.sqrt(np.maximum(np.diag(Mi), 1e-300))
     corr = Mi / d[:, None] / d[None, :]
     ratio = np.maximum(cr, crc) / scale

@@ -75,6 +75,12 @@ def run(paths, req):
     priors = {k: float(v) for k, v in ptoml.get("priors", ptoml).items()
               if k not in ("free",) and not isinstance(v, (list, dict))}
     priors.update(req.priors)
+    known = set(m.AERO) | {f"bias_{o}" for o in m.OUTPUTS}
+    asked = set(priors) | set(req.free or ()) | set(req.also) | set(req.fix) \
+        | set(ptoml.get("free", ()))
+    if asked - known:
+        raise EstimateError(f"unknown parameter(s): {', '.join(sorted(asked - known))}; "
+                            f"known: {', '.join(sorted(known))}")
     segs, outputs = [], None
     for path in paths:
         flight = fl.load(path)
