@@ -1,0 +1,62 @@
+"""Seconds for `ledl estimate` (issue 14 goals: one doublet with the lag model <= 10 s,
+a joint fit of a day's doublets <= 60 s), the whole job from the flight files on.
+
+    .venv/bin/python bench/bench_estimate.py [--flights 5]
+
+A "day" is --flights flight-model `day` flights (seeds 0..N-1, calm air), each with its
+two rudder doublets listed in a manoeuvre table as the debrief would write it, fitted
+jointly (shared derivatives, each doublet with its own initial state and biases). The
+files are calibrated with the simulated sensors' calibration, as in the tests.
+"""
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "analysis"))
+
+import flightgen as fg  # noqa: E402
+from ledl.analysis.estimate import run  # noqa: E402
+
+CALM = {"atmosphere.sigma_uv": 0, "atmosphere.sigma_w": 0}
+
+
+def day_flight(directory, seed):
+    frames, src = fg.simulate("day", seed=seed, overrides=CALM)
+    starts = src.plan.starts()
+    rows = [(s - 1.5, s + 13.0, "rudder_doublet", "estimation")
+            for s, (_, mv) in zip(starts, src.plan.items) if mv.name == "rudder-doublet"]
+    return fg.write_flight(Path(directory) / f"flight-{seed:03d}.h5", frames, rows)
+
+
+def timed(paths, **kw):
+    t0 = time.perf_counter()
+    done = run.run(paths, run.Request(**kw))
+    return time.perf_counter() - t0, done
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--flights", type=int, default=5)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        single_frames, _ = fg.simulate("rudder-doublet", seed=0, overrides=CALM)
+        single = fg.write_flight(Path(d) / "flight-100.h5", single_frames)
+        sec, done = timed([single], kind="lag")
+        fit = done.estimates["lag"].fit
+        print(f"one doublet, lag model:        {sec:6.2f} s  (goal <= 10)  "
+              f"{fit.evaluations} evaluations, {fit.relaxations} relaxations")
+        sec, done = timed([single], kind="lag", compare=True)
+        print(f"one doublet, lag + rigid:      {sec:6.2f} s")
+        paths = [day_flight(d, s) for s in range(args.flights)]
+        sec, done = timed(paths, kind="lag")
+        est = done.estimates["lag"]
+        print(f"day: {len(est.segments)} doublets jointly, lag: {sec:6.2f} s  (goal <= 60)  "
+              f"{len(est.fit.names)} parameters, converged={est.fit.converged}")
+        tau = done.data["lag"]["parameters"]["tau"]
+        print(f"  tau {tau['estimate']:.4f} +- {tau['cr_bound']:.4f} s")
+
+
+if __name__ == "__main__":
+    main()
