@@ -92,11 +92,28 @@ def information(sens, R):
     return Js.T @ Js
 
 
-def coloured_bracket(res, sens, R, max_lag=None):
+def bandwidth(e, min_lag, factor=3.0):
+    """Lags to keep for residuals e (n, ny): `factor` integral correlation times of the
+    most coloured output (its autocorrelation summed up to the first zero crossing),
+    at least min_lag, at most n - 1."""
+    n = len(e)
+    F = np.fft.rfft(e - e.mean(axis=0), 2 * n, axis=0)
+    acf = np.fft.irfft(np.abs(F) ** 2, 2 * n, axis=0)[:n]
+    acf = acf / np.maximum(acf[0], 1e-300)
+    longest = 1.0
+    for j in range(e.shape[1]):
+        neg = np.flatnonzero(acf[:, j] <= 0)
+        k0 = neg[0] if neg.size else n
+        longest = max(longest, float(np.sum(acf[:k0, j])))
+    return int(min(n - 1, max(min_lag, np.ceil(factor * longest))))
+
+
+def coloured_bracket(res, sens, R, max_lag=None, min_lag=None):
     """sum_i sum_j J_i' W Ree(i-j) W J_j over segments, W = R^-1/2 (Morelli & Klein).
 
     max_lag: lags beyond it are left out, those inside weighted by the Bartlett window
-    1 - k/(max_lag + 1) (which keeps the bracket positive semi-definite); None: all."""
+    1 - k/(max_lag + 1) (which keeps the bracket positive semi-definite); None: all.
+    min_lag: choose the window per segment from its residuals instead (`bandwidth`)."""
     w = 1.0 / np.sqrt(R)
     n_p = sens[0].shape[-1]
     out = np.zeros((n_p, n_p))
@@ -104,14 +121,15 @@ def coloured_bracket(res, sens, R, max_lag=None):
         e = e * w
         J = s * w[None, :, None]
         n, ny = e.shape
+        lag = bandwidth(e, min_lag) if min_lag is not None else max_lag
         # c[o, q, k] = (1/n) sum_t e[t+k, o] e[t, q]
         F = np.fft.rfft(e, 2 * n, axis=0)
         c = np.empty((ny, ny, n))
         for o in range(ny):
             for q in range(ny):
                 c[o, q] = np.fft.irfft(F[:, o] * np.conj(F[:, q]), 2 * n)[:n] / n
-        if max_lag is not None and max_lag < n:
-            wk = np.clip(1.0 - np.arange(n) / (max_lag + 1.0), 0.0, 1.0)
+        if lag is not None and lag < n:
+            wk = np.clip(1.0 - np.arange(n) / (lag + 1.0), 0.0, 1.0)
             c *= wk[None, None, :]
         for o in range(ny):
             for q in range(ny):
@@ -143,7 +161,7 @@ def fit(problem, **kw):
 
 
 def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
-         unidentified_ratio=1.0, max_lag=None):
+         unidentified_ratio=1.0, max_lag=None, min_lag=None):
     p = problem
     scale = np.asarray(p.scale, float)
     theta = np.asarray(p.theta0, float).copy()
@@ -183,7 +201,7 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     res = p.residuals(theta)
     sens = p.sensitivities(theta)
     M = information(sens, R)
-    B = coloured_bracket(res, sens, R, max_lag)
+    B = coloured_bracket(res, sens, R, max_lag, min_lag)
     cov, cov_c, Mi = _bounds(M, B, scale)
     cr = np.sqrt(np.maximum(np.diag(cov), 0.0))
     crc = np.sqrt(np.maximum(np.diag(cov_c), 0.0))

@@ -15,7 +15,7 @@ from . import oe
 
 INITIAL = ("beta0", "p0", "r0", "phi0")
 MIN_SAMPLES = 40
-CORRELATION_WINDOW_S = 1.0   # residual lags used by the coloured-residual correction
+CORRELATION_WINDOW_S = 1.0   # at least this many seconds of residual lags in the correction
 
 
 @dataclass
@@ -235,7 +235,7 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
     for _ in range(6):
         prob, lay, outputs_of = build(kind, segs, outputs, ac, free, values)
         dt = float(np.median(np.diff(segs[0].time)))
-        fit = oe.fit(prob, max_lag=int(round(CORRELATION_WINDOW_S / dt)))
+        fit = oe.fit(prob, min_lag=int(round(CORRELATION_WINDOW_S / dt)))
         # worst first, one at a time: parameters that only their ratios identify
         # (Cl_beta, Cl_r, Cl_p from a doublet) must not all be dropped together
         newly = [n.split("[")[0] for n in fit.unidentified if n.split("[")[0] in free][:1]

@@ -12,6 +12,7 @@ UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else
              "per rad of pb/2V" if n.endswith(("_p", "_r")) else "1") for n in m.AERO}
 UNITS["tau"] = "s"
 UNITS.update({f"bias_{o}": u for o, u in m.BIAS_UNITS.items()})
+MAX_COLUMNS = 4                   # manoeuvres per fit plot
 OUTPUT_LABEL = {"beta": "sideslip", "p": "roll rate", "r": "yaw rate",
                 "ay": "lateral acceleration", "tail_side": "tail side bending"}
 
@@ -211,8 +212,10 @@ def plot_fit(path, ests, title=""):
     from matplotlib.figure import Figure
 
     first = next(iter(ests.values()))
-    outs, segs = first.outputs, first.segments
+    outs, segs = first.outputs, first.segments[:MAX_COLUMNS]
     ns = len(segs)
+    if len(first.segments) > ns:
+        title = f"{title} (first {ns} of {len(first.segments)} manoeuvres)".strip()
     fig = Figure(figsize=(4.2 * ns + 1.5, 1.7 * (len(outs) + 1) + 0.8))
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(outs) + 1, ns, sharex="col", squeeze=False)
