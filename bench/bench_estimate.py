@@ -6,7 +6,8 @@ a joint fit of a day's doublets <= 60 s), the whole job from the flight files on
 A "day" is --flights flight-model `day` flights (seeds 0..N-1, calm air), each with its
 two rudder doublets listed in a manoeuvre table as the debrief would write it, fitted
 jointly (shared derivatives, each doublet with its own initial state and biases). The
-files are calibrated with the simulated sensors' calibration, as in the tests.
+files are calibrated with the simulated sensors' calibration and the installation
+measured from the simulator, as in the tests (the boom is the default, flexible one).
 """
 import argparse
 import sys
@@ -25,8 +26,11 @@ CALM = {"atmosphere.sigma_uv": 0, "atmosphere.sigma_w": 0}
 def day_flight(directory, seed):
     frames, src = fg.simulate("day", seed=seed, overrides=CALM)
     starts = src.plan.starts()
-    rows = [(s - 1.5, s + 13.0, "rudder_doublet", "estimation")
+    rows = [(s, s + mv.length, "rudder_doublet", "estimation")      # the inputs' span
             for s, (_, mv) in zip(starts, src.plan.items) if mv.name == "rudder-doublet"]
+    others = [(s, s + mv.length, mv.name.replace("-", "_"), "qualitative")
+              for s, (_, mv) in zip(starts, src.plan.items) if mv.name != "rudder-doublet"]
+    rows = sorted(rows + others)
     return fg.write_flight(Path(directory) / f"flight-{seed:03d}.h5", frames, rows)
 
 
@@ -41,16 +45,17 @@ def main():
     ap.add_argument("--flights", type=int, default=5)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
-        single_frames, _ = fg.simulate("rudder-doublet", seed=0, overrides=CALM)
+        single_frames, src = fg.simulate("rudder-doublet", seed=0, overrides=CALM)
         single = fg.write_flight(Path(d) / "flight-100.h5", single_frames)
-        sec, done = timed([single], kind="lag")
+        ac, _ = fg.installation_toml(src, Path(d) / "installation.toml")
+        sec, done = timed([single], kind="lag", aircraft_file=ac)
         fit = done.estimates["lag"].fit
         print(f"one doublet, lag model:        {sec:6.2f} s  (goal <= 10)  "
               f"{fit.evaluations} evaluations, {fit.relaxations} relaxations")
-        sec, done = timed([single], kind="lag", compare=True)
+        sec, done = timed([single], kind="lag", compare=True, aircraft_file=ac)
         print(f"one doublet, lag + rigid:      {sec:6.2f} s")
         paths = [day_flight(d, s) for s in range(args.flights)]
-        sec, done = timed(paths, kind="lag")
+        sec, done = timed(paths, kind="lag", aircraft_file=ac)
         est = done.estimates["lag"]
         print(f"day: {len(est.segments)} doublets jointly, lag: {sec:6.2f} s  (goal <= 60)  "
               f"{len(est.fit.names)} parameters, converged={est.fit.converged}")

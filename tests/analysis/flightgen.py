@@ -100,3 +100,22 @@ def truth_parameters(src):
             "Cl_beta": la.Clbeta, "Cl_p": la.Clp, "Cl_r": la.Clr, "Cl_dr": la.Cldr,
             "Cn_beta": la.Cnbeta, "Cn_p": la.Cnp, "Cn_r": la.Cnr, "Cn_dr": la.Cndr,
             "Cy0": la.Cy0, "Cl0": la.Cl0, "Cn0": la.Cn0, "tau": la.tau_rudder}
+
+
+def installation_toml(src, path):
+    """The simulated installation as the estimator's --aircraft file, *measured* from
+    the truth as one would measure a real one: where the sideslip vane effectively sits
+    (the vane channel against the true sideslip and yaw rate), where the lateral
+    accelerometer is. Checking only: the host never sees the truth itself."""
+    tr = src.truth()
+    sig, eng = tr["signals"], tr["eng"]
+    beta_deg = eng[:, ORDER.index("beta")]
+    V = src.P.airframe.speed
+    r = sig["r"]
+    excess = beta_deg / 57.29577951308232 - sig["beta_air"]
+    vane_x = float(np.dot(excess, r) / np.dot(r, r) * V)      # reads beta + x r / V
+    x, _, z = src.cfg.accel_pos["accel1"]
+    Path = __import__("pathlib").Path
+    Path(path).write_text(f"vane_x = {vane_x:.4f}\naccel_x = {x}\naccel_z = {z}\n"
+                          f"tail_arm = {src.P.airframe.tail_gauge_to_rudder}\n")
+    return str(path), vane_x

@@ -120,16 +120,18 @@ def test_cy_p_from_a_rudder_doublet_is_reported_as_not_identified(stiff_flight, 
 
 def test_manoeuvre_table_picks_the_rudder_doublet(stiff_flight, tmp_path):
     frames, _ = stiff_flight
-    rows = [(0.5, 2.5, "elevator_doublet", "estimation"),
-            (3.0, 18.0, "rudder_doublet", "estimation"),
-            (19.0, 24.0, "rudder_doublet", "refly")]
+    rows = [(0.5, 2.5, "elevator_doublet", "estimation"),     # input spans, as issue 13
+            (5.0, 10.2, "rudder_doublet", "estimation"),
+            (16.0, 24.0, "rudder_doublet", "refly")]
     path = fg.write_flight(tmp_path / "flight-001.h5", frames, manoeuvres=rows)
     out = tmp_path / "e.json"
     r = _invoke(path, "--json", out, "--no-save", "--model", "rigid")
     assert r.exit_code == 0, r.output
     data = json.loads(out.read_text())
     assert [mm["label"] for mm in data["manoeuvres"]] == ["manoeuvre 1"]
+    # 2 s of lead-in and 8 s of response, but not into the neighbours
     assert data["manoeuvres"][0]["start"] == pytest.approx(3.0)
+    assert data["manoeuvres"][0]["end"] == pytest.approx(16.0)
     assert data["parameters"]["tau"]["estimate"] == 0.0
     r = _invoke(path, "--manoeuvre", "7", "--no-save")
     assert r.exit_code == 1 and "no manoeuvre 7" in r.output

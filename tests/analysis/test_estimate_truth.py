@@ -5,11 +5,12 @@ its default "calm dawn" puts ~1.5 deg rms of slow sideslip gusts on a +-5 deg do
 see docs/ESTIMATION.md for what that does), calibrated with the simulated sensors' own
 calibration (flightgen.py), fitted through the same path `ledl estimate` takes.
 
-The simulator's sideslip vane reads beta - x r / V with x = 1.5 m "ahead" of the CG,
-which is what a vane 1.5 m *behind* the CG would read (a vane ahead reads beta + x r/V).
-The estimator's model is the physical one; these tests describe the simulated
-installation as it behaves (vane_x = -1.5, sim_aircraft.toml) until the simulator is
-settled (reported with issue 14).
+The installation (vane and accelerometer positions, tail gauge arm) is given to the
+estimator as a real one would be, in an --aircraft file, measured here from the
+simulator (flightgen.installation_toml). Today the simulator's sideslip vane reads
+beta - x r / V with x = 1.5 m "ahead" of the CG, which is what a vane 1.5 m *behind* the
+CG reads (a vane ahead reads beta + x r / V, the estimator's default): the measured
+file says vane_x = -1.5, and stays right if the simulator's sign is changed.
 """
 import json
 
@@ -31,10 +32,9 @@ DERIVATIVES = ("Cy_beta", "Cy_dr", "Cl_beta", "Cl_r", "Cn_beta", "Cn_r", "Cn_dr"
 
 @pytest.fixture(scope="module")
 def sim_aircraft(tmp_path_factory):
+    _, src = fg.simulate(seed=0, overrides=STIFF)
     path = tmp_path_factory.mktemp("aircraft") / "sim_aircraft.toml"
-    path.write_text("# the simulator's installation (see the module docstring)\n"
-                    "vane_x = -1.5\n")
-    return str(path)
+    return fg.installation_toml(src, path)[0]
 
 
 @pytest.fixture(scope="module")

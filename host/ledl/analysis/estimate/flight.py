@@ -156,28 +156,34 @@ def windows(flight, numbers=(), window=None, lead_s=2.0, tail_s=8.0):
 
     window: an explicit (start, end); numbers: rows of the file's manoeuvre table;
     neither: the table's rudder doublets judged usable for estimation, or, without a
-    table, rudder doublets found here. Doublets found here get lead_s before and tail_s
-    after the rudder activity.
+    table, rudder doublets found here. A table row (or a doublet found here) spans the
+    inputs: the fit takes lead_s before and tail_s after it, never into a neighbouring
+    manoeuvre of the table.
     """
     t = flight.time
     if window is not None:
         return [("window", float(window[0]), float(window[1]))]
     table = flight.manoeuvres
     if numbers:
-        out = []
+        if not table:
+            raise EstimateError(f"{flight.path}: no manoeuvre table; use --window")
         for n in numbers:
-            if not table:
-                raise EstimateError(f"{flight.path}: no manoeuvre table; use --window")
             if not 0 <= n < len(table):
                 raise EstimateError(f"{flight.path}: no manoeuvre {n} "
                                     f"(the table has 0..{len(table) - 1})")
-            m = table[n]
-            out.append((f"manoeuvre {n}", m["start"], m["end"]))
-        return out
-    if table:
-        rows = [m for m in table if m["type"] == "rudder_doublet"
-                and m["verdict"] in ("estimation", "")]
-        return [(f"manoeuvre {m['number']}", m["start"], m["end"]) for m in rows]
-    found = find_doublets(t, flight.signals["rudder"], flight.rate_hz)
-    return [(f"doublet at {a:.1f} s", max(t[0], a - lead_s), min(t[-1], b + tail_s))
-            for a, b in found]
+        rows = [table[n] for n in numbers]
+    elif table:
+        rows = [mv for mv in table if mv["type"] == "rudder_doublet"
+                and mv["verdict"] in ("estimation", "")]
+    else:
+        found = find_doublets(t, flight.signals["rudder"], flight.rate_hz)
+        return [(f"doublet at {a:.1f} s", max(t[0], a - lead_s), min(t[-1], b + tail_s))
+                for a, b in found]
+    out = []
+    for mv in rows:          # the table spans the inputs: add the lead-in and response
+        before = [o["end"] for o in table if o["end"] <= mv["start"]]
+        after = [o["start"] for o in table if o["start"] >= mv["end"] and o is not mv]
+        a = max([t[0], mv["start"] - lead_s, *before])
+        b = min([t[-1], mv["end"] + tail_s, *after])
+        out.append((f"manoeuvre {mv['number']}", float(a), float(b)))
+    return out

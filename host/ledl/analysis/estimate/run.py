@@ -136,16 +136,18 @@ def save(done, paths, json_path=None, plot_path=None, save=True):
     written = []
     main = next(iter(done.data))
     single = len(paths) == 1
-    base = Path(paths[0]) if single else Path(os.path.commonpath(
-        [str(Path(p).resolve().parent) for p in paths])) / "estimate"
-    stem = base.with_suffix("") if single else base
+    if single:
+        stem = f"{Path(paths[0]).with_suffix('')}-estimate-{main}"
+    else:       # a joint fit: in the flights' common folder
+        stem = str(Path(os.path.commonpath([str(Path(p).resolve().parent) for p in paths]))
+                   / f"estimate-{main}")
     if json_path is None and save:
-        json_path = f"{stem}-estimate-{main}.json"
+        json_path = f"{stem}.json"
     if json_path:
         results.write_json(done.data[main], json_path)
         written.append(("json", json_path))
     if plot_path is None and save:
-        plot_path = f"{stem}-estimate-{main}.png"
+        plot_path = f"{stem}.png"
     if plot_path:
         results.plot_fit(plot_path, {k: done.estimates[k] for k in ("rigid", "lag")
                                      if k in done.estimates},
