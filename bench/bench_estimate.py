@@ -8,6 +8,9 @@ two rudder doublets listed in a manoeuvre table as the debrief would write it, f
 jointly (shared derivatives, each doublet with its own initial state and biases). The
 files are calibrated with the simulated sensors' calibration and the installation
 measured from the simulator, as in the tests (the boom is the default, flexible one).
+
+Wall-clock is what the goal is about; process CPU time is printed beside it because on
+this shared two-core machine the wall time of the same fit varies 2-3x with the load.
 """
 import argparse
 import sys
@@ -35,8 +38,9 @@ def day_flight(directory, seed):
 
 
 def timed(paths, **kw):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     done = run.run(paths, run.Request(**kw))
+    timed.cpu = time.process_time() - c0
     return time.perf_counter() - t0, done
 
 
@@ -51,14 +55,16 @@ def main():
         sec, done = timed([single], kind="lag", aircraft_file=ac)
         fit = done.estimates["lag"].fit
         print(f"one doublet, lag model:        {sec:6.2f} s  (goal <= 10)  "
-              f"{fit.evaluations} evaluations, {fit.relaxations} relaxations")
+              f"cpu {timed.cpu:.2f} s, {fit.evaluations} evaluations, "
+              f"{fit.relaxations} relaxations")
         sec, done = timed([single], kind="lag", compare=True, aircraft_file=ac)
-        print(f"one doublet, lag + rigid:      {sec:6.2f} s")
+        print(f"one doublet, lag + rigid:      {sec:6.2f} s  cpu {timed.cpu:.2f} s")
         paths = [day_flight(d, s) for s in range(args.flights)]
         sec, done = timed(paths, kind="lag", aircraft_file=ac)
         est = done.estimates["lag"]
         print(f"day: {len(est.segments)} doublets jointly, lag: {sec:6.2f} s  (goal <= 60)  "
-              f"{len(est.fit.names)} parameters, converged={est.fit.converged}")
+              f"cpu {timed.cpu:.2f} s, {len(est.fit.names)} parameters, "
+              f"converged={est.fit.converged}")
         tau = done.data["lag"]["parameters"]["tau"]
         print(f"  tau {tau['estimate']:.4f} +- {tau['cr_bound']:.4f} s")
 

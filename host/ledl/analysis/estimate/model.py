@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 from scipy.linalg import expm
+from scipy.signal import lfilter
 
 R = 180.0 / math.pi
 G0 = 9.80665
@@ -257,15 +258,33 @@ def discretize(A, B, e, dt):
 def simulate(Ad, B0, B1, ed, C, D, k, x0, u):
     """Outputs (n, ny) for inputs u (n, nu) from state x0 at the first sample."""
     n = len(u)
-    X = np.empty((n, len(x0)))
     x = np.asarray(x0, float)
     drive = u[:-1] @ B0.T + u[1:] @ B1.T + ed
-    X[0] = x
-    AdT = Ad.T
-    for i in range(n - 1):
-        x = x @ AdT + drive[i]
-        X[i + 1] = x
+    X = _modal_run(Ad, x, drive)
+    if X is None:                         # (nearly) defective: the plain recursion
+        X = np.empty((n, len(x0)))
+        X[0] = x
+        AdT = Ad.T
+        for i in range(n - 1):
+            x = x @ AdT + drive[i]
+            X[i + 1] = x
     return X @ C.T + u @ D.T + k
+
+
+def _modal_run(Ad, x0, drive):
+    """x[k+1] = Ad x[k] + drive[k] in modal coordinates, one first-order recursion per
+    eigenvalue (scipy.signal.lfilter); None when the eigenvectors are ill-conditioned."""
+    lam, V = np.linalg.eig(Ad)
+    if np.linalg.cond(V) > 1e6:
+        return None
+    Vi = np.linalg.inv(V)
+    z0 = Vi @ x0
+    d = drive @ Vi.T
+    Z = np.empty((len(drive) + 1, len(lam)), complex)
+    Z[0] = z0
+    for i, li in enumerate(lam):
+        Z[1:, i] = lfilter([1.0], [1.0, -li], d[:, i], zi=[li * z0[i]])[0]
+    return (Z @ V.T).real
 
 
 def free_response(Ad, C, n):

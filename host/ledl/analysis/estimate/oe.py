@@ -161,7 +161,7 @@ def fit(problem, **kw):
 
 
 def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
-         unidentified_ratio=1.0, max_lag=None, min_lag=None):
+         unidentified_ratio=1.0, max_lag=None, min_lag=None, inner_tol=1e-6):
     p = problem
     scale = np.asarray(p.scale, float)
     theta = np.asarray(p.theta0, float).copy()
@@ -184,7 +184,7 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
         x_lo, x_hi = (lo - base) / scale, (hi - base) / scale
         x0 = np.clip(np.zeros_like(theta), x_lo + 1e-12, x_hi - 1e-12)
         sol = least_squares(f, x0, jac=jac, bounds=(x_lo, x_hi), method="trf",
-                            x_scale=1.0, ftol=1e-8, xtol=1e-8, gtol=1e-8,
+                            x_scale=1.0, ftol=inner_tol, xtol=inner_tol, gtol=1e-8,
                             max_nfev=max_nfev)
         evaluations += sol.nfev + (sol.njev or 0)
         theta = base + scale * sol.x
