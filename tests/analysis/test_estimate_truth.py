@@ -5,12 +5,11 @@ its default "calm dawn" puts ~1.5 deg rms of slow sideslip gusts on a +-5 deg do
 see docs/ESTIMATION.md for what that does), calibrated with the simulated sensors' own
 calibration (flightgen.py), fitted through the same path `ledl estimate` takes.
 
-The installation (vane and accelerometer positions, tail gauge arm) is given to the
-estimator as a real one would be, in an --aircraft file, measured here from the
-simulator (flightgen.installation_toml). Today the simulator's sideslip vane reads
-beta - x r / V with x = 1.5 m "ahead" of the CG, which is what a vane 1.5 m *behind* the
-CG reads (a vane ahead reads beta + x r / V, the estimator's default): the measured
-file says vane_x = -1.5, and stays right if the simulator's sign is changed.
+The estimator's default aircraft is used, except in the CLI test, which gives the
+installation as one would for a real aircraft, in an --aircraft file measured from the
+simulator (flightgen.installation_toml). The sideslip vane's effective position is
+estimated (vane_x): today the simulator's vane reads beta - x r / V with x = 1.5 m
+"ahead" of the CG, which is what a vane 1.5 m *behind* it reads; the fit finds that.
 """
 import json
 
@@ -38,14 +37,14 @@ def sim_aircraft(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def stiff_fits(tmp_path_factory, sim_aircraft):
+def stiff_fits(tmp_path_factory):
     """Ten seeds, stiff tail boom: (json dict, truth) per seed."""
     out = []
     d = tmp_path_factory.mktemp("stiff")
     for seed in SEEDS:
         frames, src = fg.simulate(seed=seed, overrides=STIFF)
         path = fg.write_flight(d / f"flight-{seed:03d}.h5", frames)
-        done = run.run([path], run.Request(kind="lag", aircraft_file=sim_aircraft))
+        done = run.run([path], run.Request(kind="lag"))
         out.append((done.data["lag"], fg.truth_parameters(src)))
     return out
 
@@ -60,6 +59,8 @@ def test_lag_model_recovers_the_stiff_boom_truth(stiff_fits):
         good += all(abs(v) <= 3.0 for v in z.values())
         assert abs(p["tau"]["estimate"] - 0.14) <= 0.03, p["tau"]
         assert 0 < p["tau"]["cr_bound"] < 0.03
+        # where the simulator's vane effectively reads (see the module docstring)
+        assert abs(p["vane_x"]["estimate"] + 1.5) < 4 * p["vane_x"]["cr_bound"]
     assert good >= 4
 
 

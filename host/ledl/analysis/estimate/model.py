@@ -67,6 +67,9 @@ AERO = {
     # s: a first-order lag on the tail-side gauge alone (the boom bending between the
     # fin's load and the gauge; not in the seed's equations, estimated on request)
     "tail_lag": (0.0,      0.05),
+    # m: where the sideslip vane effectively reads, ahead of the CG (prior: the
+    # aircraft file's vane_x); estimable like a lag, since sidewash moves it too
+    "vane_x":  (None,      0.5),
 }
 BIAS_TYPICAL = {"beta": 1.0, "p": 0.5, "r": 0.5, "ay": 0.01, "tail_side": 5.0}
 INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
@@ -78,11 +81,13 @@ INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
 # sideslip looks exactly like the accelerometer's bias plus a bank angle). The lag
 # model also estimates the tail gauge's own lag (tail_lag): without it the boom's
 # bending, which only the gauge sees, is read as aerodynamic lag (+0.01 s on tau).
+# Both estimate where the sideslip vane effectively reads (vane_x): a vane's r x / V
+# term is 1 deg at 5 deg/s, and its effective position (sidewash) is rarely known.
 FREE = {
     "rigid": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0",
-              "Cn_beta", "Cn_r", "Cn_dr", "bias_ay", "bias_tail_side"),
-    "lag": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0",
-            "Cn_beta", "Cn_r", "Cn_dr", "tau", "tail_lag", "bias_ay", "bias_tail_side"),
+              "Cn_beta", "Cn_r", "Cn_dr", "vane_x", "bias_ay", "bias_tail_side"),
+    "lag": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0", "Cn_beta", "Cn_r",
+            "Cn_dr", "tau", "tail_lag", "vane_x", "bias_ay", "bias_tail_side"),
 }
 MODELS = tuple(FREE)
 
@@ -183,7 +188,8 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS):
     for name in outputs:
         c, d, k = np.zeros(n), np.zeros(len(INPUTS)), 0.0
         if name == "beta":
-            c[ib], c[ir] = R, R * ac.vane_x / V
+            x_v = theta.get("vane_x")
+            c[ib], c[ir] = R, R * (ac.vane_x if x_v is None else x_v) / V
         elif name == "p":
             c[ip] = R
         elif name == "r":

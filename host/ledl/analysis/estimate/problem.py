@@ -218,6 +218,7 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
     if kind not in m.MODELS:
         raise EstimateError(f"unknown model {kind!r} (lag or rigid)")
     values = {n: v[0] for n, v in m.AERO.items()}
+    values["vane_x"] = ac.vane_x
     values.update({f"bias_{o}": 0.0 for o in m.OUTPUTS})
     unknown = [n for n in (priors or {}) if n not in values]
     if unknown:

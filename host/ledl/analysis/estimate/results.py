@@ -10,7 +10,8 @@ SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p
               "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "tau")
 UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else
              "per rad of pb/2V" if n.endswith(("_p", "_r")) else "1") for n in m.AERO}
-UNITS["tau"] = "s"
+UNITS["tau"] = UNITS["tail_lag"] = "s"
+UNITS["vane_x"] = "m"
 UNITS.update({f"bias_{o}": u for o, u in m.BIAS_UNITS.items()})
 MAX_COLUMNS = 4                   # manoeuvres per fit plot
 OUTPUT_LABEL = {"beta": "sideslip", "p": "roll rate", "r": "yaw rate",
