@@ -82,8 +82,8 @@ def _flights(paths):
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Fit plot (PNG) here (default: next to the flight).")
 @click.option("--save/--no-save", default=True, show_default=True,
-              help="Save JSON, plot and an HDF5 group `estimate/<model>` next to the "
-                   "flight (one flight only).")
+              help="Save JSON and plot next to the flight (several flights: in their "
+                   "folder) and, for one flight, the group `estimate/<model>` in its HDF5.")
 def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_items,
              priors_file, aircraft_file, outputs, output_filter, json_path, plot_path,
              save):
