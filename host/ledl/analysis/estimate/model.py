@@ -69,7 +69,7 @@ AERO = {
     "tail_lag": (0.0,      0.05),
     # m: where the sideslip vane effectively reads, ahead of the CG (prior: the
     # aircraft file's vane_x); estimable like a lag, since sidewash moves it too
-    "vane_x":  (None,      0.5),
+    "vane_x":  (None,      2.0),      # vane booms are 0-3 m long
 }
 BIAS_TYPICAL = {"beta": 1.0, "p": 0.5, "r": 0.5, "ay": 0.01, "tail_side": 5.0}
 INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
