@@ -233,7 +233,7 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
         values["tau"] = 0.0
     free = {n for n in free if not n.startswith("bias_") or n[5:] in outputs}
     unidentified, notes = [], []
-    for _ in range(6):
+    for _ in range(len(free) + 1):
         prob, lay, outputs_of = build(kind, segs, outputs, ac, free, values)
         dt = float(np.median(np.diff(segs[0].time)))
         fit = oe.fit(prob, min_lag=int(round(CORRELATION_WINDOW_S / dt)))
