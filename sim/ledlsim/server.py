@@ -47,8 +47,11 @@ class SimLogger:
                 kw["logger_id"] = DEFAULT_LOGGER_ID if logger_id is None else logger_id
                 if scenario == "calibration":
                     kw.update(start_time=start_time, faults=tuple(rig_faults))
-            if params:  # flight-model overrides by truth-file name (--param NAME=VALUE)
-                kw["params"] = _flight_params(params, scenario)
+            if params:  # --param NAME=VALUE: flight-model overrides by truth-file name
+                if scenario in signals.SYNTHETIC:
+                    raise ValueError(f"--param needs a flight-model scenario, not {scenario!r}")
+                from ledlmodel import Params
+                kw["params"] = Params().with_flat(dict(params))
             source = signals.get_source(scenario, seed, **kw)
         self.source = source
         # a recording that is not a flight (the calibration run) records itself
@@ -210,14 +213,6 @@ def _param(text):
     if not sep or not name.strip():
         raise argparse.ArgumentTypeError("NAME=VALUE, e.g. lateral.Cnbeta=0.0007")
     return name.strip(), value.strip()
-
-
-def _flight_params(overrides, scenario):
-    """Params of the flight model with overrides {dotted name: value} applied."""
-    if scenario in signals.SYNTHETIC:
-        raise ValueError(f"--param needs a flight-model scenario, not {scenario!r}")
-    from ledlmodel import Params
-    return Params().with_flat(dict(overrides))
 
 
 def build_parser():

@@ -1,7 +1,7 @@
 """`ledl sim --param NAME=VALUE`: flight-model overrides by the truth file's names."""
 import pytest
 
-from ledlmodel import Params, scenario_source
+from ledlmodel import Params
 from ledlmodel.params import flat
 from ledlsim import server
 
@@ -26,11 +26,11 @@ def test_parser_and_source_take_the_overrides():
     args = server.build_parser().parse_args(
         ["--scenario", "rudder-doublet", "--param", "lateral.Cnbeta=0.0007",
          "--param", "control_through_boom=false"])
-    P = server._flight_params(args.param, args.scenario)
-    src = scenario_source("rudder-doublet", params=P)
+    sim = server.SimLogger(scenario=args.scenario, flights=[25], params=args.param)
+    src = sim.source
     assert src.P.lateral.Cnbeta == 0.0007 and not src.P.control_through_boom
     with pytest.raises(ValueError):
-        server._flight_params(args.param, "synthetic")
+        server.SimLogger(scenario="synthetic", params=args.param)
     with pytest.raises(SystemExit):
         server.build_parser().parse_args(["--param", "novalue"])
 
