@@ -11,9 +11,10 @@ MAX_NOTES = const(200)
 CONFIG_MAGIC = b"LECF"
 N_INPUTS = const(16)
 AXES = ("x", "y", "z")
-# Data-page encodings (docs/FORMAT.md) for the "encoding" key. Compressed by default:
-# 2.5-3 times the flight in the same memory, and downloads that much shorter.
-ENCODINGS = ("plain", "rice")
+# Data-page encodings (docs/FORMAT.md) for the "encoding" key: "arice" (encoding 3,
+# adaptive, the default: ~3.5 times the flight in the same memory, and downloads that
+# much shorter), "rice" (encoding 2, kept for loggers configured with it), "plain".
+ENCODINGS = ("plain", "rice", "arice")
 
 # name, ADC input, axis, description (docs/ARCHITECTURE.md, "The default channel table")
 DEFAULT_CHANNELS = (
@@ -44,7 +45,7 @@ def defaults(logger_id):
         "ring": True,
         "notes": "",
         "commit_frames": 10,
-        "encoding": "rice",
+        "encoding": "arice",
         "next_seq": 0,
         "next_flight": 1,
     }
@@ -91,7 +92,7 @@ def merge(cfg, changes):
             new[key] = value
         elif key == "encoding":
             if value not in ENCODINGS:
-                raise ConfigError("encoding: plain or rice")
+                raise ConfigError("encoding: arice, rice or plain")
             new[key] = value
         elif key == "commit_frames":
             if not isinstance(value, int) or not 1 <= value <= 60:

@@ -15,13 +15,24 @@ import array
 # the frames that fit, the rest starting the next page. A page starts compressed only
 # if its first block pays (no more bytes than plain), and takes a block only while it
 # pays; otherwise frames go into a plain page, and the page after it tries again.
+# With `arice` (FORMAT.md "encoding 3", the default) the pending frames are coded into
+# one adaptive bit stream per page (ledlfw/arice.py); a commit covers its whole bytes and
+# carries the last 0..7 bits in the slot. Frames that are not 12-bit counts go into a
+# plain page (the page they would continue is closed first).
+#
+# Nothing here allocates per frame, commits included: the memory is written through
+# memoryviews made once (64-byte chunks of the page, its slots, events and magic), and
+# the commit CRC is computed in viper (ledlfw/slots.py).
 from ledlfw import pages
+from ledlfw import slots
+from ledlfw.arice import Coder as ArCoder, ENC_ARICE
 from ledlfw.codec import Coder, ENC_RICE
 from ledlfw.filter import copy_bytes
 from ledlfw.ring import page_address
 
 MAX_COMMIT_FRAMES = 60
-ENCODINGS = {"plain": pages.ENC_PLAIN, "rice": ENC_RICE}
+ENCODINGS = {"plain": pages.ENC_PLAIN, "rice": ENC_RICE, "arice": ENC_ARICE}
+CHUNK = 64  # bytes of the page written per memory write of the commit path
 
 
 class RingFull(Exception):
@@ -36,8 +47,16 @@ class Recorder:
         self.logger_id = logger_id
         self.frame_bytes = 2 * n_channels
         self.max_frames = pages.frames_per_page(n_channels)
-        self.page = bytearray(pages.PAGE_SIZE)
-        self.mv = memoryview(self.page)
+        # room past the page for the frame the arice coder tries and takes back
+        self.page = bytearray(pages.PAGE_SIZE + 4 * n_channels + 16)
+        mv = self.mv = memoryview(self.page)
+        self.chunks = tuple(mv[i:i + CHUNK] for i in range(0, pages.PAGE_SIZE, CHUNK))
+        self.mv_magic = mv[0:4]
+        self.mv_head = mv[4:pages.HEADER_SIZE]
+        self.mv_enc = mv[6:7]
+        self.mv_slots = (mv[pages.SLOT_A:pages.SLOT_A + pages.SLOT_SIZE],
+                         mv[pages.SLOT_B:pages.SLOT_B + pages.SLOT_SIZE])
+        self.mv_events = mv[pages.EVENTS_AT:pages.HEADER_SIZE]
         self.flight = 0
         self.overwrite = True
         self.commit_frames = 10
@@ -49,6 +68,9 @@ class Recorder:
         self.pend = array.array("H", bytes(2 * n_channels * MAX_COMMIT_FRAMES))
         self.n_pend = 0  # frames in `pend` (rice only)
         self.coder = Coder(n_channels, MAX_COMMIT_FRAMES)
+        self.acoder = ArCoder(n_channels, pages.HEADER_SIZE)
+        self.tail_bits = 0  # encoding 3: the stream's last incomplete byte
+        self.tail = 0
 
     # --- flights -------------------------------------------------------------------
     def begin_flight(self, flight, header_json, overwrite, commit_frames, encoding="plain"):
@@ -69,8 +91,8 @@ class Recorder:
             page[i] = 0
         pages.fill_slot(page, 0, 0, n, 0)
         addr = page_address(seq)
-        self.memory.write(addr + 4, self.mv[4:])
-        self.memory.write(addr, self.mv[0:4])
+        self.memory.write(addr + 4, self.mv[4:pages.PAGE_SIZE])
+        self.memory.write(addr, self.mv_magic)
 
     def end_flight(self, frame_end):
         """Close the flight with an END event at `frame_end` (one past its last frame)."""
@@ -128,7 +150,9 @@ class Recorder:
                 break
             if not self.is_open:
                 self._open(self.next_frame - (m - s))
-            if self.enc == pages.ENC_PLAIN:
+            if self.enc == ENC_ARICE:
+                s = self._put_arice(s, m)
+            elif self.enc == pages.ENC_PLAIN:
                 s = self._put_plain(s, m)
             else:
                 s = self._put_rice(s, m)
@@ -177,6 +201,33 @@ class Recorder:
             self.close_page()  # full, or the rest would not pay here
         return s
 
+    # --- arice: one adaptive stream per page -------------------------------------------
+    def _put_arice(self, s, m):
+        coder = self.acoder
+        page = self.page
+        got = 0
+        if self.n_frames == 0:
+            if not coder.start(page, self.pend, s):  # not 12-bit counts
+                if self.commits == 0:
+                    self._retag(pages.ENC_PLAIN)
+                else:
+                    self.close_page()  # committed events only: the frames need a new page
+                return s
+            got = 1
+        got += coder.put(page, self.pend, s + got, m - s - got,
+                         pages.HEADER_SIZE + pages.PAYLOAD_SIZE)
+        self.n_frames += got
+        s += got
+        bs = coder.bs
+        self.plen = bs[0] - pages.HEADER_SIZE
+        nb = bs[2]
+        self.tail_bits = nb
+        self.tail = (bs[1] << (8 - nb)) & 255
+        self.commit()
+        if s < m:
+            self.close_page()  # full, or the next frame is not 12-bit counts
+        return s
+
     def _pays_alone(self, s, m):
         """Would a fresh compressed page holding frames s..m-1 cost no more than plain?"""
         if m - s < 2:
@@ -189,7 +240,7 @@ class Recorder:
         """Change the open page's encoding (before its first commit only)."""
         self.enc = enc
         self.page[6] = enc
-        self.memory.write(self.addr + 6, self.mv[6:7])
+        self.memory.write(self.addr + 6, self.mv_enc)
 
     # --- pages ---------------------------------------------------------------------
     def _claim(self, kind):
@@ -203,10 +254,12 @@ class Recorder:
         pages.init_header(self.page, pages.KIND_DATA, self.enc, self.n_channels,
                           self.logger_id, self.flight, self.seq, first_frame)
         self.addr = page_address(self.seq)
-        self.memory.write(self.addr + 4, self.mv[4:pages.HEADER_SIZE])
+        self.memory.write(self.addr + 4, self.mv_head)
         self.first_frame = first_frame
         self.n_frames = 0
         self.plen = 0  # payload bytes (rice pages; plain ones use n_frames)
+        self.tail_bits = 0
+        self.tail = 0
         self.n_events = 0
         self.commits = 0
         self.c_frames = 0  # frames covered by the last commit
@@ -220,19 +273,23 @@ class Recorder:
             return
         if self.enc == pages.ENC_PLAIN:
             self.plen = self.n_frames * self.frame_bytes
+        memory = self.memory
+        addr = self.addr
         a = pages.HEADER_SIZE + self.c_plen
         b = pages.HEADER_SIZE + self.plen
         if b > a:
-            self.memory.write(self.addr + a, self.mv[a:b])
-        if self.n_events > self.c_events:
-            a = pages.EVENTS_AT + pages.EVENT_SIZE * self.c_events
-            b = pages.EVENTS_AT + pages.EVENT_SIZE * self.n_events
-            self.memory.write(self.addr + a, self.mv[a:b])
-        at = pages.fill_slot(self.page, self.commits, self.n_frames, self.plen,
-                             self.n_events)
-        self.memory.write(self.addr + at, self.mv[at:at + pages.SLOT_SIZE])
+            # whole chunks: bytes before `a` are rewritten with what they hold, bytes
+            # after `b` are not covered by any commit yet
+            chunks = self.chunks
+            for i in range(a // CHUNK, (b + CHUNK - 1) // CHUNK):
+                memory.write(addr + CHUNK * i, chunks[i])
+        if self.n_events > self.c_events:  # the whole table: entries past n are ignored
+            memory.write(addr + pages.EVENTS_AT, self.mv_events)
+        at = slots.fill_slot(self.page, self.commits, self.n_frames, self.plen,
+                             self.n_events, self.tail_bits, self.tail)
+        memory.write(addr + at, self.mv_slots[self.commits & 1])
         if self.commits == 0:
-            self.memory.write(self.addr, self.mv[0:4])  # the page exists from now on
+            memory.write(addr, self.mv_magic)  # the page exists from now on
         self.commits += 1
         self.c_frames = self.n_frames
         self.c_plen = self.plen

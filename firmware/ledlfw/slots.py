@@ -1,0 +1,64 @@
+# Commit slots without allocating (docs/FORMAT.md "Commit slots"): the same bytes as
+# pages.fill_slot, but the CRC-32 is computed in viper straight from the page buffer
+# (binascii.crc32 would need a memoryview slice per region, 32 bytes of heap each) and
+# written into the slot byte by byte, so no 32-bit integer object is ever made either.
+import array
+import micropython
+from micropython import const
+
+FIXED_SIZE = const(24)
+SLOT_A = const(24)
+SLOT_B = const(36)
+EVENTS_AT = const(48)
+EVENT_SIZE = const(8)
+HEADER_SIZE = const(128)
+
+
+def _table():
+    t = array.array("I", bytes(4 * 257))
+    for n in range(256):
+        c = n
+        for _ in range(8):
+            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
+        t[n] = c
+    t[256] = 0xFFFFFFFF  # viper cannot hold this constant on a 32-bit port
+    return t
+
+
+CRC_TABLE = _table()
+
+
+@micropython.viper
+def _crc(page: ptr8, t: ptr32, slot: int, n_events: int, payload_len: int):
+    # CRC-32 over header[0:24] ‖ slot[0:8] ‖ events ‖ payload, stored at slot + 8.
+    crc = uint(t[256])
+    for i in range(FIXED_SIZE):
+        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
+    for i in range(slot, slot + 8):
+        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
+    for i in range(EVENTS_AT, EVENTS_AT + EVENT_SIZE * n_events):
+        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
+    for i in range(HEADER_SIZE, HEADER_SIZE + payload_len):
+        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
+    crc ^= uint(t[256])
+    page[slot + 8] = crc & 0xFF
+    page[slot + 9] = (crc >> 8) & 0xFF
+    page[slot + 10] = (crc >> 16) & 0xFF
+    page[slot + 11] = (crc >> 24) & 0xFF
+
+
+def fill_slot(page, commit, n_frames, payload_len, n_events, tail_bits=0, tail=0):
+    """Commit number `commit` into its slot (A for even, B for odd) of the page buffer;
+    returns the slot's offset. `tail_bits`, `tail`: the reserved bytes, which encoding 3
+    uses for the stream's last incomplete byte (0 for the other encodings)."""
+    at = SLOT_A if commit & 1 == 0 else SLOT_B
+    page[at] = n_frames & 255
+    page[at + 1] = n_frames >> 8
+    page[at + 2] = payload_len & 255
+    page[at + 3] = payload_len >> 8
+    page[at + 4] = n_events
+    page[at + 5] = commit & 255
+    page[at + 6] = tail_bits
+    page[at + 7] = tail
+    _crc(page, CRC_TABLE, at, n_events, payload_len)
+    return at
