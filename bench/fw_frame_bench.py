@@ -55,7 +55,7 @@ def bench(memory, frames, encoding):
 
 frames = 60 * 20 * 2  # two minutes of flight a run; the best of 7 runs is reported, as
 # timeit does, because other processes on the machine only ever add time
-for enc in ("plain", "rice"):
+for enc in ("plain", "rice", "arice"):
     ram = sorted(bench(RamMemory(), frames, enc) for _ in range(7))
     f = sorted(bench(FileMemory(sys.argv[1]), frames, enc) for _ in range(7))
     print("us_per_frame_ram_%s %.2f" % (enc, ram[0]))

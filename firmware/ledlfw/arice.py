@@ -22,10 +22,11 @@ MAX_SAMPLE = const(4095)
 CREDIT_BITS = const(256)
 K_RAW = const(10)  # k >= K_RAW: the sample is stored raw, 12 bits
 Q_LIMIT = const(12)  # Q_LIMIT zeros: an escape, the sample follows raw in 12 bits
-N_HALVE = const(8)  # the running counts halve when N reaches this
+N_HALVE = const(16)  # the running counts halve when N reaches this
 A_INIT = const(8)
-ORDER_DECAY = const(4)  # order statistics: s += u - (s >> ORDER_DECAY)
+ORDER_DECAY = const(5)  # order statistics: s += u - (s >> ORDER_DECAY)
 OFS = const(0x10000)  # signed words are stored + OFS: viper reads ptr32 unsigned
+EX_OFS = const(0x10000000)  # the same for the excess, which can reach -12 a sample
 STW = const(9)  # state words per channel: x, d1, d2, A, N, s0, s1, s2, s3
 # stream state `bs`: [0] next byte index in `out`, [1] pending bits, [2] their count,
 # [3] which copy of the channel state is current, [4] the page's excess: bits its
@@ -68,7 +69,7 @@ def _start(frames: ptr16, start: int, nch: int, st: ptr32, bs: ptr32, out: ptr8,
     bs[1] = acc
     bs[2] = nb
     bs[3] = 0
-    bs[4] = OFS - CREDIT_BITS
+    bs[4] = EX_OFS - CREDIT_BITS
     return 1
 
 
@@ -82,7 +83,7 @@ def _encode(frames: ptr16, start: int, n: int, nch: int, st: ptr32, bs: ptr32,
     acc = int(bs[1])
     nb = int(bs[2])
     par = int(bs[3])
-    ex = int(bs[4]) - OFS
+    ex = int(bs[4]) - EX_OFS
     half = nch * STW
     done = 0
     i = start * nch
@@ -191,7 +192,7 @@ def _encode(frames: ptr16, start: int, n: int, nch: int, st: ptr32, bs: ptr32,
     bs[1] = acc
     bs[2] = nb
     bs[3] = par
-    bs[4] = ex + OFS
+    bs[4] = ex + EX_OFS
     return done
 
 

@@ -71,6 +71,11 @@ class Recorder:
         self.acoder = ArCoder(n_channels, pages.HEADER_SIZE)
         self.tail_bits = 0  # encoding 3: the stream's last incomplete byte
         self.tail = 0
+        # the open page's fields (_open sets them): made here, so that opening a page
+        # in the main loop adds no attribute (which would grow the instance's dict)
+        self.seq = self.addr = self.first_frame = 0
+        self.n_frames = self.plen = self.n_events = self.commits = 0
+        self.c_frames = self.c_plen = self.c_events = 0
 
     # --- flights -------------------------------------------------------------------
     def begin_flight(self, flight, header_json, overwrite, commit_frames, encoding="plain"):

@@ -12,6 +12,7 @@ from collections import defaultdict
 import numpy as np
 
 from .. import formats as f
+from .arice import ENC_ARICE, decode_many
 from .codec import ENC_RICE, decode_cached
 from ..errors import FormatError
 from .pages import PageStatus, header_json
@@ -116,12 +117,32 @@ def _channels_of(header, data_pages):
     return default_channels(max(set(counts), key=counts.count) if counts else 0)
 
 
-def _fill(samples, start_frame, pages):
+def decode_streams(pages):
+    """Frames of every valid encoding-3 data page, decoded together (arice.decode_many:
+    one numpy step per sample position, all pages at once): {id(page): array or
+    FormatError}."""
+    by_nch = defaultdict(list)
+    for page in pages:
+        if page.valid and page.kind == f.PageKind.DATA and page.encoding == ENC_ARICE:
+            by_nch[page.n_channels].append(page)
+    out = {}
+    for nch, group in by_nch.items():
+        got = decode_many([(p.payload, p.payload_bits, p.n_frames) for p in group], nch)
+        out.update((id(p), g) for p, g in zip(group, got))
+    return out
+
+
+def _fill(samples, start_frame, pages, streams, problems):
     """Copy every page's frames into `samples`; the cause array marks what was covered."""
     cause = np.full(len(samples), _LOST, dtype=np.uint8)
     n_ch = samples.shape[1]
     for page in pages:
-        if page.encoding == ENC_RICE:
+        if page.encoding == ENC_ARICE:
+            block = streams[id(page)]
+            if isinstance(block, FormatError):
+                problems.append(f"page {page.seq}: {block}")
+                continue
+        elif page.encoding == ENC_RICE:
             block = decode_cached(page.payload, page.n_frames, n_ch)
         else:
             block = np.frombuffer(page.payload, dtype="<i2").reshape(page.n_frames, n_ch)
@@ -158,7 +179,7 @@ def _runs(cause, start_frame):
 
 
 def _usable(page, n_ch, problems):
-    if page.encoding not in (f.Encoding.PLAIN, ENC_RICE):
+    if page.encoding not in (f.Encoding.PLAIN, ENC_RICE, ENC_ARICE):
         problems.append(f"page {page.seq}: encoding {page.encoding} not supported")
         return False
     if page.n_channels != n_ch:
@@ -167,9 +188,12 @@ def _usable(page, n_ch, problems):
     return True
 
 
-def decode_flight(number, pages):
-    """One Flight from its valid pages (any order)."""
+def decode_flight(number, pages, streams=None):
+    """One Flight from its valid pages (any order). `streams`: decode_streams of them
+    (or of more pages), when the caller has it already."""
     pages = sorted(pages, key=lambda p: p.seq)
+    if streams is None:
+        streams = decode_streams(pages)
     problems = []
     header = _header_of(pages, problems)
     data = [p for p in pages if p.kind == f.PageKind.DATA]
@@ -191,7 +215,7 @@ def decode_flight(number, pages):
     else:
         start = min(p.first_frame for p in usable)
     samples = np.full((max(last - start, 0), n_ch), f.FILL_VALUE, dtype=np.int16)
-    cause = _fill(samples, start, usable)
+    cause = _fill(samples, start, usable, streams, problems)
     _mark_not_sampled(cause, start, gap_events)
     gaps = _runs(cause, start)
     if start > 0:
@@ -228,7 +252,8 @@ def decode_pages(pages):
         elif page.status is PageStatus.DAMAGED:
             damaged_pages.append(page)
     oldest_first = sorted(by_flight.items(), key=lambda item: min(p.seq for p in item[1]))
-    flights = {n: decode_flight(n, ps) for n, ps in oldest_first}
+    streams = decode_streams([p for _n, ps in oldest_first for p in ps])
+    flights = {n: decode_flight(n, ps, streams) for n, ps in oldest_first}
     damaged = []
     for page in sorted(damaged_pages, key=lambda p: p.seq):
         entry = DamagedPage(page.seq, page.flight, page.first_frame, page.problem,

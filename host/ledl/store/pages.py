@@ -11,6 +11,7 @@ from typing import NamedTuple
 import construct as c
 
 from .. import formats as f
+from .arice import CREDIT_BITS, ENC_ARICE, SAMPLE_BITS
 from .codec import ENC_RICE, decode_cached
 from ..errors import FormatError
 
@@ -48,9 +49,11 @@ class PageInfo:
     first_frame: int = 0
     n_frames: int = 0
     events: tuple = ()
-    payload: bytes = b""
+    payload: bytes = b""  # encoding 3: with the stream's tail byte appended
     commit: int = -1
     problem: str = ""
+    payload_bits: int = 0  # encoding 3: the stream's length in bits
+
 
     @property
     def valid(self):
@@ -98,6 +101,8 @@ def _content_problem(header, slot, raw):
             return "payload_len does not match n_frames"
     elif header.kind == f.PageKind.DATA and header.encoding == ENC_RICE:
         return _compressed_problem(raw, header, slot)
+    elif header.kind == f.PageKind.DATA and header.encoding == ENC_ARICE:
+        return _stream_problem(header, slot)
     elif header.kind not in (f.PageKind.HEADER, f.PageKind.DATA):
         return f"unknown page kind {header.kind}"
     return ""
@@ -110,6 +115,26 @@ def _compressed_problem(raw, header, slot):
     except FormatError as exc:
         return str(exc)
     return ""
+
+
+def _stream_problem(header, slot):
+    """Encoding 3: what can be checked without decoding (the flight decoder decodes the
+    pages of a dump together and reports a stream that does not hold its frames)."""
+    tail_bits, bits = slot.reserved & 0xFF, 8 * slot.payload_len + (slot.reserved & 0xFF)
+    frame = SAMPLE_BITS * header.n_channels
+    if tail_bits > 7:
+        return f"tail of {tail_bits} bits"
+    if slot.n_frames == 0:
+        return "payload without frames" if bits else ""
+    if bits < frame or bits > frame * slot.n_frames + CREDIT_BITS + SAMPLE_BITS:
+        return "payload_len does not match n_frames"
+    return ""
+
+
+def _tail(slot):
+    """Encoding 3: (bytes to append to the payload, stream bits)."""
+    tail_bits, tail = slot.reserved & 0xFF, slot.reserved >> 8
+    return (bytes([tail]) if tail_bits else b""), 8 * slot.payload_len + tail_bits
 
 
 def check_page(raw):
@@ -139,9 +164,13 @@ def check_page(raw):
         Event(*_event_fields(raw, i)) for i in range(slot.n_events)
     )
     payload = raw[f.HEADER_SIZE : f.HEADER_SIZE + slot.payload_len]
+    bits = 8 * len(payload)
+    if header.kind == f.PageKind.DATA and header.encoding == ENC_ARICE:
+        tail, bits = _tail(slot)
+        payload += tail
     return PageInfo(
         PageStatus.VALID, n_frames=slot.n_frames, events=events, payload=payload,
-        commit=slot.commit, **claims,
+        commit=slot.commit, payload_bits=bits, **claims,
     )
 
 

@@ -15,8 +15,8 @@ import dataclasses
 
 import numpy as np
 
-from . import formats as f
-from .errors import FormatError
+from .. import formats as f
+from ..errors import FormatError
 
 ENC_ARICE = 3
 MAX_SAMPLE = 4095
