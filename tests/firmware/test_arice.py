@@ -293,6 +293,35 @@ def test_recording_allocates_nothing_commits_included():
             _no_allocation(encoding, kind)
 
 
+def test_the_logger_main_loop_allocates_nothing():
+    """Sampling, filtering, the frame queue and the recorder with the default encoding,
+    commits and page changes included, under heap_lock (FakeBoard's ADC)."""
+    from ledlfw.logger import Logger
+    from fakeboard import FakeBoard
+    board = FakeBoard()
+    lg = Logger(board)
+    assert lg.config["encoding"] == "arice"
+    lg.start()
+    tick = lg.sampler.tick
+    drain = lg.drain
+    levels = board.adc.levels
+    for t in range(40):
+        tick()
+    drain()
+    micropython.heap_lock()
+    try:
+        for t in range(40, 200 * 60):  # a minute: ~120 commits, several pages
+            for i in range(16):
+                levels[i] = (t * (i + 3) + i * 200) % 4096
+            tick()
+            if t % 10 == 9:
+                drain()
+    finally:
+        micropython.heap_unlock()
+    lg.stop()
+    assert lg.recorder.committed_end >= 1190 and lg.ring.next_seq > 4, lg.ring.next_seq
+
+
 def test_slots_match_the_page_module():
     from ledlfw import slots
     page = bytearray(pages.PAGE_SIZE)
