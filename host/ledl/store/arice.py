@@ -23,9 +23,9 @@ MAX_SAMPLE = 4095
 CREDIT_BITS = 256
 K_RAW = 10
 Q_LIMIT = 12
-N_HALVE = 8
+N_HALVE = 16
 A_INIT = 8
-ORDER_DECAY = 4
+ORDER_DECAY = 5
 SAMPLE_BITS = 12
 PAD = 64  # zero bits appended to every lane, so that reads past a stream stay in bounds
 
