@@ -64,6 +64,7 @@ class Encoding(enum.IntEnum):
     JSON = 0
     PLAIN = 1
     RICE = 2  # FORMAT.md "encoding 2"
+    ARICE = 3  # FORMAT.md "encoding 3", the firmware's default
 
 
 class EventKind(enum.IntEnum):

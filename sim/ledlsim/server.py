@@ -232,7 +232,7 @@ def build_parser():
     p.add_argument("--seed", type=int, default=0, help="seed of the signal source")
     p.add_argument("--start-time", type=float, metavar="UNIX",
                    help="set the logger's clock to this Unix time at boot")
-    p.add_argument("--encoding", choices=("rice", "plain"),
+    p.add_argument("--encoding", choices=("arice", "rice", "plain"),
                    help="set the logger's data-page encoding (default: as configured; a new "
                         "logger compresses)")
     p.add_argument("--logger-id", type=int, metavar="N",

@@ -120,8 +120,8 @@ def test_round_trip(kind):
 
 def test_round_trip_simulated_flight():
     x = sim_flight()
-    m = codec.measure(x)
-    assert m["bits_per_sample"] < 6.5 and m["rice_pages"] == m["pages"]
+    m = codec.measure(x, encoding="rice")
+    assert m["bits_per_sample"] < 6.5 and m["compressed_pages"] == m["pages"]
 
 
 @settings(max_examples=60, deadline=None)

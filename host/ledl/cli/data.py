@@ -61,7 +61,10 @@ def info(source, baud):
 @click.argument("npy", type=click.Path(exists=True, dir_okay=False))
 @click.option("--block", default=10, show_default=True, type=click.IntRange(1, 60),
               help="Frames per compressed block (the logger's commit_frames).")
-def codec_cmd(npy, block):
+@click.option("--encoding", default="arice", show_default=True,
+              type=click.Choice(["arice", "rice"]),
+              help="The compressed encoding: arice (the logger's default) or rice.")
+def codec_cmd(npy, block, encoding):
     """Compress an int16 array (channels x samples, .npy) as the logger would; prints
     the bits per sample, every overhead included, as the last line.
 
@@ -69,5 +72,5 @@ def codec_cmd(npy, block):
     """
     from ..store import codec
 
-    for line in codec.report(codec.measure_file(npy, block)):
+    for line in codec.report(codec.measure_file(npy, block, encoding)):
         click.echo(line)

@@ -181,8 +181,9 @@ def _axis(ctx, param, values):
                    " e.g. --axis gyro1=y; repeatable.")
 @click.option("--ring/--stop-when-full", default=None,
               help="Overwrite the oldest pages when full, or stop recording.")
-@click.option("--encoding", type=click.Choice(["rice", "plain"]),
-              help="Data pages compressed (rice) or plain 16-bit.")
+@click.option("--encoding", type=click.Choice(["arice", "rice", "plain"]),
+              help="Data pages: arice (adaptive compression, the default), rice "
+                   "(the older compression) or plain 16-bit.")
 @click.option("--notes", help="Free text copied into every new flight's header.")
 @click.option("--logger-id", type=click.IntRange(0, 0xFFFFFFFF))
 @click.option("--commit-frames", type=click.IntRange(1, 60),

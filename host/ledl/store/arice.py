@@ -18,7 +18,7 @@ import numpy as np
 from .. import formats as f
 from ..errors import FormatError
 
-ENC_ARICE = 3
+ENC_ARICE = int(f.Encoding.ARICE)
 MAX_SAMPLE = 4095
 CREDIT_BITS = 256
 K_RAW = 10

@@ -262,33 +262,55 @@ def _pays_alone(x, s, m, nch):
 
 
 # --- what `ledl codec` prints ------------------------------------------------------
-def measure(samples, block_frames=10):
-    """Figures for `samples` (frames, nch) int16 recorded as one flight stretch: pages
-    as the firmware fills them, and the bits per sample with every overhead (page
-    headers, first frames, block headers, padding, unused page tails; the last page is
-    counted as far as it is filled). Checks that decoding gives the samples back."""
+ENCODINGS = ("arice", "rice")  # `ledl codec --encoding`; arice is the firmware's default
+
+
+def measure(samples, block_frames=10, encoding="arice"):
+    """Figures for `samples` (frames, nch) int16 recorded as one flight stretch with
+    `encoding` ("arice": encoding 3, "rice": encoding 2): pages as the firmware fills
+    them, and the bits per sample with every overhead (page headers, first frames, block
+    headers, padding, unused page tails; the last page is counted as far as it is
+    filled). Checks that decoding gives the samples back."""
+    from . import arice
+
     x = np.asarray(samples)
-    pages = encode_pages(x, block_frames)
-    got = np.concatenate([_decode(p, x.shape[1]) for p in pages]) if pages else x[:0]
+    nch = x.shape[1]
+    if encoding == "arice":
+        pages = arice.encode_pages(x, block_frames)
+        sizes = [len(arice.page_bits(p)[0]) if p.encoding == arice.ENC_ARICE
+                 else len(p.payload) for p in pages]
+        compressed = arice.ENC_ARICE
+        got = [arice.decode_payload(*arice.page_bits(p), p.n_frames, nch)
+               if p.encoding == compressed else _plain(p, nch) for p in pages]
+    elif encoding == "rice":
+        pages = encode_pages(x, block_frames)
+        sizes = [len(p.payload) for p in pages]
+        compressed = ENC_RICE
+        got = [_decode(p, nch) for p in pages]
+    else:
+        raise FormatError(f"unknown encoding {encoding!r}: {' or '.join(ENCODINGS)}")
+    got = np.concatenate(got) if got else x[:0]
     if not np.array_equal(got, x):
         raise FormatError("codec round trip failed")
-    payload = sum(len(p.payload) for p in pages)
-    total = f.PAGE_SIZE * max(len(pages) - 1, 0) + (
-        f.HEADER_SIZE + len(pages[-1].payload) if pages else 0)
+    total = f.PAGE_SIZE * max(len(pages) - 1, 0) + (f.HEADER_SIZE + sizes[-1] if pages else 0)
     n = x.size
-    return dict(samples=n, pages=len(pages),
-                rice_pages=sum(p.encoding == ENC_RICE for p in pages),
-                payload_bits=8 * payload / n if n else 0.0,
+    return dict(encoding=encoding, samples=n, pages=len(pages),
+                compressed_pages=sum(p.encoding == compressed for p in pages),
+                payload_bits=8 * sum(sizes) / n if n else 0.0,
                 bits_per_sample=8 * total / n if n else 0.0)
+
+
+def _plain(page, nch):
+    return np.frombuffer(bytes(page.payload), "<i2").reshape(page.n_frames, nch)
 
 
 def _decode(page, nch):
     if page.encoding == ENC_RICE:
         return decode_payload(page.payload, page.n_frames, nch)
-    return np.frombuffer(bytes(page.payload), "<i2").reshape(page.n_frames, nch)
+    return _plain(page, nch)
 
 
-def measure_file(path, block_frames=10):
+def measure_file(path, block_frames=10, encoding="arice"):
     """`measure` of a .npy file holding int16 channels x samples."""
     x = np.load(path, allow_pickle=False)
     if x.dtype != np.int16:
@@ -296,12 +318,13 @@ def measure_file(path, block_frames=10):
     if x.ndim != 2 or not 0 < x.shape[0] <= 255:
         raise FormatError(f"{path}: expected an array of channels x samples (1-255 "
                           f"channels), got shape {x.shape}")
-    return measure(x.T, block_frames)
+    return measure(x.T, block_frames, encoding)
 
 
 def report(m):
     """The lines `ledl codec` prints; the last is the bits per sample, all overheads."""
-    return [f"{m['samples']} samples in {m['pages']} pages ({m['rice_pages']} compressed)",
+    return [f"{m['samples']} samples in {m['pages']} pages ({m['compressed_pages']} "
+            f"compressed, encoding {m['encoding']})",
             f"payload only: {m['payload_bits']:.3f} bits/sample",
             f"{m['bits_per_sample']:.3f} bits/sample with every overhead (page headers, "
             "first frames, block headers, padding, unused page space)"]
