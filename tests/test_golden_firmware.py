@@ -17,5 +17,5 @@ def test_firmware_reproduces_the_golden_vectors(tmp_path):
                           env=micropython_env(), capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     for name in ("pages.bin", "pages.json", "exchanges.json", "rice_pages.bin",
-                 "rice_pages.json"):
+                 "rice_pages.json", "arice_pages.bin", "arice_pages.json"):
         assert (tmp_path / name).read_bytes() == (GOLDEN / name).read_bytes(), name

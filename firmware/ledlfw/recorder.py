@@ -259,6 +259,9 @@ class Recorder:
         pages.init_header(self.page, pages.KIND_DATA, self.enc, self.n_channels,
                           self.logger_id, self.flight, self.seq, first_frame)
         self.addr = page_address(self.seq)
+        # a clean payload: commits write whole chunks, so what lies past the commit is
+        # zeros, not the previous page's bytes
+        slots.zero(self.page, pages.HEADER_SIZE, len(self.page))
         self.memory.write(self.addr + 4, self.mv_head)
         self.first_frame = first_frame
         self.n_frames = 0

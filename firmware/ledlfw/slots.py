@@ -62,3 +62,10 @@ def fill_slot(page, commit, n_frames, payload_len, n_events, tail_bits=0, tail=0
     page[at + 7] = tail
     _crc(page, CRC_TABLE, at, n_events, payload_len)
     return at
+
+
+@micropython.viper
+def zero(buf: ptr8, a: int, b: int):
+    """buf[a:b] = 0, without a slice."""
+    for i in range(a, b):
+        buf[i] = 0

@@ -4,6 +4,8 @@
 #   exchanges.json  protocol requests and the logger's reply packets, as hex
 #   rice_pages.bin, rice_pages.json  the same for a flight in the compressed encoding 2,
 #                   plain pages mixed in (a burst of 16-bit noise does not compress)
+#   arice_pages.bin, arice_pages.json  the same flight in encoding 3 (the default), plain
+#                   pages for the burst (not 12-bit counts); commit slots carry the tails
 # Usage: micropython make_golden.py OUTDIR   (tests/test_golden.py checks that a fresh
 # run reproduces the committed files byte for byte)
 import array
@@ -130,11 +132,11 @@ def _rice_frame(f, rnd):
             for c in range(16)]
 
 
-def make_rice_pages():
+def make_rice_pages(encoding="rice"):
     board = FakeBoard(logger_id=0x4C450007)
     lg = Logger(board)
     rec = lg.recorder
-    rec.begin_flight(1, b'{"format":1,"flight":1,"rate_hz":20}', True, 10, "rice")
+    rec.begin_flight(1, b'{"format":1,"flight":1,"rate_hz":20}', True, 10, encoding)
     state = [7]
 
     def rnd():
@@ -187,6 +189,12 @@ def main(outdir):
         for page, _status in made:
             f.write(page)
     with open(outdir + "/rice_pages.json", "w") as f:
+        f.write(json.dumps(desc))
+    made, desc = make_rice_pages("arice")
+    with open(outdir + "/arice_pages.bin", "wb") as f:
+        for page, _status in made:
+            f.write(page)
+    with open(outdir + "/arice_pages.json", "w") as f:
         f.write(json.dumps(desc))
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ledl.store import codec
+from ledl.store import arice, codec
 from ledl.store.decode import decode_pages
 from ledl.store.pages import check_page
 
@@ -19,6 +19,8 @@ GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 BIN, META = GOLDEN / "pages.bin", GOLDEN / "pages.json"
 # the compressed encoding (encoding 2), plain pages mixed in
 RICE_BIN, RICE_META = GOLDEN / "rice_pages.bin", GOLDEN / "rice_pages.json"
+# the same flight in the adaptive encoding (encoding 3, the firmware's default)
+ARICE_BIN, ARICE_META = GOLDEN / "arice_pages.bin", GOLDEN / "arice_pages.json"
 
 
 def _entries(bin_path, meta_path):
@@ -29,7 +31,8 @@ def _entries(bin_path, meta_path):
     return [(bin_path, i, entry) for i, entry in enumerate(meta)]
 
 
-ENTRIES = _entries(BIN, META) + _entries(RICE_BIN, RICE_META)
+ENTRIES = _entries(BIN, META) + _entries(RICE_BIN, RICE_META) + \
+    _entries(ARICE_BIN, ARICE_META)
 
 
 @pytest.mark.skipif(not ENTRIES, reason="no golden pages in tests/golden yet")
@@ -52,6 +55,9 @@ def test_golden_page(index):
     elif samples is not None:
         if info.encoding == codec.ENC_RICE:
             got = codec.decode_payload(info.payload, info.n_frames, info.n_channels)
+        elif info.encoding == arice.ENC_ARICE:
+            got = arice.decode_payload(info.payload, info.payload_bits, info.n_frames,
+                                       info.n_channels)
         else:
             got = np.frombuffer(info.payload, "<i2").reshape(info.n_frames, info.n_channels)
         assert got.tolist() == samples
@@ -59,14 +65,17 @@ def test_golden_page(index):
         assert info.encoding == entry["encoding"]
 
 
-def test_golden_compressed_flight_decodes_whole_with_its_gap_and_mark():
-    if not RICE_BIN.exists():
+@pytest.mark.parametrize("bin_path, meta_path, encoding", [
+    (RICE_BIN, RICE_META, codec.ENC_RICE), (ARICE_BIN, ARICE_META, arice.ENC_ARICE)])
+def test_golden_compressed_flight_decodes_whole_with_its_gap_and_mark(bin_path, meta_path,
+                                                                      encoding):
+    if not bin_path.exists():
         pytest.skip("no compressed golden pages")
-    blob = RICE_BIN.read_bytes()
-    meta = json.loads(RICE_META.read_text())
+    blob = bin_path.read_bytes()
+    meta = json.loads(meta_path.read_text())
     pages = [check_page(blob[i:i + 2048]) for i in range(0, len(blob), 2048)]
     valid = [p for p, e in zip(pages, meta) if e["status"] == "valid"][:-1]  # not the torn copy
-    assert {p.encoding for p in valid if p.kind == 2} == {1, 2}
+    assert {p.encoding for p in valid if p.kind == 2} == {1, encoding}
     (flight,), damaged = decode_pages(valid)
     assert not damaged and flight.ended and len(flight.samples) == 700
     assert [(g.start_frame, g.frames, g.cause) for g in flight.gaps] == [(300, 7, "not sampled")]
@@ -97,3 +106,10 @@ def test_every_golden_page_file_checks():
             continue  # not a page file (e.g. a packet exchange)
         for i in range(0, len(blob), 2048):
             check_page(blob[i:i + 2048])  # must not raise
+
+
+def test_golden_adaptive_pages_carry_their_tails_in_the_slot():
+    blob = ARICE_BIN.read_bytes()
+    pages = [check_page(blob[i:i + 2048]) for i in range(0, len(blob), 2048)]
+    streams = [p for p in pages if p.valid and p.encoding == arice.ENC_ARICE]
+    assert any(p.payload_bits % 8 for p in streams)  # a commit ending inside a byte
