@@ -1,12 +1,12 @@
-# MicroPython side of bench_codec.py: the rice encoder's cost per 20 Hz frame on the unix
-# port (16 channels, blocks of 10 frames: plan + emit, amortised per frame) and what the
-# recorder allocates per frame with each encoding (bytes and blocks, via gc).
+# MicroPython side of bench_codec.py: the arice encoder's cost per 20 Hz frame on the
+# unix port (16 channels, commits of 10 frames, one page after another, amortised per
+# frame) and what the recorder allocates per frame with each encoding (bytes, via gc).
 #   micropython fw_codec_bench.py FRAMES.bin   (int16 frames, 16 channels, frame-major)
 import array
 import gc
 import sys
 import time
-from ledlfw.codec import Coder
+from ledlfw.arice import Coder
 from ledlfw.recorder import Recorder
 from ledlfw.ring import Ring
 from fakeboard import RamMemory
@@ -19,16 +19,22 @@ n_frames = len(frames) // NCH
 
 
 def encoder_us():
-    coder = Coder(NCH, 60)
-    out = bytearray(4096)
+    coder = Coder(NCH, 128)
+    out = bytearray(2048 + 128)
     best = None
     for _ in range(5):
+        done = 0
         t0 = time.ticks_us()
-        for start in range(0, n_frames - BLOCK, BLOCK):
-            coder.restart(frames, start)  # not a page start each time, but the same work
-            coder.plan(frames, start, BLOCK)
-            coder.emit(out, 0, frames, start, BLOCK)
-        dt = time.ticks_diff(time.ticks_us(), t0) / (n_frames // BLOCK * BLOCK)
+        start = 0
+        while start < n_frames - BLOCK:
+            coder.start(out, frames, start)
+            start += 1
+            while start < n_frames - BLOCK:
+                got = coder.put(out, frames, start, BLOCK, 2048)
+                start += got
+                if got < BLOCK:
+                    break
+        dt = time.ticks_diff(time.ticks_us(), t0) / start
         best = dt if best is None or dt < best else best
     return best
 
@@ -51,7 +57,7 @@ def recorder_cost(encoding):
 
 
 print("encoder_us_per_frame %.2f" % encoder_us())
-for enc in ("plain", "rice"):
+for enc in ("plain", "rice", "arice"):
     us, alloc = recorder_cost(enc)
     print("recorder_us_per_frame_%s %.2f" % (enc, us))
     print("recorder_alloc_bytes_per_frame_%s %.2f" % (enc, alloc))

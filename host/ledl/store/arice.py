@@ -67,82 +67,84 @@ def decode_payload(payload, n_bits, n_frames, n_channels):
     return got
 
 
-def _lanes(pages):
-    """Bit lanes (P, L) of the pages' streams, zero-padded."""
-    longest = max(n_bits for _p, n_bits, _n in pages)
-    width = longest + PAD
-    bits = np.zeros((len(pages), width), np.uint8)
-    for i, (payload, n_bits, _n) in enumerate(pages):
-        b = np.unpackbits(np.frombuffer(bytes(payload), np.uint8))[:n_bits]
-        bits[i, :n_bits] = b
-    return bits
+def _windows(pages):
+    """Per lane (page), the 24 bits starting at every byte, as int64 (P, bytes): any 12
+    bits of a stream are then one gather, a shift and a mask."""
+    longest = max(len(payload) for payload, _b, _n in pages)
+    raw = np.zeros((len(pages), longest + PAD // 8), np.int64)
+    for i, (payload, _b, _n) in enumerate(pages):
+        raw[i, :len(payload)] = np.frombuffer(bytes(payload), np.uint8)
+    return ((raw[:, :-2] << 16) | (raw[:, 1:-1] << 8) | raw[:, 2:])
+
+
+# leading zeros of a 12-bit value (12 for 0): the unary part, or an escape
+_LZ12 = (SAMPLE_BITS - np.frexp(np.arange(1 << SAMPLE_BITS))[1]).astype(np.int64)
+_ORDER_OF = np.array([1, 2, 3, 0])  # order statistics are kept in this order (ties)
 
 
 def _decode_streams(pages, nch):
-    bits = _lanes(pages)
-    lanes, width = bits.shape
-    cols = np.arange(width)
-    # next one-bit at or after every position (width: none), for the unary parts
-    nxt = np.where(bits == 1, cols, width)
-    nxt = np.minimum.accumulate(nxt[:, ::-1], axis=1)[:, ::-1]
-    # the 12 bits starting at every position, as an integer
-    win = np.zeros((lanes, width), np.int64)
-    for j in range(SAMPLE_BITS):
-        win[:, :width - j] |= bits[:, j:].astype(np.int64) << (SAMPLE_BITS - 1 - j)
-    base = (np.arange(lanes) * width)[:, None]
-    nxt = (nxt - cols).ravel()  # zeros before the next one
+    win = _windows(pages)
+    lanes, width = win.shape
+    limit = 8 * (width - 4)  # a lane's reads stay in bounds; its decode fails below
     win = win.ravel()
+    base = np.arange(lanes) * width
+
+    def read12(bitpos):
+        v = win[base + (bitpos >> 3)]
+        return (v >> (12 - (bitpos & 7))) & 0xFFF
+
     n_frames = np.array([n for _p, _b, n in pages])
     n_bits = np.array([b for _p, b, _n in pages])
     frames = int(n_frames.max())
     out = np.zeros((frames, nch, lanes), np.int64)
-    first = win[base[:, 0][None, :] + SAMPLE_BITS * np.arange(nch)[:, None]]
-    out[0] = first
-    h = first.copy()
+    for c in range(nch):
+        out[0, c] = read12(np.full(lanes, SAMPLE_BITS * c))
+    h = out[0].copy()
     d1 = np.zeros((nch, lanes), np.int64)
     d2 = np.zeros((nch, lanes), np.int64)
     acc = np.full((nch, lanes), A_INIT, np.int64)
     cnt = np.ones((nch, lanes), np.int64)
-    stats = np.zeros((4, nch, lanes), np.int64)
+    stats = np.zeros((nch, 4, lanes), np.int64)  # orders 1, 2, 3, 0
     pos = np.full(lanes, SAMPLE_BITS * nch, np.int64)
     excess = np.full(lanes, -CREDIT_BITS, np.int64)
-    at = base[:, 0]
-    limit = width - PAD  # a lane stops advancing here; its decode fails below
     lane = np.arange(lanes)
+    res = np.empty((4, lanes), np.int64)
     for t in range(1, frames):
         live = t < n_frames
         for c in range(nch):
-            p0 = np.minimum(pos, limit) + at
-            s = stats[:, c]
-            order = _order(s)
-            ratio = (acc[c] + cnt[c] - 1) // cnt[c] - 1
-            k = np.maximum(np.frexp(ratio)[1] - 1, 0)
+            p0 = np.minimum(pos, limit)
+            s = stats[c]
+            pick = np.argmin(s, axis=0)  # the first smallest: ties go 1, 2, 3, 0
+            order = _ORDER_OF[pick]
+            a, m = acc[c], cnt[c]
+            k = np.maximum(np.frexp((a + m - 1) // m - 1)[1] - 1, 0)
             raw = (k >= K_RAW) | (excess > 0)
-            k = np.minimum(k, K_RAW - 1)
-            q = np.minimum(nxt[p0], Q_LIMIT)
+            head = read12(p0)
+            q = _LZ12[head]
             esc = q >= Q_LIMIT
-            low = win[p0 + q + 1] >> (SAMPLE_BITS - k)
-            u = (q << k) | low
-            e = (u >> 1) ^ -(u & 1)
+            k = np.where(raw, 0, k)
+            second = read12(p0 + np.where(esc, Q_LIMIT, q + 1))
+            u = (q << k) | (second >> (SAMPLE_BITS - k))
             hc, d1c, d2c = h[c], d1[c], d2[c]
-            pred = np.choose(order, (np.zeros(lanes, np.int64), hc, hc + d1c, hc + d1c + d2c))
-            x = pred + e
-            x = np.where(esc, win[p0 + Q_LIMIT], x)
-            x = np.where(raw, win[p0], x)
-            step = np.where(raw, SAMPLE_BITS,
-                            np.where(esc, Q_LIMIT + SAMPLE_BITS, q + 1 + k))
-            pos = np.where(live, pos + step, pos)
-            excess += np.where(live, step - SAMPLE_BITS, 0)
+            pred = hc * (order > 0) + d1c * (order > 1) + d2c * (order > 2)
+            x = pred + ((u >> 1) ^ -(u & 1))
+            x = np.where(esc, second, x)
+            step = np.where(esc, Q_LIMIT + SAMPLE_BITS, q + 1 + k)
+            x = np.where(raw, head, x)
+            step = np.where(raw, SAMPLE_BITS, step)
+            step = step * live
+            pos += step
+            excess += step - SAMPLE_BITS * live
             e1 = x - hc
             e2 = e1 - d1c
-            us = _zigzag(np.stack((x, e1, e2, e2 - d2c)))
-            uc = us[order, lane]
-            a = acc[c] + uc
-            m = cnt[c] + 1
+            res[0], res[1], res[2], res[3] = e1, e2, e2 - d2c, x
+            us = (res << 1) ^ (res >> 63)  # zigzag
+            a = a + us[pick, lane]
+            m = m + 1
             full = m >= N_HALVE
-            acc[c] = np.where(full, a >> 1, a)
-            cnt[c] = np.where(full, m >> 1, m)
-            stats[:, c] = s + us - (s >> ORDER_DECAY)
+            acc[c] = a >> full
+            cnt[c] = m >> full
+            s += us - (s >> ORDER_DECAY)
             h[c], d1[c], d2[c] = x, e1, e2
             out[t, c] = x
     result = []
@@ -159,18 +161,6 @@ def _decode_streams(pages, nch):
             else:
                 result.append(x.astype(np.int16))
     return result
-
-
-def _order(s):
-    """The predictor order from the order statistics s (4, lanes): the smallest, ties
-    going to 1, then 2, 3 and 0 last."""
-    order = np.ones(s.shape[1], np.int64)
-    best = s[1].copy()
-    for p in (2, 3, 0):
-        better = s[p] < best
-        order = np.where(better, p, order)
-        best = np.where(better, s[p], best)
-    return order
 
 
 def _zigzag(e):
