@@ -15,13 +15,18 @@ HEADER_SIZE = const(128)
 
 
 def _table():
-    t = array.array("I", bytes(4 * 257))
+    # slice-by-4 tables: T0 (the usual byte table) at 0, T1 at 256, T2 at 512, T3 at 768
+    t = array.array("I", bytes(4 * 1025))
     for n in range(256):
         c = n
         for _ in range(8):
             c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
         t[n] = c
-    t[256] = 0xFFFFFFFF  # viper cannot hold this constant on a 32-bit port
+    for j in (256, 512, 768):
+        for n in range(256):
+            c = t[j - 256 + n]
+            t[j + n] = (c >> 8) ^ t[c & 0xFF]
+    t[1024] = 0xFFFFFFFF  # viper cannot hold this constant on a 32-bit port
     return t
 
 
@@ -30,17 +35,33 @@ CRC_TABLE = _table()
 
 @micropython.viper
 def _crc(page: ptr8, t: ptr32, slot: int, n_events: int, payload_len: int):
-    # CRC-32 over header[0:24] ‖ slot[0:8] ‖ events ‖ payload, stored at slot + 8.
-    crc = uint(t[256])
-    for i in range(FIXED_SIZE):
-        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
-    for i in range(slot, slot + 8):
-        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
-    for i in range(EVENTS_AT, EVENTS_AT + EVENT_SIZE * n_events):
-        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
-    for i in range(HEADER_SIZE, HEADER_SIZE + payload_len):
-        crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
-    crc ^= uint(t[256])
+    # CRC-32 over header[0:24] ‖ slot[0:8] ‖ events ‖ payload, stored at slot + 8;
+    # four bytes a step (slice-by-4), the payload's last 0..3 bytes one by one.
+    crc = uint(t[1024])
+    for r in range(4):
+        if r == 0:
+            a = 0
+            b = FIXED_SIZE
+        elif r == 1:
+            a = slot
+            b = slot + 8
+        elif r == 2:
+            a = EVENTS_AT
+            b = EVENTS_AT + EVENT_SIZE * n_events
+        else:
+            a = HEADER_SIZE
+            b = HEADER_SIZE + payload_len
+        i = a
+        while i + 4 <= b:
+            crc ^= uint(page[i]) | (uint(page[i + 1]) << 8) | (uint(page[i + 2]) << 16) \
+                | (uint(page[i + 3]) << 24)
+            crc = uint(t[768 + (crc & 0xFF)]) ^ uint(t[512 + ((crc >> 8) & 0xFF)]) \
+                ^ uint(t[256 + ((crc >> 16) & 0xFF)]) ^ uint(t[(crc >> 24) & 0xFF])
+            i += 4
+        while i < b:
+            crc = uint(t[(crc ^ uint(page[i])) & 0xFF]) ^ (crc >> 8)
+            i += 1
+    crc ^= uint(t[1024])
     page[slot + 8] = crc & 0xFF
     page[slot + 9] = (crc >> 8) & 0xFF
     page[slot + 10] = (crc >> 16) & 0xFF
