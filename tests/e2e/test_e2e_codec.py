@@ -1,5 +1,6 @@
-"""The compressed encoding end to end: the real firmware on the MicroPython unix port
-records in encoding 2 (set with SET_CONFIG at boot between two runs of the simulator),
+"""The compressed encodings end to end: the real firmware on the MicroPython unix port
+records in encoding 3 (the default) or 2 (set with SET_CONFIG at boot between two runs
+of the simulator),
 `ledl download` fetches and converts, and every sample comes out as the flight model's
 truth filtered per docs/FORMAT.md, bit for bit, from a memory holding a plain flight and
 a compressed one. (Plain and compressed pages inside one flight, which only 16-bit
@@ -10,6 +11,7 @@ import json
 
 import h5py
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from ledl.cli import cli
@@ -22,7 +24,9 @@ SPEED = 25
 START = 1765600000
 
 
-def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("encoding, number, max_pages", [("arice", 3, 7), ("rice", 2, 8)])
+def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path, encoding, number,
+                                                           max_pages):
     """Flight 1 plain, flight 2 compressed (configured in between), one download."""
     memory = tmp_path / "memory.bin"
     with SimLogger(flights=[12], speed=SPEED, seed=1, start_time=START, memory=memory,
@@ -31,9 +35,9 @@ def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):
     truth = tmp_path / "truth.h5"
     seconds = 60
     with SimLogger(flights=[seconds], speed=SPEED, scenario="rudder-doublet", seed=3,
-                   start_time=START, memory=memory, truth=truth, encoding="rice") as sim:
+                   start_time=START, memory=memory, truth=truth, encoding=encoding) as sim:
         with Client.open(sim.port) as client:
-            assert client.get_config()["encoding"] == "rice"
+            assert client.get_config()["encoding"] == encoding
         r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
                                      str(tmp_path / "out")])
         assert r.exit_code == 0, r.output
@@ -44,9 +48,9 @@ def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path):
     for info, rec in dump.best_pages():
         assert info.valid and rec.data == image[rec.address:rec.address + 2048]
     encodings = {(p.flight, p.encoding) for p in pages if p.kind == 2}
-    assert encodings == {(1, 1), (2, 2)}, encodings
-    # 60 s of flight 2 in at most 8 data pages, where plain pages need 20
-    assert sum(1 for p in pages if p.flight == 2 and p.kind == 2) <= 8
+    assert encodings == {(1, 1), (2, number)}, encodings
+    # 60 s of flight 2 in at most max_pages data pages, where plain pages need 20
+    assert sum(1 for p in pages if p.flight == 2 and p.kind == 2) <= max_pages
     with h5py.File(truth) as t:
         counts = t["counts"][: seconds * 200]
         order = json.loads(t.attrs["channel_order"])

@@ -16,7 +16,7 @@ def _ledl(*args):
 def test_config_reaches_the_next_flights_header(tmp_path):
     with SimLogger(speed=40) as sim:
         shown = _ledl("config", "--port", sim.port)
-        assert shown.exit_code == 0 and json.loads(shown.output)["encoding"] == "rice"
+        assert shown.exit_code == 0 and json.loads(shown.output)["encoding"] == "arice"
         r = _ledl("config", "--port", sim.port, "--axis", "gyro1=y", "--axis", "accel2=none",
                   "--notes", "towed glide", "--stop-when-full", "--encoding", "plain")
         assert r.exit_code == 0, r.output
