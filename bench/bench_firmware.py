@@ -34,7 +34,7 @@ def main():
     print(f"firmware frame cost (unix port, 16 ch, 10x oversampling, filter, page write):")
     for enc in ("plain", "rice", "arice"):
         print(f"  {enc:5s}: {float(cost['us_per_frame_ram_' + enc]):.2f} us/frame with RAM "
-              f"memory, best of 7 (median {float(cost['us_per_frame_ram_median_' + enc]):.2f};"
+              f"memory, best of 15 (median {float(cost['us_per_frame_ram_median_' + enc]):.2f};"
               f" goal <= 10); {float(cost['us_per_frame_file_' + enc]):.2f} with the unix "
               f"board's file memory")
     print(f"plain encoding: {plain_capacity_minutes():.1f} minutes of 16-channel 20 Hz "

@@ -53,11 +53,17 @@ def bench(memory, frames, encoding):
     return dt / frames
 
 
-frames = 60 * 20 * 2  # two minutes of flight a run; the best of 7 runs is reported, as
-# timeit does, because other processes on the machine only ever add time
-for enc in ("plain", "rice", "arice"):
-    ram = sorted(bench(RamMemory(), frames, enc) for _ in range(7))
-    f = sorted(bench(FileMemory(sys.argv[1]), frames, enc) for _ in range(7))
-    print("us_per_frame_ram_%s %.2f" % (enc, ram[0]))
-    print("us_per_frame_ram_median_%s %.2f" % (enc, ram[3]))
+frames = 60 * 20 * 2  # two minutes of flight a run; the encodings take turns, 15 runs
+# each, and the best is reported, as timeit does, because other processes on the
+# machine only ever add time (interleaving keeps a burst of load from favouring one)
+ENCODINGS = ("plain", "rice", "arice")
+ram = {enc: [] for enc in ENCODINGS}
+for _ in range(15):
+    for enc in ENCODINGS:
+        ram[enc].append(bench(RamMemory(), frames, enc))
+for enc in ENCODINGS:
+    f = sorted(bench(FileMemory(sys.argv[1]), frames, enc) for _ in range(5))
+    r = sorted(ram[enc])
+    print("us_per_frame_ram_%s %.2f" % (enc, r[0]))
+    print("us_per_frame_ram_median_%s %.2f" % (enc, r[len(r) // 2]))
     print("us_per_frame_file_%s %.2f" % (enc, f[0]))

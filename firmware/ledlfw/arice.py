@@ -115,10 +115,10 @@ def _encode(frames: ptr16, start: int, n: int, nch: int, st: ptr32, bs: ptr32,
             e1 = x - h
             e2 = e1 - d1
             e3 = e2 - d2
-            u0 = (e0 + e0) if e0 >= 0 else (-e0 - e0 - 1)
-            u1 = (e1 + e1) if e1 >= 0 else (-e1 - e1 - 1)
-            u2 = (e2 + e2) if e2 >= 0 else (-e2 - e2 - 1)
-            u3 = (e3 + e3) if e3 >= 0 else (-e3 - e3 - 1)
+            u0 = (e0 + e0) ^ (e0 >> 31)  # zigzag (|e| < 2**31)
+            u1 = (e1 + e1) ^ (e1 >> 31)  # zigzag (|e| < 2**31)
+            u2 = (e2 + e2) ^ (e2 >> 31)  # zigzag (|e| < 2**31)
+            u3 = (e3 + e3) ^ (e3 >> 31)  # zigzag (|e| < 2**31)
             u = u1
             s = s1
             if s2 < s:
