@@ -20,7 +20,7 @@ from micropython import const
 ENC_ARICE = const(3)
 MAX_SAMPLE = const(4095)
 CREDIT_BITS = const(256)
-K_RAW = const(10)  # k >= K_RAW: the sample is stored raw, 12 bits
+K_RAW = const(11)  # k >= K_RAW: the sample is stored raw, 12 bits
 Q_LIMIT = const(12)  # Q_LIMIT zeros: an escape, the sample follows raw in 12 bits
 N_HALVE = const(16)  # the running counts halve when N reaches this
 A_INIT = const(8)

@@ -59,7 +59,7 @@ def decode(payload, n_bits, n_frames, nch):
             while (m << (k + 1)) < a:
                 k += 1
             start = b.pos
-            if k >= 10 or excess > 0:
+            if k >= 11 or excess > 0:
                 x = b.take(12)
             else:
                 q = 0

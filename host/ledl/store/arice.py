@@ -21,7 +21,7 @@ from ..errors import FormatError
 ENC_ARICE = int(f.Encoding.ARICE)
 MAX_SAMPLE = 4095
 CREDIT_BITS = 256
-K_RAW = 10
+K_RAW = 11
 Q_LIMIT = 12
 N_HALVE = 16
 A_INIT = 8
