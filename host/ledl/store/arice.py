@@ -68,13 +68,18 @@ def decode_payload(payload, n_bits, n_frames, n_channels):
 
 
 def _windows(pages):
-    """Per lane (page), the 24 bits starting at every byte, as int64 (P, bytes): any 12
-    bits of a stream are then one gather, a shift and a mask."""
-    longest = max(len(payload) for payload, _b, _n in pages)
-    raw = np.zeros((len(pages), longest + PAD // 8), np.int64)
-    for i, (payload, _b, _n) in enumerate(pages):
-        raw[i, :len(payload)] = np.frombuffer(bytes(payload), np.uint8)
-    return ((raw[:, :-2] << 16) | (raw[:, 1:-1] << 8) | raw[:, 2:])
+    """All the pages' bytes in one row, and for every byte the 40 bits starting there
+    (int64): the (at most 25) bits of any one sample's code are one gather, a shift and
+    a mask. Returns (windows, first byte of every page)."""
+    sizes = [len(payload) + PAD // 8 for payload, _b, _n in pages]
+    starts = np.concatenate(([0], np.cumsum(sizes)))
+    raw = np.zeros(starts[-1] + 4, np.int64)
+    for at, (payload, _b, _n) in zip(starts, pages):
+        raw[at:at + len(payload)] = np.frombuffer(bytes(payload), np.uint8)
+    win = raw[:-4] << 32
+    for j in range(1, 5):
+        win |= raw[j:len(raw) - 4 + j] << (32 - 8 * j)
+    return win, starts[:-1]
 
 
 # leading zeros of a 12-bit value (12 for 0): the unary part, or an escape
@@ -83,58 +88,64 @@ _ORDER_OF = np.array([1, 2, 3, 0])  # order statistics are kept in this order (t
 
 
 def _decode_streams(pages, nch):
-    win = _windows(pages)
-    lanes, width = win.shape
-    limit = 8 * (width - 4)  # a lane's reads stay in bounds; its decode fails below
-    win = win.ravel()
-    base = np.arange(lanes) * width
-
-    def read12(bitpos):
-        v = win[base + (bitpos >> 3)]
-        return (v >> (12 - (bitpos & 7))) & 0xFFF
-
+    win, starts = _windows(pages)
+    lanes = len(pages)
     n_frames = np.array([n for _p, _b, n in pages])
     n_bits = np.array([b for _p, b, _n in pages])
+    begin = 8 * starts  # every lane's stream, in bits of the one row
+    limit = begin + n_bits  # reads past a stream's end stay in its padding
+
+    def read32(gpos):
+        """The 32 bits starting at global bit position gpos."""
+        return (win[gpos >> 3] >> (8 - (gpos & 7))) & 0xFFFFFFFF
+
     frames = int(n_frames.max())
     out = np.zeros((frames, nch, lanes), np.int64)
     for c in range(nch):
-        out[0, c] = read12(np.full(lanes, SAMPLE_BITS * c))
+        out[0, c] = read32(begin + SAMPLE_BITS * c) >> 20
     h = out[0].copy()
     d1 = np.zeros((nch, lanes), np.int64)
     d2 = np.zeros((nch, lanes), np.int64)
     acc = np.full((nch, lanes), A_INIT, np.int64)
     cnt = np.ones((nch, lanes), np.int64)
     stats = np.zeros((nch, 4, lanes), np.int64)  # orders 1, 2, 3, 0
-    pos = np.full(lanes, SAMPLE_BITS * nch, np.int64)
+    gpos = begin + SAMPLE_BITS * nch
     excess = np.full(lanes, -CREDIT_BITS, np.int64)
     lane = np.arange(lanes)
     res = np.empty((4, lanes), np.int64)
+    end = gpos.copy()  # where each lane's last frame ended
+    ending = {}
+    for i, n in enumerate(n_frames):
+        ending.setdefault(int(n), []).append(i)
     for t in range(1, frames):
-        live = t < n_frames
+        if t in ending:  # lanes whose frames are all decoded: note where they ended
+            done = ending[t]
+            end[done] = gpos[done]
         for c in range(nch):
-            p0 = np.minimum(pos, limit)
+            # lanes past their frames run on harmlessly (their reads stay in bounds)
+            bits = read32(np.minimum(gpos, limit))
             s = stats[c]
             pick = np.argmin(s, axis=0)  # the first smallest: ties go 1, 2, 3, 0
             order = _ORDER_OF[pick]
             a, m = acc[c], cnt[c]
             k = np.maximum(np.frexp((a + m - 1) // m - 1)[1] - 1, 0)
             raw = (k >= K_RAW) | (excess > 0)
-            head = read12(p0)
+            k[raw] = 0
+            head = bits >> 20
             q = _LZ12[head]
             esc = q >= Q_LIMIT
-            k = np.where(raw, 0, k)
-            second = read12(p0 + np.where(esc, Q_LIMIT, q + 1))
+            second = (bits >> (20 - np.where(esc, Q_LIMIT, q + 1))) & 0xFFF
             u = (q << k) | (second >> (SAMPLE_BITS - k))
             hc, d1c, d2c = h[c], d1[c], d2[c]
-            pred = hc * (order > 0) + d1c * (order > 1) + d2c * (order > 2)
-            x = pred + ((u >> 1) ^ -(u & 1))
-            x = np.where(esc, second, x)
-            step = np.where(esc, Q_LIMIT + SAMPLE_BITS, q + 1 + k)
-            x = np.where(raw, head, x)
-            step = np.where(raw, SAMPLE_BITS, step)
-            step = step * live
-            pos += step
-            excess += step - SAMPLE_BITS * live
+            x = hc * (order > 0) + d1c * (order > 1) + d2c * (order > 2) \
+                + ((u >> 1) ^ -(u & 1))
+            step = q + 1 + k
+            x[esc] = second[esc]
+            step[esc] = Q_LIMIT + SAMPLE_BITS
+            x[raw] = head[raw]
+            step[raw] = SAMPLE_BITS
+            gpos += step
+            excess += step - SAMPLE_BITS
             e1 = x - hc
             e2 = e1 - d1c
             res[0], res[1], res[2], res[3] = e1, e2, e2 - d2c, x
@@ -147,6 +158,10 @@ def _decode_streams(pages, nch):
             s += us - (s >> ORDER_DECAY)
             h[c], d1[c], d2[c] = x, e1, e2
             out[t, c] = x
+    if frames in ending:
+        done = ending[frames]
+        end[done] = gpos[done]
+    pos = end - begin
     result = []
     for i in range(lanes):
         n = int(n_frames[i])
