@@ -179,8 +179,8 @@ def engineering(sig, P, cfg):
     out[:, col("rudder")] = sig["dr"] * R
     out[:, col("aileron")] = sig["da"] * R
     V = af.speed
-    out[:, col("alpha")] = af.alpha0_deg + (sig["alpha_air"] + sig["q"] * cfg.vane_arm / V) * R
-    out[:, col("beta")] = (sig["beta_air"] - sig["r"] * cfg.vane_arm / V) * R
+    out[:, col("alpha")] = af.alpha0_deg + (sig["alpha_air"] - sig["q"] * cfg.vane_arm / V) * R
+    out[:, col("beta")] = (sig["beta_air"] + sig["r"] * cfg.vane_arm / V) * R
     out[:, col("airspeed")] = V + sig["u_air"]
     out[:, col("vref")] = 2.5
     out[:, col("spare")] = VREF / 2

@@ -8,8 +8,8 @@ calibration (flightgen.py), fitted through the same path `ledl estimate` takes.
 The estimator's default aircraft is used, except in the CLI test, which gives the
 installation as one would for a real aircraft, in an --aircraft file measured from the
 simulator (flightgen.installation_toml). The sideslip vane's effective position is
-estimated (vane_x): today the simulator's vane reads beta - x r / V with x = 1.5 m
-"ahead" of the CG, which is what a vane 1.5 m *behind* it reads; the fit finds that.
+estimated (vane_x): the simulator's vane, 1.5 m ahead of the CG, reads beta + x r / V;
+the fit must find it there.
 """
 import json
 
@@ -60,7 +60,7 @@ def test_lag_model_recovers_the_stiff_boom_truth(stiff_fits):
         assert abs(p["tau"]["estimate"] - 0.14) <= 0.03, p["tau"]
         assert 0 < p["tau"]["cr_bound"] < 0.03
         # where the simulator's vane effectively reads (see the module docstring)
-        assert abs(p["vane_x"]["estimate"] + 1.5) < 4 * p["vane_x"]["cr_bound"]
+        assert abs(p["vane_x"]["estimate"] - 1.5) < 4 * p["vane_x"]["cr_bound"]
     assert good >= 4
 
 
