@@ -1,0 +1,244 @@
+"""Is a manoeuvre good enough for estimation? Pure tests over arrays, then a verdict.
+
+The tests follow ioos_qc's QARTOD style: each takes an array and thresholds and returns
+per-sample flags or one number; `judge` combines them for one manoeuvre into
+
+    estimation    usable for parameter estimation
+    qualitative   usable for a qualitative look only (why is said)
+    refly         fly it again tomorrow (why is said)
+
+Thresholds are in the channel's units when it is calibrated (degrees, degree/s, m/s)
+and relative to the channel's own noise or range otherwise (docs/REPORT.md).
+"""
+import dataclasses
+
+import numpy as np
+
+from .manoeuvres import noise_level, threshold_for, trim_values
+
+GOOD, SUSPECT, FAIL, MISSING = 1, 3, 4, 9
+ESTIMATION, QUALITATIVE, REFLY = "estimation", "qualitative", "refly"
+RANK = {ESTIMATION: 0, QUALITATIVE: 1, REFLY: 2}
+ADC_LOW, ADC_HIGH = 0, 4095
+LEAD_S, TAIL_S = 5.0, 5.0
+# Smallest input peak (degrees) that estimation needs [seed Table 5 inputs: 2-5 deg]
+MIN_INPUT_DEG = {"elevator": 1.0, "rudder": 2.0, "aileron": 2.0}
+MIN_INPUT_THRESHOLDS = 3.0      # uncalibrated: peak >= this many detection thresholds
+MIN_RESPONSE_SNR = 5.0             # response rms over its white-noise level
+TURBULENCE_RATIO = 0.5          # response before / during the input
+AIRSPEED_STEADY = 0.5           # m/s standard deviation in the lead-in
+# the response each input is judged by, in order of preference
+RESPONSES = {"elevator": ("pitch", "normal"), "rudder": ("yaw", "lateral"),
+             "aileron": ("roll", "yaw")}
+ESSENTIAL = ("gyro", "accel", "elevator", "rudder", "aileron", "alpha", "beta", "airspeed")
+
+
+# --- tests on arrays ------------------------------------------------------------------
+def saturation_test(counts, low=ADC_LOW, high=ADC_HIGH):
+    """True where the ADC sat on a rail (the logger's filter settles exactly on it)."""
+    c = np.asarray(counts)
+    return (c >= high) | ((c <= low) & (c != -32768))
+
+
+def missing_test(x):
+    return ~np.isfinite(np.asarray(x, float))
+
+
+def flat_line_test(x, tolerance, n):
+    """True for samples in a run of >= n whose values stay within tolerance (a stuck or
+    disconnected sensor; Campbell: a floating input stays near its last value)."""
+    x = np.asarray(x, float)
+    flags = np.zeros(len(x), bool)
+    if len(x) < n or n < 2:
+        return flags
+    w = np.lib.stride_tricks.sliding_window_view(np.nan_to_num(x, nan=np.inf), n)
+    flat = (w.max(axis=1) - w.min(axis=1)) <= tolerance
+    for k in np.flatnonzero(flat):
+        flags[k:k + n] = True
+    return flags
+
+
+def band_fraction(d, rate_hz, band=(0.1, 3.0)):
+    """Share of the input's power (about its mean) between band[0] and band[1] Hz."""
+    d = np.nan_to_num(np.asarray(d, float) - np.nanmean(d))
+    if d.size < 4:
+        return 0.0
+    p = np.abs(np.fft.rfft(d * np.hanning(d.size))) ** 2
+    f = np.fft.rfftfreq(d.size, 1 / rate_hz)
+    total = p[1:].sum()
+    return float(p[(f >= band[0]) & (f <= band[1])].sum() / total) if total > 0 else 0.0
+
+
+def response_snr(x):
+    """Standard deviation about the mean over white-noise level: how far the response
+    stands above its sensor noise."""
+    x = np.asarray(x, float)
+    noise = noise_level(x)
+    spread = np.nanstd(x)
+    return float(spread / noise) if noise > 0 else float("inf") if spread > 0 else 0.0
+
+
+def activity(x):
+    x = np.asarray(x, float)
+    return float(np.nanstd(x)) if np.isfinite(x).sum() > 2 else 0.0
+
+
+# --- one manoeuvre ------------------------------------------------------------------
+@dataclasses.dataclass
+class Verdict:
+    verdict: str
+    reasons: list
+
+
+class _Judgement:
+    def __init__(self):
+        self.verdict, self.reasons = ESTIMATION, []
+
+    def add(self, verdict, reason):
+        self.reasons.append(reason)
+        if RANK[verdict] > RANK[self.verdict]:
+            self.verdict = verdict
+
+
+def _window(time, t0, t1):
+    i0, i1 = np.searchsorted(time, [t0, t1])
+    return slice(int(i0), int(max(i1, i0 + 1)))
+
+
+def _primary_response(fl, control):
+    """(channel, axis name) that measures the axis a control input should move most,
+    the first of RESPONSES[control] the flight has a sensor for."""
+    from .manoeuvres import ACCEL_NAMES, AXIS_NAMES
+
+    for want in RESPONSES.get(control, ()):
+        for name in sorted(fl.axes, key=lambda n: (not n.startswith("gyro"), n)):
+            kind = AXIS_NAMES if name.startswith("gyro") else ACCEL_NAMES \
+                if name.startswith("accel") else {}
+            if kind.get(fl.axes[name]) == want and name in fl.channels:
+                return name, want
+    return None, None
+
+
+def _label(fl, name):
+    from .manoeuvres import ACCEL_NAMES, AXIS_NAMES
+
+    axis = fl.axes.get(name, "none")
+    if name.startswith("gyro") and axis in AXIS_NAMES:
+        return f"{AXIS_NAMES[axis]} rate ({name})"
+    if name.startswith("accel") and axis in ACCEL_NAMES:
+        return f"{ACCEL_NAMES[axis]} acceleration ({name})"
+    return name
+
+
+def _check_gaps(j, fl, m):
+    for (g0, g1), cause in zip(fl.gaps, fl.gap_causes or ["lost"] * len(fl.gaps)):
+        if g0 < m.end + TAIL_S and g1 > m.start:
+            j.add(REFLY, f"{(g1 - g0):.1f} s of frames {cause} at {g0:.1f} s, inside the "
+                  "manoeuvre")
+        elif g0 < m.start and g1 > m.start - LEAD_S:
+            j.add(QUALITATIVE, f"frames {cause} at {g0:.1f} s, in the trimmed lead-in")
+
+
+def _check_channels(j, fl, m, win):
+    for name, x in fl.channels.items():
+        essential = name.startswith(ESSENTIAL)
+        counts = fl.counts.get(name)
+        if counts is not None:
+            sat = saturation_test(counts[win])
+            if sat.any():
+                verdict = REFLY if essential else QUALITATIVE
+                j.add(verdict, f"{name} saturated for {sat.sum() / fl.rate_hz:.1f} s")
+                continue
+        seg = x[win]
+        if not essential or np.isfinite(seg).sum() < 4:
+            continue
+        tol = 1.0 if counts is not None and fl.units.get(name) in ("count", "counts") else 0.0
+        if np.nanmax(seg) - np.nanmin(seg) <= tol:
+            verdict = REFLY if name in m.inputs or name.startswith("gyro") else QUALITATIVE
+            j.add(verdict, f"{name} flat (dead or disconnected?) through the manoeuvre")
+
+
+def _check_excitation(j, fl, m, win):
+    if not m.inputs:
+        j.add(REFLY, "no control input found after the mark")
+        return
+    for c in m.inputs:
+        x = fl.channels[c]
+        d = (x - trim_values(x, fl.rate_hz))[win]
+        peak = float(np.nanmax(np.abs(d))) if np.isfinite(d).any() else 0.0
+        units = fl.units.get(c, "count")
+        if units == "degree":
+            need = MIN_INPUT_DEG.get(c, 1.0)
+            short = peak < need
+            what = f"{c} input {peak:.1f} deg, estimation needs {need:g} deg"
+        else:
+            need = MIN_INPUT_THRESHOLDS * threshold_for(x - trim_values(x, fl.rate_hz), units,
+                                                         fl.rate_hz)
+            short = peak < need
+            what = f"{c} input {peak:.0f} {units}, estimation needs {need:.0f}"
+        if short:
+            j.add(QUALITATIVE, f"too little excitation: {what}")
+        if m.type != "steady_turn" and band_fraction(d, fl.rate_hz) < 0.5:
+            j.add(QUALITATIVE, f"too little excitation: {c} input mostly outside 0.1-3 Hz")
+
+
+def _check_responses(j, fl, m, win, lead):
+    if m.type == "steady_turn":
+        return
+    for c in m.inputs[:1] if m.type != "dutch_roll" else m.inputs:
+        name, axis = _primary_response(fl, c)
+        wanted = RESPONSES.get(c, ("?",))[0]
+        if name is None:
+            j.add(QUALITATIVE, f"no {wanted}-axis sensor on this flight for the {c} input")
+            continue
+        if axis != wanted:
+            j.add(QUALITATIVE, f"no {wanted}-rate gyro on this flight: judged by "
+                  f"{_label(fl, name)}")
+        x = fl.channels[name]
+        snr = response_snr(x[win])
+        if snr < MIN_RESPONSE_SNR:
+            j.add(QUALITATIVE, f"poor response SNR: {_label(fl, name)} {snr:.0f} "
+                  f"(needs {MIN_RESPONSE_SNR:g})")
+        before, during = activity(x[lead]), activity(x[win])
+        if during > 0 and before > TURBULENCE_RATIO * during:
+            unit = fl.units.get(name, "")
+            j.add(QUALITATIVE, f"turbulence before the input: {_label(fl, name)} moved "
+                  f"{before:.2g} {unit} rms with no input ({during:.2g} during)")
+
+
+def _check_trim(j, fl, m, lead):
+    for c in m.inputs:
+        x = fl.channels[c]
+        d = (x - trim_values(x, fl.rate_hz))[lead]
+        thr = threshold_for(x - trim_values(x, fl.rate_hz), fl.units.get(c, "count"),
+                            fl.rate_hz)
+        if np.isfinite(d).any() and np.nanmax(np.abs(d)) > thr:
+            j.add(QUALITATIVE, f"trim not steady: {c} moved before the input")
+    v = fl.channels.get("airspeed")
+    if v is not None and fl.units.get("airspeed") == "m/s":
+        spread = activity(v[lead])
+        if spread > AIRSPEED_STEADY:
+            j.add(QUALITATIVE, f"trim not steady: airspeed varied {spread:.1f} m/s rms")
+
+
+def judge(fl, m):
+    """Verdict and reasons for one manoeuvre of a FlightData."""
+    j = _Judgement()
+    t = fl.time
+    win = _window(t, m.start, m.end + TAIL_S)
+    lead = _window(t, m.start - LEAD_S, m.start)
+    _check_gaps(j, fl, m)
+    _check_channels(j, fl, m, _window(t, m.start - LEAD_S, m.end + TAIL_S))
+    _check_excitation(j, fl, m, _window(t, m.start, m.end))
+    if m.inputs:
+        _check_responses(j, fl, m, win, lead)
+        _check_trim(j, fl, m, lead)
+    return Verdict(j.verdict, j.reasons)
+
+
+def judge_all(fl, manoeuvres):
+    """Fill in verdict and reasons of every manoeuvre (in place); returns them."""
+    for m in manoeuvres:
+        v = judge(fl, m)
+        m.verdict, m.reasons = v.verdict, tuple(v.reasons)
+    return manoeuvres
