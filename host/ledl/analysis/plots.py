@@ -1,0 +1,209 @@
+"""Debrief figures: one small function per figure, panels configured by tables.
+
+matplotlib through the Figure API on the Agg canvas: no pyplot state, no display, no
+figure left open; `save` writes a PNG without a timestamp, so the same flight gives the
+same bytes. Every axis says what it shows and in which units (the file's `units`).
+"""
+import fnmatch
+
+import numpy as np
+
+VERDICT_COLOURS = {"estimation": "#2ca02c", "qualitative": "#f0a020", "refly": "#d62728",
+                   "": "#7f7f7f"}
+GAP_COLOUR = "#b0b0b0"
+MARK_COLOUR = "#5050a0"
+UNIT_LABELS = {"degree": "deg", "degree/s": "deg/s", "m s-2": "m/s²", "count": "counts",
+               "N m": "N m", "m/s": "m/s", "V": "V"}
+AXIS_WORDS = {("gyro", "x"): "roll rate p", ("gyro", "y"): "pitch rate q",
+              ("gyro", "z"): "yaw rate r", ("accel", "x"): "longitudinal accel",
+              ("accel", "y"): "lateral accel", ("accel", "z"): "normal accel"}
+
+# (panel title, channel selectors): a name, a glob ("gyro*") or glob@axis ("accel*@z")
+STRIP_PANELS = (
+    ("Controls", ("elevator", "rudder", "aileron")),
+    ("Rates", ("gyro*",)),
+    ("Lateral accel", ("accel*@y",)),
+    ("Normal accel", ("accel*@z",)),
+    ("Longitudinal accel", ("accel*@x",)),
+    ("Wing bending", ("rwing", "lwing")),
+    ("Tail-boom bending", ("tail_up", "tail_side")),
+    ("Air angles", ("alpha", "beta")),
+    ("Airspeed", ("airspeed",)),
+)
+LATERAL_PANELS = (
+    ("Rates", ("gyro*",)),
+    ("Sideslip", ("beta",)),
+    ("Lateral accel", ("accel*@y",)),
+    ("Tail-boom side bending", ("tail_side",)),
+    ("Wing bending", ("rwing", "lwing")),
+)
+LONGITUDINAL_PANELS = (
+    ("Rates", ("gyro*",)),
+    ("Normal accel", ("accel*@z", "accel*@x")),
+    ("Angle of attack", ("alpha",)),
+    ("Airspeed", ("airspeed",)),
+    ("Tail-boom up bending", ("tail_up",)),
+    ("Wing bending", ("rwing", "lwing")),
+)
+SPECTRUM_PANELS = (
+    ("Strain gauges", ("rwing", "lwing", "tail_up", "tail_side")),
+    ("Rate gyros", ("gyro*",)),
+)
+FONT = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8}
+
+
+def unit_label(units):
+    return UNIT_LABELS.get(units, units or "")
+
+
+def channel_label(fl, name):
+    axis = fl.axes.get(name, "none")
+    for kind in ("gyro", "accel"):
+        if name.startswith(kind) and (kind, axis) in AXIS_WORDS:
+            return f"{AXIS_WORDS[(kind, axis)]} ({name})"
+    return name
+
+
+def select(fl, selectors):
+    """Channel names of fl matching the selectors, in the order given, no repeats."""
+    out = []
+    for sel in selectors:
+        pattern, _, axis = sel.partition("@")
+        for name in fl.channels:
+            if fnmatch.fnmatchcase(name, pattern) and name not in out and \
+                    (not axis or fl.axes.get(name) == axis):
+                out.append(name)
+    return out
+
+
+def layout(fl, panels):
+    """[(title, [channels])] of the panels that have any channel in this flight."""
+    rows = [(title, select(fl, sels)) for title, sels in panels]
+    return [(t, names) for t, names in rows if names]
+
+
+def new_figure(width, height):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig, path, dpi=100):
+    """PNG without a timestamp or version (deterministic bytes)."""
+    fig.savefig(path, dpi=dpi, metadata={"Software": None})
+    return path
+
+
+def _plot_panel(ax, fl, title, names, sl):
+    units = {fl.units.get(n, "count") for n in names}
+    t = fl.time[sl]
+    for name in names:
+        label = channel_label(fl, name)
+        if len(units) > 1:
+            label += f" [{unit_label(fl.units.get(name))}]"
+        ax.plot(t, fl.channels[name][sl], lw=0.9, label=label)
+    ylabel = title if len(units) > 1 else f"{title}\n[{unit_label(units.pop())}]"
+    ax.set_ylabel(ylabel)
+    ax.grid(True, lw=0.4, alpha=0.6)
+    if len(names) > 1 or len(ax.get_lines()) > 0:
+        ax.legend(loc="upper right", ncol=min(4, len(names)), framealpha=0.8)
+
+
+def _decorate(axes, fl, manoeuvres, t0, t1, label_manoeuvres=True):
+    """Gaps shaded grey, marks as dashed lines, manoeuvres in their verdict colour."""
+    for ax in axes:
+        for g0, g1 in fl.gaps:
+            if g1 >= t0 and g0 <= t1:
+                ax.axvspan(g0, g1, color=GAP_COLOUR, alpha=0.6, hatch="//", lw=0)
+        for m in manoeuvres:
+            if m.end >= t0 and m.start <= t1:
+                ax.axvspan(m.start, m.end, color=VERDICT_COLOURS.get(m.verdict, "#7f7f7f"),
+                           alpha=0.18, lw=0)
+        for k, tm in enumerate(fl.marks):
+            if t0 <= tm <= t1:
+                ax.axvline(tm, color=MARK_COLOUR, ls="--", lw=0.9)
+    top = axes[0]
+    for k, tm in enumerate(fl.marks):
+        if t0 <= tm <= t1:
+            top.annotate(f"M{k + 1}", (tm, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=(2, 2), textcoords="offset points", fontsize=8,
+                         color=MARK_COLOUR)
+    if label_manoeuvres:
+        for k, m in enumerate(manoeuvres):
+            if m.end >= t0 and m.start <= t1:
+                top.annotate(f"{k + 1}", ((m.start + m.end) / 2, 1.0),
+                             xycoords=("data", "axes fraction"), xytext=(0, 10),
+                             textcoords="offset points", ha="center", fontsize=8,
+                             fontweight="bold", color=VERDICT_COLOURS.get(m.verdict))
+
+
+def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=True):
+    import matplotlib
+
+    rows = layout(fl, panels)
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(width, 0.4 + 1.55 * max(1, len(rows)))
+        axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
+        sl = slice(*np.searchsorted(fl.time, [t0, t1 + 1e-9]))
+        for ax, (ptitle, names) in zip(axes, rows):
+            _plot_panel(ax, fl, ptitle, names, sl)
+        _decorate(list(axes), fl, manoeuvres, t0, t1, label_manoeuvres)
+        axes[-1].set_xlabel("time since flight start [s]")
+        axes[0].set_xlim(t0, t1)
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def strip_chart(fl, manoeuvres, title=""):
+    """The whole flight: controls, rates, accelerations, strains, air data; one time axis."""
+    t1 = float(fl.time[-1]) if len(fl.time) else 1.0
+    return _time_panels(fl, STRIP_PANELS, 0.0, t1, 12.0, title or "Whole flight", manoeuvres)
+
+
+def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0):
+    """One manoeuvre like the seed's Fig. 6: the inputs used on top, responses below."""
+    controls = list(m.inputs) or [c for c in ("elevator", "rudder", "aileron")
+                                  if c in fl.channels]
+    family = LONGITUDINAL_PANELS if m.inputs and set(m.inputs) <= {"elevator"} \
+        else LATERAL_PANELS
+    panels = (("Controls", tuple(controls)),) + family
+    t0 = max(0.0, m.start - lead_s)
+    t1 = min(float(fl.time[-1]), m.end + tail_s)
+    title = f"{number}. {m.type.replace('_', ' ')}  {m.start:.1f}–{m.end:.1f} s  " \
+            f"— {m.verdict or 'not judged'}"
+    return _time_panels(fl, panels, t0, t1, 10.0, title, [m], label_manoeuvres=False)
+
+
+def spectra_figure(fl, spectra, modes):
+    """Welch PSDs per panel, Table 4 modes as numbered lines, found peaks as dots."""
+    import matplotlib
+
+    by_name = {s.channel: s for s in spectra}
+    rows = [(t, [n for n in select(fl, sels) if n in by_name]) for t, sels in SPECTRUM_PANELS]
+    rows = [(t, names) for t, names in rows if names]
+    with matplotlib.rc_context(FONT):
+        fig = new_figure(10.0, 0.5 + 2.8 * max(1, len(rows)))
+        axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
+        for ax, (title, names) in zip(axes, rows):
+            units = {by_name[n].units for n in names}
+            for name in names:
+                s = by_name[name]
+                line, = ax.semilogy(s.freq[1:], s.psd[1:], lw=0.9, label=channel_label(fl, name))
+                pk = [p for p in s.peaks]
+                ax.plot(pk, np.interp(pk, s.freq, s.psd), "o", ms=4, color=line.get_color())
+            for number, f0, _desc in modes:
+                ax.axvline(f0, color="#444444", ls=":", lw=0.8)
+                ax.annotate(str(number), (f0, 1.0), xycoords=("data", "axes fraction"),
+                            xytext=(0, 2), textcoords="offset points", ha="center",
+                            fontsize=7, color="#444444")
+            u = unit_label(units.pop()) if len(units) == 1 else "units"
+            ax.set_ylabel(f"{title}\nPSD [({u})²/Hz]")
+            ax.grid(True, which="both", lw=0.3, alpha=0.5)
+            ax.legend(loc="upper right", ncol=2)
+        axes[-1].set_xlabel("frequency [Hz]  (dotted: Table 4 modes by number; dots: peaks found)")
+        axes[0].set_xlim(0.0, min(6.0, fl.rate_hz / 2))
+        fig.suptitle("Power spectra, whole flight (Welch, 25.6 s segments)", fontsize=11)
+    return fig

@@ -1,0 +1,17 @@
+"""`ledl report`: the debrief pack of a flight file, a dump or a logger folder."""
+import click
+
+
+@click.command("report")
+@click.argument("path", type=click.Path(exists=True))
+@click.option("--out", "-o", type=click.Path(file_okay=False),
+              help="Folder for index.html and its figures (default: PATH's folder/report).")
+def report(path, out):
+    """Debrief pack: a page per flight (summary, manoeuvres with verdicts, strip chart,
+    a figure per manoeuvre, spectra) and a day page, as HTML that opens offline.
+
+    PATH is a flight .h5 file, a .dump or a logger folder (OUT/<logger-id>/)."""
+    from ..analysis.report import build_report
+
+    index = build_report(path, out)
+    click.echo(f"debrief report: {index}")
