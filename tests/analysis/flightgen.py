@@ -14,10 +14,10 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "e2e"))
 from reference import reference_samples  # noqa: E402
 
 from ledl import formats as f  # noqa: E402
-from ledl.decode import Flight, Gap, Mark, LOST  # noqa: E402
-from ledl.hdf5 import write_flight  # noqa: E402
-from ledlsim.flightmodel import calibration, scenario_source  # noqa: E402
-from ledlsim.flightmodel.scenarios import plan  # noqa: E402
+from ledl.store.decode import Flight, Gap, Mark, LOST  # noqa: E402
+from ledl.store.hdf5 import write_flight  # noqa: E402
+from ledlmodel import calibration, scenario_source  # noqa: E402
+from ledlmodel.scenarios import plan  # noqa: E402
 
 CHANNELS = [("rwing", None), ("lwing", None), ("tail_up", None), ("tail_side", None),
             ("gyro1", "z"), ("gyro2", "x"), ("accel1", "y"), ("accel2", "z"),
@@ -104,3 +104,16 @@ def day_flight(path, seed=0, calibrated=False, with_marks=True):
     samples, truth = model_counts("day", seed)
     return write(path, samples, marks=truth["marks"] if with_marks else (),
                  calibrated=calibrated), truth
+
+
+def day_seconds():
+    return plan("day").seconds
+
+
+def truth_manoeuvres(truth_path, seconds=None):
+    """[(start s, type)] the truth file says were flown (names as the host's types)."""
+    with h5py.File(truth_path, "r") as t:
+        times = t["events/time"][:]
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in t["events/name"][:]]
+    return [(float(s), n.replace("-", "_")) for s, n in zip(times, names)
+            if seconds is None or s < seconds]

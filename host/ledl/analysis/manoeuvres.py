@@ -57,6 +57,32 @@ class Departure:
     peak: float                   # largest |departure|, control units
     threshold: float
     values: np.ndarray            # the departure from trim over i0..i1
+    x: np.ndarray = None          # the whole control channel (for onsets of later lobes)
+    tol: float = 0.0              # per-sample motion that counts as moving (onset walk)
+    d: np.ndarray = None          # the whole departure from trim
+    low: float = 0.0              # the level lobes are counted from
+
+    def split(self, at):
+        """Two departures, before and from sample `at` (a pilot mark: a new manoeuvre)."""
+        parts = []
+        for a, b, onset in ((self.i0, at, self.onset), (at, self.i1, at)):
+            if b - a < 2:
+                continue
+            seg = self.d[a:b]
+            peak = float(np.nanmax(np.abs(seg))) if np.isfinite(seg).any() else 0.0
+            if peak <= self.threshold:
+                continue
+            lobes = _lobes(self.d, a, b, max(self.low, 0.2 * peak))
+            parts.append(Departure(self.control, a, b, lobes, onset, peak, self.threshold,
+                                   seg, self.x, self.tol, self.d, self.low))
+        return parts
+
+    def onset_of(self, lobe, rate_hz):
+        """Onset of one lobe: its threshold crossing walked back to the held value."""
+        s, a, b, _ = lobe
+        seg = np.abs(np.nan_to_num(self.values[a - self.i0:b - self.i0]))
+        first = a + int(np.argmax(seg > self.threshold)) if (seg > self.threshold).any() else a
+        return max(self.i0, _onset(self.x, first, s, self.tol, int(3 * rate_hz)))
 
 
 def running_median(x, n):
@@ -78,17 +104,24 @@ def running_median(x, n):
     return np.interp(np.arange(len(x)), centres, meds)
 
 
-def noise_level(x):
-    """White-noise standard deviation from first differences (robust to slow motion)."""
+def noise_level(x, window=100):
+    """White-noise standard deviation from first differences, robust to motion: the
+    20th percentile over windows of their median absolute difference."""
     d = np.diff(x[np.isfinite(x)])
     if d.size < 2:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2))
+    m = d.size // window
+    if m < 3:
+        return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2))
+    w = d[: m * window].reshape(m, window)
+    mad = np.median(np.abs(w - np.median(w, axis=1, keepdims=True)), axis=1)
+    return float(1.4826 * np.percentile(mad, 20) / np.sqrt(2))
 
 
 def typical_activity(d, rate_hz, window_s=5.0):
-    """Median over 5-s windows of the standard deviation: trimmed flight's activity
-    (manoeuvres fill a minority of the windows)."""
+    """Trimmed flight's activity: the median over 5-s windows of the standard deviation,
+    leaving out windows livelier than 3x the 20th percentile (manoeuvres; a short flight
+    may be mostly manoeuvre)."""
     n = max(2, int(window_s * rate_hz))
     m = len(d) // n
     if m == 0:
@@ -96,7 +129,9 @@ def typical_activity(d, rate_hz, window_s=5.0):
     w = d[: m * n].reshape(m, n)
     stds = np.nanstd(w, axis=1)
     stds = stds[np.isfinite(stds)]
-    return float(np.median(stds)) if stds.size else 0.0
+    if not stds.size:
+        return 0.0
+    return float(np.median(stds[stds <= 3 * np.percentile(stds, 20)]))
 
 
 def threshold_for(d, units, rate_hz):
@@ -167,9 +202,14 @@ def departures(time, x, control, units, rate_hz, trim_window_s=120.0, merge_s=1.
     for a, b in merged:
         first = a + int(np.argmax(np.abs(np.nan_to_num(d[a:b])) > thr))
         sign = 1 if d[first] > 0 else -1
-        onset = _onset(x, first, sign, max(2 * noise, 0.01 * thr), int(3 * rate_hz))
-        out.append(Departure(control, a, b, _lobes(d, a, b, low), onset,
-                             float(np.nanmax(np.abs(d[a:b]))), thr, d[a:b]))
+        tol = max(2 * noise, 0.01 * thr)
+        onset = _onset(x, first, sign, tol, int(3 * rate_hz))
+        peak = float(np.nanmax(np.abs(d[a:b])))
+        # lobes at a fifth of the peak: the pilot's own small corrections just before
+        # an input are not part of its first lobe
+        lobes = _lobes(d, a, b, max(low, 0.2 * peak))
+        out.append(Departure(control, a, b, lobes, onset, peak, thr, d[a:b], x, tol, d,
+                             low))
     return out
 
 
@@ -181,24 +221,27 @@ def _shape(dep, rate_hz):
     area = [float(np.sum(np.abs(dep.values[a - dep.i0:b - dep.i0]))) for _, a, b, _ in lobes]
     big = int(np.argmax(area))
     s, a, b, peak = lobes[big]
-    if (b - a) >= 10 * rate_hz and area[big] >= 0.7 * sum(area):
-        return "hold", (dep.onset, b)
+    held = np.abs(np.nan_to_num(dep.values[a - dep.i0:b - dep.i0]))
+    if (b - a) >= 10 * rate_hz and area[big] >= 0.7 * sum(area) and \
+            np.median(held) >= 2 * dep.threshold and \
+            np.mean(np.abs(held - np.median(held)) <= 0.5 * np.median(held)) >= 0.7:
+        return "hold", (dep.onset_of(lobes[big], rate_hz), b)
     if len(lobes) >= 2:
         peaks = np.array([lp for *_, lp in lobes])
-        lengths = np.array([b - a for _, a, b, _ in lobes], float)
-        main = peaks >= 0.3 * peaks.max()
-        peaks, lengths = peaks[main], lengths[main]
+        main = np.flatnonzero(peaks >= 0.4 * peaks.max())
+        span = (dep.onset_of(lobes[main[0]], rate_hz), lobes[main[-1]][2])
+        peaks = peaks[main]
+        lengths = np.array([lobes[k][2] - lobes[k][1] for k in main], float)
         if len(peaks) >= 6:
             k = max(2, len(lengths) // 4)
             if np.median(lengths[:k]) >= 2.0 * np.median(lengths[-k:]):
-                return "sweep", (dep.onset, dep.i1)
-        if len(peaks) >= 2 and peaks.max() <= 3 * peaks.min() and \
-                lengths.max() <= 3.5 * max(lengths.min(), 1):
-            return "doublet", (dep.onset, dep.i1)
+                return "sweep", span
+        if len(peaks) >= 2 and peaks.max() <= 2 * peaks.min() and \
+                peaks.min() >= 2 * dep.threshold and lengths.max() <= 3.5 * max(lengths.min(), 1):
+            return "doublet", span
     if len(lobes) == 1 or area[big] >= 0.9 * sum(area):
-        seg = np.abs(dep.values[a - dep.i0:b - dep.i0])
-        if (b - a) >= rate_hz and peak >= 2 * dep.threshold and np.mean(seg >= 0.7 * peak) >= 0.7:
-            return "step", (dep.onset, b)
+        if (b - a) >= rate_hz and peak >= 2 * dep.threshold and np.mean(held >= 0.7 * peak) >= 0.7:
+            return "step", (dep.onset_of(lobes[big], rate_hz), b)
     return None, (dep.i0, dep.i1)
 
 
@@ -257,7 +300,8 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
     for c in controls:
         if c in channels and np.isfinite(channels[c]).sum() > 10:
             x = np.asarray(channels[c], float)
-            deps += departures(time, x, c, units.get(c, "count"), rate_hz)
+            for dep in departures(time, x, c, units.get(c, "count"), rate_hz):
+                deps += _split_at_marks(dep, np.searchsorted(time, marks))
     found = []
     for group in _groups(deps, rate_hz):
         shapes, spans = {}, []
@@ -279,11 +323,24 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
                        mark_window_s, mark_length_s)
 
 
+def _split_at_marks(dep, mark_idx):
+    """A departure that runs across a pilot mark is two manoeuvres (a sweep flown
+    before the recovery from a turn has settled)."""
+    parts = [dep]
+    for k in mark_idx:
+        last = parts[-1]
+        if last.i0 + 2 < k < last.i1:
+            parts = parts[:-1] + last.split(int(k))
+    return parts
+
+
 def _groups(deps, rate_hz, gap_s=1.0):
     deps = sorted(deps, key=lambda d: d.onset)
     groups = []
     for dep in deps:
-        if groups and dep.onset <= max(d.i1 for d in groups[-1]) + gap_s * rate_hz:
+        # a control moves once per manoeuvre; a second departure of it starts the next
+        if groups and dep.onset <= max(d.i1 for d in groups[-1]) + gap_s * rate_hz and \
+                dep.control not in {d.control for d in groups[-1]}:
             groups[-1].append(dep)
         else:
             groups.append([dep])

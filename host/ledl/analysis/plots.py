@@ -86,8 +86,11 @@ def new_figure(width, height):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), layout="constrained")
+    fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)
+    # fixed margins in inches (constrained layout costs a third of the report's time)
+    fig.subplots_adjust(left=0.95 / width, right=1 - 0.15 / width, top=1 - 0.55 / height,
+                        bottom=0.5 / height, hspace=0.15)
     return fig
 
 

@@ -60,7 +60,7 @@ def _flight_files(path, tmp):
     if not path.exists():
         raise LedlError(f"{path}: no such file or folder")
     if path.suffix == ".dump":
-        from ..convert import convert
+        from ..store.convert import convert
 
         rep = convert(path, out_dir=Path(tmp), force=True)
         return [f.path for f in rep.flights]

@@ -93,6 +93,7 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
     channels are written in engineering units. What a flight was calibrated with is part
     of its digest, so a download after a new calibration rewrites the flight.
     """
+    from ..analysis.table import annotate as annotate_manoeuvres
     from .hdf5 import channel_names, write_flight  # h5py and bincopy only when converting
     from .ihex import write_hex
 
@@ -123,6 +124,7 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
         if action in (WRITTEN, UPDATED):
             write_flight(target, fl, dump.logger_id, force=True, source_digest=digest,
                          calibration=cal)
+            annotate_manoeuvres(target)  # the manoeuvre table (analysis/table.py)
         reports.append(flight_report(fl, target, action))
     image = dump.memory_image()
     hex_action = _decide(hex_path, force, existing, lambda: _hex_grown_from(hex_path, image))

@@ -20,7 +20,7 @@ from .. import formats as f
 from .atomic import atomic_path
 from .decode import LOST, NOT_SAMPLED, iso_time
 
-RESERVED_NAMES = {"time", "gap", "mark"}
+RESERVED_NAMES = {"time", "gap", "mark", "manoeuvre"}
 COUNTS_SUFFIX = "_counts"  # the raw counts of a calibrated channel
 GAP_CAUSES = {LOST: 1, NOT_SAMPLED: 2}
 _NAME_OK = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
