@@ -299,7 +299,7 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
     deps = []
     for c in controls:
         if c in channels and np.isfinite(channels[c]).sum() > 10:
-            x = np.asarray(channels[c], float)
+            x = _bridge(np.asarray(channels[c], float))
             for dep in departures(time, x, c, units.get(c, "count"), rate_hz):
                 deps += _split_at_marks(dep, np.searchsorted(time, marks))
     found = []
@@ -321,6 +321,16 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
                                amplitude=amp))
     return _with_marks(found, np.asarray(marks, float), time, channels, axes, rate_hz,
                        mark_window_s, mark_length_s)
+
+
+def _bridge(x):
+    """Missing frames joined by straight lines, so a gap does not cut an input's lobe
+    (quality.py judges the gap itself)."""
+    ok = np.isfinite(x)
+    if ok.all() or not ok.any():
+        return x
+    idx = np.arange(len(x))
+    return np.interp(idx, idx[ok], x[ok])
 
 
 def _split_at_marks(dep, mark_idx):

@@ -95,9 +95,31 @@ def new_figure(width, height):
 
 
 def save(fig, path, dpi=100):
-    """PNG without a timestamp or version (deterministic bytes)."""
-    fig.savefig(path, dpi=dpi, metadata={"Software": None})
+    """PNG without a timestamp or version (deterministic bytes); zlib level 3 (level 6
+    took a quarter of the report's time for 10 % smaller files)."""
+    fig.savefig(path, dpi=dpi, metadata={"Software": None}, pil_kwargs={"compress_level": 3})
     return path
+
+
+def style():
+    """The figures' font sizes (readable printed and on a laptop). Entering it once
+    around many figures saves rc_context's copy of every parameter per figure."""
+    import contextlib
+
+    import matplotlib
+
+    if all(matplotlib.rcParams[k] == v for k, v in FONT.items()):
+        return contextlib.nullcontext()
+    return matplotlib.rc_context(FONT)
+
+
+def _few_ticks(ax):
+    """Five y ticks and nine x ticks are plenty; matplotlib's tick objects are most of a
+    figure's drawing time."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(5))
+    ax.xaxis.set_major_locator(MaxNLocator(9))
 
 
 def _plot_panel(ax, fl, title, names, sl):
@@ -143,16 +165,39 @@ def _decorate(axes, fl, manoeuvres, t0, t1, label_manoeuvres=True):
                              fontweight="bold", color=VERDICT_COLOURS.get(m.verdict))
 
 
-def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=True):
-    import matplotlib
+def _blank(fig):
+    """Empty the axes of a figure made by _time_panels for drawing again: its Axes and
+    their tick objects (most of a figure's cost) are kept."""
+    for ax in fig.axes:
+        for artist in [*ax.lines, *ax.patches, *ax.texts]:
+            artist.remove()
+        if ax.get_legend():
+            ax.get_legend().remove()
+        ax.set_prop_cycle(None)
+    return list(fig.axes)
 
+
+def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=True,
+                 reuse=None):
+    """reuse: a dict in which figures are kept by layout and drawn again when the next
+    call has the same panels (a report's manoeuvre figures); save before the next call."""
     rows = layout(fl, panels)
-    with matplotlib.rc_context(FONT):
-        fig = new_figure(width, 0.4 + 1.55 * max(1, len(rows)))
-        axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
+    key = (width, tuple((t, tuple(n)) for t, n in rows))
+    with style():
+        if reuse is not None and key in reuse:
+            fig = reuse[key]
+            axes = _blank(fig)
+        else:
+            fig = new_figure(width, 0.4 + 1.55 * max(1, len(rows)))
+            axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
+            if reuse is not None:
+                reuse[key] = fig
         sl = slice(*np.searchsorted(fl.time, [t0, t1 + 1e-9]))
         for ax, (ptitle, names) in zip(axes, rows):
             _plot_panel(ax, fl, ptitle, names, sl)
+            _few_ticks(ax)
+            ax.relim()
+            ax.autoscale_view()
         _decorate(list(axes), fl, manoeuvres, t0, t1, label_manoeuvres)
         axes[-1].set_xlabel("time since flight start [s]")
         axes[0].set_xlim(t0, t1)
@@ -166,8 +211,9 @@ def strip_chart(fl, manoeuvres, title=""):
     return _time_panels(fl, STRIP_PANELS, 0.0, t1, 12.0, title or "Whole flight", manoeuvres)
 
 
-def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0):
-    """One manoeuvre like the seed's Fig. 6: the inputs used on top, responses below."""
+def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0, reuse=None):
+    """One manoeuvre like the seed's Fig. 6: the inputs used on top, responses below.
+    reuse: see _time_panels (a report passes one dict for all its manoeuvres)."""
     controls = list(m.inputs) or [c for c in ("elevator", "rudder", "aileron")
                                   if c in fl.channels]
     family = LONGITUDINAL_PANELS if m.inputs and set(m.inputs) <= {"elevator"} \
@@ -177,17 +223,16 @@ def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0):
     t1 = min(float(fl.time[-1]), m.end + tail_s)
     title = f"{number}. {m.type.replace('_', ' ')}  {m.start:.1f}–{m.end:.1f} s  " \
             f"— {m.verdict or 'not judged'}"
-    return _time_panels(fl, panels, t0, t1, 10.0, title, [m], label_manoeuvres=False)
+    return _time_panels(fl, panels, t0, t1, 10.0, title, [m], label_manoeuvres=False,
+                        reuse=reuse)
 
 
 def spectra_figure(fl, spectra, modes):
     """Welch PSDs per panel, Table 4 modes as numbered lines, found peaks as dots."""
-    import matplotlib
-
     by_name = {s.channel: s for s in spectra}
     rows = [(t, [n for n in select(fl, sels) if n in by_name]) for t, sels in SPECTRUM_PANELS]
     rows = [(t, names) for t, names in rows if names]
-    with matplotlib.rc_context(FONT):
+    with style():
         fig = new_figure(10.0, 0.5 + 2.8 * max(1, len(rows)))
         axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
         for ax, (title, names) in zip(axes, rows):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..errors import LedlError
 from .flightdata import load_flight
-from .plots import VERDICT_COLOURS, manoeuvre_figure, save, spectra_figure, strip_chart
+from .plots import VERDICT_COLOURS, manoeuvre_figure, save, spectra_figure, strip_chart, style
 from .spectra import TABLE4_MODES, flight_spectra, mode_table, unmatched_peaks
 from .table import analyse
 
@@ -152,8 +152,9 @@ def render_flight(h5_path, out_dir, name):
               "<p class=small>Shaded: manoeuvres in their verdict colour (green estimation, "
               "amber qualitative, red re-fly), grey hatched: missing frames; dashed: pilot "
               "marks.</p>"]
+    reuse = {}
     for k, m in enumerate(found, 1):
-        png = save(manoeuvre_figure(fl, m, k), img_dir / f"manoeuvre-{k:02d}.png")
+        png = save(manoeuvre_figure(fl, m, k, reuse=reuse), img_dir / f"manoeuvre-{k:02d}.png")
         images.append(png)
         parts.append(f'<h2 id="m{k}">{k}. {_e(m.type.replace("_", " "))} '
                      f'{_verdict(m.verdict)}</h2><p>{_e("; ".join(m.reasons) or "all checks passed")}'
@@ -222,7 +223,8 @@ def build_report(path, out=None):
         pages, problems = [], []
         for h5, name in zip(files, _page_names(files)):
             try:
-                pages.append(render_flight(h5, out, name))
+                with style():
+                    pages.append(render_flight(h5, out, name))
             except LedlError as exc:
                 if len(files) == 1:
                     raise

@@ -1,0 +1,162 @@
+"""The debrief pack: figures carry the axes, labels and units expected (checked on the
+Figure objects), the same flight gives the same PNG bytes, the HTML refers only to files
+that exist, and `ledl report` takes a flight file, a dump or a logger folder."""
+import html.parser
+import re
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import flightgen
+import ledl.cli.report  # noqa: F401  (registers `ledl report` until cli/__init__ does)
+from ledl.analysis import plots, spectra
+from ledl.analysis.flightdata import load_flight
+from ledl.analysis.report import build_report
+from ledl.analysis.table import analyse
+from ledl.cli import cli
+
+
+class _Refs(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.refs = []
+
+    def handle_starttag(self, tag, attrs):
+        for k, v in attrs:
+            if k in ("src", "href"):
+                self.refs.append(v)
+
+
+def _refs(page):
+    p = _Refs()
+    p.feed(page.read_text())
+    return p.refs
+
+
+def _assert_links_resolve(out):
+    pages = list(out.glob("*.html"))
+    assert pages
+    for page in pages:
+        for ref in _refs(page):
+            assert not re.match(r"^[a-z]+:", ref), f"{page.name}: external {ref}"
+            target = ref.split("#")[0]
+            if target:
+                assert (out / target).is_file(), f"{page.name} refers to missing {ref}"
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fig")
+    samples, truth = flightgen.model_counts("day", seed=0)
+    eng = load_flight(flightgen.write(d / "eng.h5", samples, marks=truth["marks"],
+                                      gaps=[(150.0, 40)], calibrated=True))
+    raw = load_flight(flightgen.write(d / "raw.h5", samples, marks=truth["marks"]))
+    return eng, analyse(eng), raw, analyse(raw)
+
+
+def _ylabels(fig):
+    return [ax.get_ylabel() for ax in fig.axes]
+
+
+def test_strip_chart_panels_units_marks_gaps_and_manoeuvres(flights):
+    fl, found, raw, raw_found = flights
+    fig = plots.strip_chart(fl, found, "t")
+    labels = _ylabels(fig)
+    assert labels[0] == "Controls\n[deg]" and "Rates\n[deg/s]" in labels
+    assert "Normal accel\n[m/s²]" in labels and "Wing bending\n[N m]" in labels
+    assert "Airspeed\n[m/s]" in labels
+    assert fig.axes[-1].get_xlabel() == "time since flight start [s]"
+    # one shared time axis
+    assert all(ax.get_shared_x_axes().joined(fig.axes[0], ax) for ax in fig.axes)
+    legend = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
+    assert legend == ["yaw rate r (gyro1)", "roll rate p (gyro2)"]
+    top = fig.axes[0]
+    spans = [p for p in top.patches]
+    colours = {tuple(np.round(p.get_facecolor()[:3], 3)) for p in spans}
+    assert len(spans) == len(found) + 1  # every manoeuvre shaded, plus the gap
+    assert len(colours) >= 2
+    dashed = [ln for ln in top.get_lines() if ln.get_linestyle() == "--"]
+    assert len(dashed) == len(fl.marks)
+    # counts-only flight: the same panels in counts
+    assert _ylabels(plots.strip_chart(raw, raw_found))[0] == "Controls\n[counts]"
+
+
+def test_manoeuvre_figure_has_the_inputs_on_top(flights):
+    fl, found, *_ = flights
+    turn = next(m for m in found if m.type == "steady_turn")
+    fig = plots.manoeuvre_figure(fl, turn, 5)
+    assert fig.axes[0].get_ylabel() == "Controls\n[deg]"
+    assert [ln.get_label() for ln in fig.axes[0].get_lines() if ln.get_linestyle() == "-"] \
+        == ["rudder"]
+    assert "Sideslip\n[deg]" in _ylabels(fig)
+    lo, hi = fig.axes[0].get_xlim()
+    assert lo == pytest.approx(turn.start - 5) and hi == pytest.approx(turn.end + 10)
+    assert turn.verdict in fig.texts[0].get_text()
+    sweep = next(m for m in found if m.type == "elevator_sweep")
+    assert "Angle of attack\n[deg]" in _ylabels(plots.manoeuvre_figure(fl, sweep, 7))
+
+
+def test_spectra_figure_marks_table4_modes(flights):
+    fl, *_ = flights
+    sp = spectra.flight_spectra(fl)
+    assert [s.channel for s in sp] == ["rwing", "lwing", "tail_up", "tail_side", "gyro1", "gyro2"]
+    fig = plots.spectra_figure(fl, sp, spectra.TABLE4_MODES)
+    assert _ylabels(fig) == ["Strain gauges\nPSD [(N m)²/Hz]", "Rate gyros\nPSD [(deg/s)²/Hz]"]
+    assert fig.axes[0].get_yscale() == "log"
+    assert "frequency [Hz]" in fig.axes[-1].get_xlabel()
+    vlines = [ln.get_xdata()[0] for ln in fig.axes[0].get_lines() if ln.get_linestyle() == ":"]
+    assert vlines == [f for _, f, _ in spectra.TABLE4_MODES]
+    rows = spectra.mode_table(sp)
+    assert [r[0] for r in rows] == list(range(7, 17))
+    assert all(r[3] is None or abs(r[3] - r[1]) <= 0.15 * r[1] for r in rows)
+
+
+def test_spectrum_finds_a_known_peak():
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 300, 0.05)
+    x = np.sin(2 * np.pi * 2.267 * t) + rng.normal(0, 1, t.size)
+    x[2000:2100] = np.nan  # a gap is skipped, not smeared
+    f, p = spectra.welch_psd(x, 20.0)
+    assert abs(spectra.find_peaks(f, p)[0] - 2.267) < 0.05
+
+
+def test_same_flight_same_png_bytes(flights, tmp_path):
+    fl, found, *_ = flights
+    a = plots.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "a.png")
+    b = plots.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "b.png")
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_report_of_a_folder_a_file_and_a_dump(day_download, tmp_path):
+    folder, h5, _truth = day_download
+    index = build_report(folder, tmp_path / "r1")
+    assert index == tmp_path / "r1" / "index.html"
+    _assert_links_resolve(index.parent)
+    text = (index.parent / "flight-001.html").read_text()
+    for word in ("rudder doublet", "steady turn", "estimation", "Table 4", "strip.png"):
+        assert word in text
+    assert len(list((index.parent / "flight-001").glob("manoeuvre-*.png"))) == 8
+    r = CliRunner().invoke(cli, ["report", str(h5), "--out", str(tmp_path / "r2")])
+    assert r.exit_code == 0, r.output
+    assert "index.html" in r.output
+    _assert_links_resolve(tmp_path / "r2")
+    dump = next(folder.glob("*.dump"))
+    r = CliRunner().invoke(cli, ["report", str(dump), "--out", str(tmp_path / "r3")])
+    assert r.exit_code == 0, r.output
+    _assert_links_resolve(tmp_path / "r3")
+    assert "dutch roll" in (tmp_path / "r3" / "index.html").read_text()
+
+
+def test_bad_input_is_one_line_and_exit_1(tmp_path):
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(b"not hdf5 at all")
+    r = CliRunner().invoke(cli, ["report", str(junk), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 1 and "not an HDF5 file" in r.output
+    assert "Traceback" not in r.output and len(r.output.strip().splitlines()) == 1
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = CliRunner().invoke(cli, ["report", str(empty)])
+    assert r.exit_code == 1 and "no flight-*.h5" in r.output
+    r = CliRunner().invoke(cli, ["report", "--help"])
+    assert r.exit_code == 0 and "PATH" in r.output
