@@ -1,15 +1,18 @@
-"""The demo: a simulated flight downloaded at 9600 baud and summarised.
+"""The demo: a simulated test-card flight downloaded at 9600 baud, summarised and
+turned into the evening debrief pack.
 
     python -m ledlsim.demo --out demo-out
 
 First the logger's ground calibration: the rig's calibration run (`--scenario
 calibration`, fast-forwarded) is downloaded into a scratch folder and fitted with
 `ledl calibrate ... --sheet`, which writes OUT/<logger-id>/calibration.toml. Then a
-simulated logger that has recorded a 60-second flight (the flight model's `day`), runs
-`ledl download --port <pty> --out OUT` against it at true 9600-baud speed (with the
-progress bar), which applies that calibration, and prints where the outputs are and the
-minimum, mean and maximum of every channel of every flight in engineering units, read
-back from the HDF5 files.
+simulated logger that has recorded the flight model's `day` scenario (eight manoeuvres
+with the pilot's event marks, 310 s), runs `ledl download --port <pty> --out OUT`
+against it at true 9600-baud speed (with the progress bar), which applies that
+calibration, prints where the outputs are and the minimum, mean and maximum of every
+channel of every flight in engineering units, read back from the HDF5 files, then runs
+`ledl report` on the logger's folder (unless the download already wrote
+OUT/<logger-id>/report/) and says where to open it.
 """
 
 import argparse
@@ -81,15 +84,21 @@ def calibrate(out, seed, start_time):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m ledlsim.demo", description=__doc__.split("\n")[0])
     p.add_argument("--out", default="demo-out", help="output directory (default demo-out)")
-    p.add_argument("--flight", type=float, default=60.0, help="flight length, s (default 60)")
+    p.add_argument("--flight", type=float, default=None,
+                   help="flight length, s (default: the scenario's own, 310 s for day)")
+    p.add_argument("--scenario", default="day",
+                   help="flight-model scenario the logger records (default day)")
     p.add_argument("--baud", type=int, default=9600)
     p.add_argument("--speed", type=float, default=1.0,
                    help="simulated time speed-up (default 1: a true 9600-baud download)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--scenario", default="day", help="what the logger recorded (default day)")
     p.add_argument("--no-calibration", action="store_true",
                    help="skip the ground calibration: channels stay in ADC counts")
     args = p.parse_args(argv)
+    if args.flight is None:
+        from ledlmodel.scenarios import plan
+
+        args.flight = plan(args.scenario).seconds
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     memory = out / "logger-memory.bin"
@@ -121,7 +130,22 @@ def main(argv=None):
         print(f"  {path}  ({path.stat().st_size} B)")
     for path in files:
         summarise(path)
-    return 0 if files else 1
+    if not files:
+        return 1
+    return debrief(sorted({f.parent for f in files}))
+
+
+def debrief(logger_dirs):
+    """The debrief pack of each logger folder (`ledl report`); prints where to open it."""
+    for folder in logger_dirs:
+        index = folder / "report" / "index.html"
+        if not index.exists():  # `ledl download` may already have made it
+            code = run_ledl("report", str(folder), "--out", str(folder / "report"))
+            if code != 0:
+                print(f"ledl report failed (exit code {code})", file=sys.stderr)
+                return code
+        print(f"\ndebrief pack: open {index.resolve().as_uri()} in a browser")
+    return 0
 
 
 if __name__ == "__main__":

@@ -56,7 +56,7 @@ def test_found_from_the_inputs_alone_without_marks(tmp_path, seed, calibrated):
     _check_against(_find(fl), want)
 
 
-@pytest.mark.parametrize("seed", [1, 3, 6])
+@pytest.mark.parametrize("seed", [1, 2, 3, 8, 11, 15])
 @pytest.mark.parametrize("calibrated", [True, False])
 def test_found_with_marks_on_other_seeds(tmp_path, seed, calibrated):
     path, truth = flightgen.day_flight(tmp_path / "f.h5", seed=seed, calibrated=calibrated)

@@ -1,5 +1,5 @@
 """The demo end to end (fast: 20x speed, a 10 s flight): simulator, `ledl download`,
-HDF5, summary."""
+HDF5, summary, debrief pack."""
 
 import importlib.util
 
@@ -20,3 +20,5 @@ def test_demo_downloads_and_summarises(tmp_path, capfd):
     files = list(out.rglob("*.h5"))
     assert len(files) == 1
     assert "rwing" in text and "airspeed" in text and "200 frames" in text
+    assert "debrief pack: open file://" in text
+    assert (files[0].parent / "report" / "index.html").is_file()

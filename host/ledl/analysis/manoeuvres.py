@@ -28,6 +28,8 @@ AXIS_ORDER = ("roll", "pitch", "yaw", "longitudinal", "lateral", "normal")
 DEGREE_FLOOR = 0.5        # degrees: smaller departures are never a manoeuvre input
 COUNT_FLOOR = 41          # counts (1 % of the 12-bit range) when a control is uncalibrated
 ACTIVITY_FACTOR = 6.0
+MIN_CLARITY = 2.5         # a manoeuvre's input peaks at >= this many thresholds
+SHARP_S = 0.5             # s: a doublet's or step's input reaches its amplitude this fast
 
 
 @dataclasses.dataclass
@@ -39,6 +41,7 @@ class Manoeuvre:
     axes: tuple = ()              # body axes excited: roll, pitch, yaw
     mark: float = None            # the pilot mark it starts at, if any
     amplitude: dict = dataclasses.field(default_factory=dict)  # control -> peak departure
+    clarity: float = 0.0          # the input's peak in detection thresholds
     verdict: str = ""             # filled in by quality.judge
     reasons: tuple = ()
 
@@ -226,6 +229,10 @@ def _shape(dep, rate_hz):
             np.median(held) >= 2 * dep.threshold and \
             np.mean(np.abs(held - np.median(held)) <= 0.5 * np.median(held)) >= 0.7:
         return "hold", (dep.onset_of(lobes[big], rate_hz), b)
+    # a pilot's doublet or step moves the control its whole amplitude within half a
+    # second; the pilot's own corrections in trimmed flight are slower
+    rates = np.abs(np.diff(np.nan_to_num(dep.values))) * rate_hz
+    sharp = rates.size > 0 and rates.max() >= dep.peak / SHARP_S
     if len(lobes) >= 2:
         peaks = np.array([lp for *_, lp in lobes])
         main = np.flatnonzero(peaks >= 0.4 * peaks.max())
@@ -236,11 +243,12 @@ def _shape(dep, rate_hz):
             k = max(2, len(lengths) // 4)
             if np.median(lengths[:k]) >= 2.0 * np.median(lengths[-k:]):
                 return "sweep", span
-        if len(peaks) >= 2 and peaks.max() <= 2 * peaks.min() and \
+        if len(peaks) >= 2 and peaks.max() <= 2 * peaks.min() and sharp and \
                 peaks.min() >= 2 * dep.threshold and lengths.max() <= 3.5 * max(lengths.min(), 1):
             return "doublet", span
     if len(lobes) == 1 or area[big] >= 0.9 * sum(area):
-        if (b - a) >= rate_hz and peak >= 2 * dep.threshold and np.mean(held >= 0.7 * peak) >= 0.7:
+        if (b - a) >= rate_hz and sharp and peak >= 2 * dep.threshold and \
+                np.mean(held >= 0.7 * peak) >= 0.7:
             return "step", (dep.onset_of(lobes[big], rate_hz), b)
     return None, (dep.i0, dep.i1)
 
@@ -302,25 +310,46 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
             x = _bridge(np.asarray(channels[c], float))
             for dep in departures(time, x, c, units.get(c, "count"), rate_hz):
                 deps += _split_at_marks(dep, np.searchsorted(time, marks))
+    shaped = []
+    for dep in deps:
+        shape, span = _shape(dep, rate_hz)
+        if shape == "hold" and dep.control != "elevator" and \
+                not _yaw_rate_held(channels, axes, span[0], span[1], rate_hz):
+            continue  # a correction held for a while, not a turn
+        if shape:
+            shaped.append((dep, shape, span))
     found = []
-    for group in _groups(deps, rate_hz):
-        shapes, spans = {}, []
-        for dep in group:
-            shape, span = _shape(dep, rate_hz)
-            if shape:
-                shapes[dep.control] = shape
-                spans.append(span)
-        if not shapes:
+    for group in _groups(shaped, rate_hz, np.searchsorted(time, marks)):
+        shapes = {dep.control: shape for dep, shape, _ in group}
+        i0 = min(span[0] for *_, span in group)
+        i1 = max(span[1] for *_, span in group)
+        amp = {dep.control: dep.peak for dep, *_ in group}
+        clarity = max(dep.peak / dep.threshold for dep, *_ in group)
+        if clarity < MIN_CLARITY:
             continue
-        i0 = min(s[0] for s in spans)
-        i1 = max(s[1] for s in spans)
-        amp = {d.control: d.peak for d in group if d.control in shapes}
         found.append(Manoeuvre(float(time[i0]), float(time[min(i1, len(time) - 1)]),
                                _name(shapes), tuple(c for c in controls if c in shapes),
                                _axes_excited(time, channels, axes, i0, i1, rate_hz),
-                               amplitude=amp))
-    return _with_marks(found, np.asarray(marks, float), time, channels, axes, rate_hz,
-                       mark_window_s, mark_length_s)
+                               amplitude=amp, clarity=float(clarity)))
+    found = _with_marks(found, np.asarray(marks, float), time, channels, axes, rate_hz,
+                        mark_window_s, mark_length_s)
+    if len(marks):
+        # the pilot marks what is flown: an input with no mark must be twice as clear
+        found = [m for m in found if m.mark is not None or m.clarity >= 2 * MIN_CLARITY]
+    return found
+
+
+def _yaw_rate_held(channels, axes, i0, i1, rate_hz):
+    """A turn holds a yaw rate: the z gyro's mean during the hold is >= 10x its
+    trimmed-flight activity (True when there is no z gyro to ask)."""
+    gyros = [n for n, a in axes.items() if a == "z" and n.startswith("gyro") and n in channels]
+    if not gyros:
+        return True
+    r = np.asarray(channels[gyros[0]], float)
+    base = running_median(r, int(120 * rate_hz))
+    held = np.nanmean((r - base)[i0:i1]) if i1 > i0 else 0.0
+    quiet = typical_activity(r - base, rate_hz)
+    return abs(held) >= 10 * max(quiet, noise_level(r))
 
 
 def _bridge(x):
@@ -344,16 +373,22 @@ def _split_at_marks(dep, mark_idx):
     return parts
 
 
-def _groups(deps, rate_hz, gap_s=1.0):
-    deps = sorted(deps, key=lambda d: d.onset)
+def _groups(shaped, rate_hz, mark_idx=(), gap_s=1.0):
+    """Classified departures of the controls that move together (overlapping, or within
+    gap_s) as one manoeuvre; a control moving again, or a pilot mark between, starts
+    the next."""
     groups = []
-    for dep in deps:
-        # a control moves once per manoeuvre; a second departure of it starts the next
-        if groups and dep.onset <= max(d.i1 for d in groups[-1]) + gap_s * rate_hz and \
-                dep.control not in {d.control for d in groups[-1]}:
-            groups[-1].append(dep)
-        else:
-            groups.append([dep])
+    for item in sorted(shaped, key=lambda it: it[2][0]):
+        dep, _, (a, b) = item
+        if groups:
+            g = groups[-1]
+            g0, g1 = min(it[2][0] for it in g), max(it[2][1] for it in g)
+            marked = any(g0 < k <= a for k in mark_idx)
+            if a <= g1 + gap_s * rate_hz and not marked and \
+                    dep.control not in {it[0].control for it in g}:
+                g.append(item)
+                continue
+        groups.append([item])
     return groups
 
 
