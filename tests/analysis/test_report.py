@@ -9,7 +9,6 @@ import pytest
 from click.testing import CliRunner
 
 import flightgen
-import ledl.cli.report  # noqa: F401  (registers `ledl report` until cli/__init__ does)
 from ledl.analysis import plots, spectra
 from ledl.analysis.flightdata import load_flight
 from ledl.analysis.report import build_report

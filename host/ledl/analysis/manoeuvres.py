@@ -1,33 +1,33 @@
 """Manoeuvres from the pilot's event marks and from the control inputs themselves.
 
-A control departs from trim when it moves more than `threshold` from its trim value (a
-running median over `trim_window_s`): max(a physical floor, 6 x the control's typical
-activity in trimmed flight). Departures of all controls that overlap (or lie within
-`merge_s`) make one candidate; its shape names it:
+Each control's departures from trim (departures.py), split at pilot marks, are named
+by their shape:
 
     sweep        six or more alternating lobes whose half-periods shrink (f rising)
-    doublet      two or more alternating lobes of like size and length (an aileron
-                 "doublet" of four cycles is one); rudder and aileron together: dutch_roll
-    steady_turn  rudder or aileron held to one side for >= 10 s
-    step         one lobe held near its peak (a plateau) for >= 1 s
+    doublet      two or more sharp, alternating lobes of like size and length (an
+                 aileron "doublet" of four cycles is one); rudder and aileron: dutch_roll
+    steady_turn  rudder or aileron held at a steady level >= 10 s with the yaw rate held
+    step         one sharp lobe held near its peak for >= 1 s (an elevator hold too)
     mark         a pilot mark with no recognised input after it
 
-Anything else (the pilot's own corrections in trimmed flight, the recovery after a
-manoeuvre) is not a manoeuvre. A manoeuvre starts at the pilot's mark when one lies
-within `mark_window_s` before the input's onset, else at the onset: the input's
+The controls' named departures that overlap make one manoeuvre (a mark between them, or
+the same control moving again, starts the next). Anything else (the pilot's own
+corrections in trimmed flight, the recovery after a manoeuvre) is not a manoeuvre, nor
+is an input peaking below MIN_CLARITY thresholds (2 x that without a mark when the
+flight has marks: the pilot marks what is flown). A manoeuvre starts at the pilot's
+mark when one lies within `mark_window_s` of the input's onset, else at the onset: the
 threshold crossing walked back to where the control left its held value.
 """
 import dataclasses
 
 import numpy as np
 
+from .departures import bridge, departures, noise_level, running_median, typical_activity
+
 CONTROLS = ("elevator", "rudder", "aileron")
 AXIS_NAMES = {"x": "roll", "y": "pitch", "z": "yaw"}
 ACCEL_NAMES = {"x": "longitudinal", "y": "lateral", "z": "normal"}
 AXIS_ORDER = ("roll", "pitch", "yaw", "longitudinal", "lateral", "normal")
-DEGREE_FLOOR = 0.5        # degrees: smaller departures are never a manoeuvre input
-COUNT_FLOOR = 41          # counts (1 % of the 12-bit range) when a control is uncalibrated
-ACTIVITY_FACTOR = 6.0
 MIN_CLARITY = 2.5         # a manoeuvre's input peaks at >= this many thresholds
 SHARP_S = 0.5             # s: a doublet's or step's input reaches its amplitude this fast
 
@@ -48,172 +48,6 @@ class Manoeuvre:
     @property
     def duration(self):
         return self.end - self.start
-
-
-@dataclasses.dataclass
-class Departure:
-    control: str
-    i0: int                       # first sample past the low threshold
-    i1: int                       # one past the last
-    lobes: list                   # (sign, i0, i1, peak) runs of one sign
-    onset: int                    # the walked-back start sample
-    peak: float                   # largest |departure|, control units
-    threshold: float
-    values: np.ndarray            # the departure from trim over i0..i1
-    x: np.ndarray = None          # the whole control channel (for onsets of later lobes)
-    tol: float = 0.0              # per-sample motion that counts as moving (onset walk)
-    d: np.ndarray = None          # the whole departure from trim
-    low: float = 0.0              # the level lobes are counted from
-
-    def split(self, at):
-        """Two departures, before and from sample `at` (a pilot mark: a new manoeuvre)."""
-        parts = []
-        for a, b, onset in ((self.i0, at, self.onset), (at, self.i1, at)):
-            if b - a < 2:
-                continue
-            seg = self.d[a:b]
-            peak = float(np.nanmax(np.abs(seg))) if np.isfinite(seg).any() else 0.0
-            if peak <= self.threshold:
-                continue
-            lobes = _lobes(self.d, a, b, max(self.low, 0.2 * peak))
-            parts.append(Departure(self.control, a, b, lobes, onset, peak, self.threshold,
-                                   seg, self.x, self.tol, self.d, self.low))
-        return parts
-
-    def onset_of(self, lobe, rate_hz):
-        """Onset of one lobe: its threshold crossing walked back to the held value."""
-        s, a, b, _ = lobe
-        seg = np.abs(np.nan_to_num(self.values[a - self.i0:b - self.i0]))
-        first = a + int(np.argmax(seg > self.threshold)) if (seg > self.threshold).any() else a
-        return max(self.i0, _onset(self.x, first, s, self.tol, int(3 * rate_hz)))
-
-
-def running_median(x, n):
-    """Median over a centred window of n samples (NaN ignored), by blocks: cheap and
-    smooth enough for a trim that drifts over tens of seconds."""
-    if len(x) == 0:
-        return x.copy()
-    block = max(1, n // 4)
-    centres, meds = [], []
-    for k in range(0, len(x), block):
-        lo, hi = max(0, k + block // 2 - n // 2), min(len(x), k + block // 2 + n // 2)
-        seg = x[lo:hi]
-        seg = seg[np.isfinite(seg)]
-        if seg.size:
-            centres.append(min(len(x) - 1, k + block // 2))
-            meds.append(np.median(seg))
-    if not meds:
-        return np.zeros_like(x)
-    return np.interp(np.arange(len(x)), centres, meds)
-
-
-def noise_level(x, window=100):
-    """White-noise standard deviation from first differences, robust to motion: the
-    20th percentile over windows of their median absolute difference."""
-    d = np.diff(x[np.isfinite(x)])
-    if d.size < 2:
-        return 0.0
-    m = d.size // window
-    if m < 3:
-        return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2))
-    w = d[: m * window].reshape(m, window)
-    mad = np.median(np.abs(w - np.median(w, axis=1, keepdims=True)), axis=1)
-    return float(1.4826 * np.percentile(mad, 20) / np.sqrt(2))
-
-
-def typical_activity(d, rate_hz, window_s=5.0):
-    """Trimmed flight's activity: the median over 5-s windows of the standard deviation,
-    leaving out windows livelier than 3x the 20th percentile (manoeuvres; a short flight
-    may be mostly manoeuvre)."""
-    n = max(2, int(window_s * rate_hz))
-    m = len(d) // n
-    if m == 0:
-        return float(np.nanstd(d)) if len(d) else 0.0
-    w = d[: m * n].reshape(m, n)
-    stds = np.nanstd(w, axis=1)
-    stds = stds[np.isfinite(stds)]
-    if not stds.size:
-        return 0.0
-    return float(np.median(stds[stds <= 3 * np.percentile(stds, 20)]))
-
-
-def threshold_for(d, units, rate_hz):
-    floor = DEGREE_FLOOR if units in ("degree", "degrees", "deg") else \
-        COUNT_FLOOR if units in ("count", "counts") else 4 * noise_level(d)
-    return max(floor, ACTIVITY_FACTOR * typical_activity(d, rate_hz), 8 * noise_level(d))
-
-
-def _runs(mask):
-    """(start, stop) index pairs of the True runs of a bool array."""
-    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
-    edges = np.flatnonzero(np.diff(m))
-    return list(zip(edges[::2], edges[1::2]))
-
-
-def _lobes(d, i0, i1, low):
-    """Runs of one sign beyond the low threshold; runs of the same sign in a row (a
-    wiggle back inside the band) are one lobe."""
-    seg = np.nan_to_num(d[i0:i1])
-    runs = [(1, a, b) for a, b in _runs(seg > low)] + [(-1, a, b) for a, b in _runs(seg < -low)]
-    lobes = []
-    for s, a, b in sorted(runs, key=lambda r: r[1]):
-        peak = float(np.max(np.abs(seg[a:b])))
-        if lobes and lobes[-1][0] == s:
-            _, la, _, lp = lobes[-1]
-            lobes[-1] = (s, la, i0 + b, max(lp, peak))
-        else:
-            lobes.append((s, i0 + a, i0 + b, peak))
-    return lobes
-
-
-def _onset(x, i, sign, tol, max_back):
-    """Walk back from sample i while the control keeps moving towards the input by more
-    than tol a sample: where it stops is where the pilot started the input."""
-    y = sign * x
-    k = i
-    while k > max(0, i - max_back) and np.isfinite(y[k - 1]) and y[k] - y[k - 1] > tol:
-        k -= 1
-    return k
-
-
-def trim_values(x, rate_hz, trim_window_s=120.0):
-    """The control's trim: a running median, again with the departures left out."""
-    n = int(trim_window_s * rate_hz)
-    trim = running_median(x, n)
-    d = x - trim
-    thr = threshold_for(d, "", rate_hz)
-    quiet = x.copy()
-    quiet[np.abs(np.nan_to_num(d)) > thr / 3] = np.nan
-    return running_median(quiet, n)
-
-
-def departures(time, x, control, units, rate_hz, trim_window_s=120.0, merge_s=1.5):
-    """Where one control departs from trim: a list of Departure."""
-    d = x - trim_values(x, rate_hz, trim_window_s)
-    thr = threshold_for(d, units, rate_hz)
-    low = thr / 3
-    noise = noise_level(x)
-    out = []
-    runs = [r for r in _runs(np.abs(np.nan_to_num(d)) > low)
-            if np.nanmax(np.abs(d[r[0]:r[1]])) > thr]
-    merged = []
-    for a, b in runs:
-        if merged and a - merged[-1][1] <= merge_s * rate_hz:
-            merged[-1] = (merged[-1][0], b)
-        else:
-            merged.append((a, b))
-    for a, b in merged:
-        first = a + int(np.argmax(np.abs(np.nan_to_num(d[a:b])) > thr))
-        sign = 1 if d[first] > 0 else -1
-        tol = max(2 * noise, 0.01 * thr)
-        onset = _onset(x, first, sign, tol, int(3 * rate_hz))
-        peak = float(np.nanmax(np.abs(d[a:b])))
-        # lobes at a fifth of the peak: the pilot's own small corrections just before
-        # an input are not part of its first lobe
-        lobes = _lobes(d, a, b, max(low, 0.2 * peak))
-        out.append(Departure(control, a, b, lobes, onset, peak, thr, d[a:b], x, tol, d,
-                             low))
-    return out
 
 
 def _shape(dep, rate_hz):
@@ -307,7 +141,7 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
     deps = []
     for c in controls:
         if c in channels and np.isfinite(channels[c]).sum() > 10:
-            x = _bridge(np.asarray(channels[c], float))
+            x = bridge(np.asarray(channels[c], float))
             for dep in departures(time, x, c, units.get(c, "count"), rate_hz):
                 deps += _split_at_marks(dep, np.searchsorted(time, marks))
     shaped = []
@@ -350,16 +184,6 @@ def _yaw_rate_held(channels, axes, i0, i1, rate_hz):
     held = np.nanmean((r - base)[i0:i1]) if i1 > i0 else 0.0
     quiet = typical_activity(r - base, rate_hz)
     return abs(held) >= 10 * max(quiet, noise_level(r))
-
-
-def _bridge(x):
-    """Missing frames joined by straight lines, so a gap does not cut an input's lobe
-    (quality.py judges the gap itself)."""
-    ok = np.isfinite(x)
-    if ok.all() or not ok.any():
-        return x
-    idx = np.arange(len(x))
-    return np.interp(idx, idx[ok], x[ok])
 
 
 def _split_at_marks(dep, mark_idx):

@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from .manoeuvres import noise_level, threshold_for, trim_values
+from .departures import noise_level, threshold_for, trim_values
 
 GOOD, SUSPECT, FAIL, MISSING = 1, 3, 4, 9
 ESTIMATION, QUALITATIVE, REFLY = "estimation", "qualitative", "refly"
