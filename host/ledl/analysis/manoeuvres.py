@@ -107,7 +107,7 @@ def _sensor_kind(name):
         ACCEL_NAMES if name.startswith("accel") else None
 
 
-def _axes_excited(time, channels, axes, i0, i1, rate_hz):
+def _axes_excited(time, channels, axes, i0, i1, rate_hz, noise):
     """Body axes whose gyro or accelerometer moves at least twice as much during the
     manoeuvre as in the 5 s before it."""
     lead = max(0, i0 - int(5 * rate_hz))
@@ -121,7 +121,7 @@ def _axes_excited(time, channels, axes, i0, i1, rate_hz):
         if np.isfinite(during).sum() < 2:
             continue
         quiet = np.nanstd(before) if np.isfinite(before).sum() > 2 else 0.0
-        if np.nanstd(during) > 2 * max(quiet, noise_level(x)):
+        if np.nanstd(during) > 2 * max(quiet, noise[name]):
             found.append(kind[axis])
     return tuple(sorted(set(found), key=AXIS_ORDER.index))
 
@@ -144,11 +144,13 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
             x = bridge(np.asarray(channels[c], float))
             for dep in departures(time, x, c, units.get(c, "count"), rate_hz):
                 deps += _split_at_marks(dep, np.searchsorted(time, marks))
+    noise = {n: noise_level(np.asarray(channels[n], float)) for n in axes
+             if n in channels and _sensor_kind(n)}  # asked per manoeuvre and sensor
     shaped = []
     for dep in deps:
         shape, span = _shape(dep, rate_hz)
         if shape == "hold" and dep.control != "elevator" and \
-                not _yaw_rate_held(channels, axes, span[0], span[1], rate_hz):
+                not _yaw_rate_held(channels, axes, span[0], span[1], rate_hz, noise):
             continue  # a correction held for a while, not a turn
         if shape:
             shaped.append((dep, shape, span))
@@ -163,17 +165,17 @@ def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=Non
             continue
         found.append(Manoeuvre(float(time[i0]), float(time[min(i1, len(time) - 1)]),
                                _name(shapes), tuple(c for c in controls if c in shapes),
-                               _axes_excited(time, channels, axes, i0, i1, rate_hz),
+                               _axes_excited(time, channels, axes, i0, i1, rate_hz, noise),
                                amplitude=amp, clarity=float(clarity)))
     found = _with_marks(found, np.asarray(marks, float), time, channels, axes, rate_hz,
-                        mark_window_s, mark_length_s)
+                        mark_window_s, mark_length_s, noise)
     if len(marks):
         # the pilot marks what is flown: an input with no mark must be twice as clear
         found = [m for m in found if m.mark is not None or m.clarity >= 2 * MIN_CLARITY]
     return found
 
 
-def _yaw_rate_held(channels, axes, i0, i1, rate_hz):
+def _yaw_rate_held(channels, axes, i0, i1, rate_hz, noise):
     """A turn holds a yaw rate: the z gyro's mean during the hold is >= 10x its
     trimmed-flight activity (True when there is no z gyro to ask)."""
     gyros = [n for n, a in axes.items() if a == "z" and n.startswith("gyro") and n in channels]
@@ -183,7 +185,7 @@ def _yaw_rate_held(channels, axes, i0, i1, rate_hz):
     base = running_median(r, int(120 * rate_hz))
     held = np.nanmean((r - base)[i0:i1]) if i1 > i0 else 0.0
     quiet = typical_activity(r - base, rate_hz)
-    return abs(held) >= 10 * max(quiet, noise_level(r))
+    return abs(held) >= 10 * max(quiet, noise[gyros[0]])
 
 
 def _split_at_marks(dep, mark_idx):
@@ -216,7 +218,7 @@ def _groups(shaped, rate_hz, mark_idx=(), gap_s=1.0):
     return groups
 
 
-def _with_marks(found, marks, time, channels, axes, rate_hz, window, length):
+def _with_marks(found, marks, time, channels, axes, rate_hz, window, length, noise):
     used = set()
     for m in found:
         near = [t for t in marks if m.start - window[0] <= t <= m.start + window[1]]
@@ -232,6 +234,6 @@ def _with_marks(found, marks, time, channels, axes, rate_hz, window, length):
         end = min([t + length, *later, time[-1] if len(time) else t])
         i0, i1 = np.searchsorted(time, [t, end])
         out.append(Manoeuvre(float(t), float(end), "mark", (),
-                             _axes_excited(time, channels, axes, i0, i1, rate_hz),
+                             _axes_excited(time, channels, axes, i0, i1, rate_hz, noise),
                              mark=float(t)))
     return sorted(out, key=lambda m: m.start)

@@ -158,13 +158,21 @@ def _check_channels(j, fl, m, win):
             j.add(verdict, f"{name} flat (dead or disconnected?) through the manoeuvre")
 
 
-def _check_excitation(j, fl, m, win):
+def _departure(fl, c, cache):
+    """(departure from trim, detection threshold) of control c, computed once a flight."""
+    if c not in cache:
+        d = fl.channels[c] - trim_values(fl.channels[c], fl.rate_hz)
+        cache[c] = d, threshold_for(d, fl.units.get(c, "count"), fl.rate_hz)
+    return cache[c]
+
+
+def _check_excitation(j, fl, m, win, cache):
     if not m.inputs:
         j.add(REFLY, "no control input found after the mark")
         return
     for c in m.inputs:
-        x = fl.channels[c]
-        d = (x - trim_values(x, fl.rate_hz))[win]
+        full, thr = _departure(fl, c, cache)
+        d = full[win]
         peak = float(np.nanmax(np.abs(d))) if np.isfinite(d).any() else 0.0
         units = fl.units.get(c, "count")
         if units == "degree":
@@ -172,8 +180,7 @@ def _check_excitation(j, fl, m, win):
             short = peak < need
             what = f"{c} input {peak:.1f} deg, estimation needs {need:g} deg"
         else:
-            need = MIN_INPUT_THRESHOLDS * threshold_for(x - trim_values(x, fl.rate_hz), units,
-                                                         fl.rate_hz)
+            need = MIN_INPUT_THRESHOLDS * thr
             short = peak < need
             what = f"{c} input {peak:.0f} {units}, estimation needs {need:.0f}"
         if short:
@@ -206,12 +213,10 @@ def _check_responses(j, fl, m, win, lead):
                   f"{before:.2g} {unit} rms with no input ({during:.2g} during)")
 
 
-def _check_trim(j, fl, m, lead):
+def _check_trim(j, fl, m, lead, cache):
     for c in m.inputs:
-        x = fl.channels[c]
-        d = (x - trim_values(x, fl.rate_hz))[lead]
-        thr = threshold_for(x - trim_values(x, fl.rate_hz), fl.units.get(c, "count"),
-                            fl.rate_hz)
+        full, thr = _departure(fl, c, cache)
+        d = full[lead]
         if np.isfinite(d).any() and np.nanmax(np.abs(d)) > thr:
             j.add(QUALITATIVE, f"trim not steady: {c} moved before the input")
     v = fl.channels.get("airspeed")
@@ -221,24 +226,27 @@ def _check_trim(j, fl, m, lead):
             j.add(QUALITATIVE, f"trim not steady: airspeed varied {spread:.1f} m/s rms")
 
 
-def judge(fl, m):
-    """Verdict and reasons for one manoeuvre of a FlightData."""
+def judge(fl, m, cache=None):
+    """Verdict and reasons for one manoeuvre of a FlightData (cache: a dict shared by
+    the manoeuvres of one flight)."""
+    cache = {} if cache is None else cache
     j = _Judgement()
     t = fl.time
     win = _window(t, m.start, m.end + TAIL_S)
     lead = _window(t, m.start - LEAD_S, m.start)
     _check_gaps(j, fl, m)
     _check_channels(j, fl, m, _window(t, m.start - LEAD_S, m.end + TAIL_S))
-    _check_excitation(j, fl, m, _window(t, m.start, m.end))
+    _check_excitation(j, fl, m, _window(t, m.start, m.end), cache)
     if m.inputs:
         _check_responses(j, fl, m, win, lead)
-        _check_trim(j, fl, m, lead)
+        _check_trim(j, fl, m, lead, cache)
     return Verdict(j.verdict, j.reasons)
 
 
 def judge_all(fl, manoeuvres):
     """Fill in verdict and reasons of every manoeuvre (in place); returns them."""
+    cache = {}
     for m in manoeuvres:
-        v = judge(fl, m)
+        v = judge(fl, m, cache)
         m.verdict, m.reasons = v.verdict, tuple(v.reasons)
     return manoeuvres
