@@ -7,6 +7,7 @@ its noise); a departure is a run beyond a third of the threshold that reaches it
 closer than 1.5 s joined; its lobes are the runs of one sign beyond a fifth of its peak.
 """
 import dataclasses
+import warnings
 
 import numpy as np
 
@@ -95,7 +96,9 @@ def typical_activity(d, rate_hz, window_s=5.0):
     if m == 0:
         return float(np.nanstd(d)) if len(d) else 0.0
     w = d[: m * n].reshape(m, n)
-    stds = np.nanstd(w, axis=1)
+    with warnings.catch_warnings():  # a window wholly inside a gap is NaN, and left out
+        warnings.simplefilter("ignore", RuntimeWarning)
+        stds = np.nanstd(w, axis=1)
     stds = stds[np.isfinite(stds)]
     if not stds.size:
         return 0.0

@@ -89,7 +89,7 @@ def new_figure(width, height):
     fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)
     # fixed margins in inches (constrained layout costs a third of the report's time)
-    fig.subplots_adjust(left=0.95 / width, right=1 - 0.15 / width, top=1 - 0.55 / height,
+    fig.subplots_adjust(left=0.95 / width, right=1 - 0.15 / width, top=1 - 0.75 / height,
                         bottom=0.5 / height, hspace=0.15)
     return fig
 
@@ -201,7 +201,7 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
         _decorate(list(axes), fl, manoeuvres, t0, t1, label_manoeuvres)
         axes[-1].set_xlabel("time since flight start [s]")
         axes[0].set_xlim(t0, t1)
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1 - 0.12 / fig.get_figheight(), va="top")
     return fig
 
 
