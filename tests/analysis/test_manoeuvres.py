@@ -121,6 +121,10 @@ def test_the_table_goes_into_the_flight_file_atomically(tmp_path):
     fl = load_flight(path)
     assert list(fl.manoeuvres["manoeuvre_type"]) == [m.type for m in found]
     assert fl.channels.keys().isdisjoint(fl.manoeuvres)
+    xr = pytest.importorskip("xarray")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:  # a CF reader sees a table
+        assert ds["manoeuvre_verdict"].dims == ("manoeuvre",)
+        assert list(ds["manoeuvre_type"].values) == [m.type for m in found]
 
 
 def test_helpers_on_arrays():

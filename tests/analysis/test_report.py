@@ -81,6 +81,24 @@ def test_strip_chart_panels_units_marks_gaps_and_manoeuvres(flights):
     assert _ylabels(plots.strip_chart(raw, raw_found))[0] == "Controls\n[counts]"
 
 
+def test_a_flight_whose_header_was_lost_still_gets_a_page(tmp_path):
+    from ledl.store.decode import Flight
+    from ledl.store.hdf5 import write_flight
+
+    samples, _ = flightgen.model_counts("day", seed=0)
+    chans = [{"name": None, "input": i} for i in range(16)]
+    fl = Flight(number=3, header=None, channels=chans, rate_hz=20, start_frame=0,
+                samples=samples[:2000], gaps=[], marks=[], ended=False, seqs=[5])
+    path = write_flight(tmp_path / "flight-003.h5", fl, 7)
+    data = load_flight(path)
+    assert set(data.channels) == {f"ch{i:02d}" for i in range(16)}
+    fig = plots.strip_chart(data, [])
+    assert _ylabels(fig) == ["Other channels\n[counts]"] * 4
+    index = build_report(path, tmp_path / "r")
+    _assert_links_resolve(index.parent)
+    assert "No manoeuvres found" in (index.parent / "flight-003.html").read_text()
+
+
 def test_manoeuvre_figure_has_the_inputs_on_top(flights):
     fl, found, *_ = flights
     turn = next(m for m in found if m.type == "steady_turn")

@@ -205,10 +205,27 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
     return fig
 
 
+def leftover_panels(fl, panels, skip=("vref", "spare"), per_panel=4):
+    """Panels for the channels no panel of the table shows (a flight whose header was
+    lost has only ch00..ch15), by unit, at most per_panel a panel."""
+    shown = {n for _, names in layout(fl, panels) for n in names}
+    rest = [n for n in fl.channels if n not in shown and n not in skip]
+    by_unit = {}
+    for n in rest:
+        by_unit.setdefault(fl.units.get(n, "count"), []).append(n)
+    out = []
+    for names in by_unit.values():
+        for k in range(0, len(names), per_panel):
+            out.append(("Other channels", tuple(names[k:k + per_panel])))
+    return tuple(out)
+
+
 def strip_chart(fl, manoeuvres, title=""):
-    """The whole flight: controls, rates, accelerations, strains, air data; one time axis."""
+    """The whole flight: controls, rates, accelerations, strains, air data (and any
+    channel the table does not know); one time axis."""
     t1 = float(fl.time[-1]) if len(fl.time) else 1.0
-    return _time_panels(fl, STRIP_PANELS, 0.0, t1, 12.0, title or "Whole flight", manoeuvres)
+    panels = STRIP_PANELS + leftover_panels(fl, STRIP_PANELS)
+    return _time_panels(fl, panels, 0.0, t1, 12.0, title or "Whole flight", manoeuvres)
 
 
 def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0, reuse=None):
