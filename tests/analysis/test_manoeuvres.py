@@ -67,6 +67,9 @@ def test_found_with_marks_on_other_seeds(tmp_path, seed, calibrated):
 def test_types_come_from_the_input_shapes_in_engineering_units_and_counts(day_file):
     path, truth = day_file
     found = _find(load_flight(path))
+    judged = find_manoeuvres(path)  # the whole flight at once: found and judged
+    assert [(m.type, m.start) for m in judged] == [(m.type, m.start) for m in found]
+    assert all(m.verdict in ("estimation", "qualitative", "refly") for m in judged)
     by_type = {m.type: m for m in found}
     assert by_type["dutch_roll"].inputs == ("rudder", "aileron")
     assert by_type["elevator_sweep"].inputs == ("elevator",)

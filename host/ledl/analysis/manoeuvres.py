@@ -126,14 +126,24 @@ def _axes_excited(time, channels, axes, i0, i1, rate_hz, noise):
     return tuple(sorted(set(found), key=AXIS_ORDER.index))
 
 
-def find_manoeuvres(time, channels, units=None, marks=(), axes=None, rate_hz=None,
+def find_manoeuvres(time, channels=None, units=None, marks=(), axes=None, rate_hz=None,
                     controls=CONTROLS, mark_window_s=(3.0, 1.0), mark_length_s=10.0):
     """The manoeuvres of a flight, in time order.
 
     time: s; channels: name -> array (controls and, for the axes excited, gyros);
     units: name -> unit string; marks: pilot-mark times (s); axes: name -> body axis.
     mark_window_s: (before, after) the onset within which a mark is the start.
+    Or find_manoeuvres(flight): a FlightData (or the path of a flight file), and the
+    manoeuvres come back judged too (verdict, reasons).
     """
+    if channels is None:
+        from .flightdata import FlightData, load_flight
+        from .quality import judge_all
+
+        fl = time if isinstance(time, FlightData) else load_flight(time)
+        found = find_manoeuvres(fl.time, fl.channels, fl.units, fl.marks, fl.axes, fl.rate_hz,
+                                controls, mark_window_s, mark_length_s)
+        return judge_all(fl, found)
     time = np.asarray(time, float)
     units, axes = units or {}, axes or {}
     if rate_hz is None:

@@ -19,7 +19,6 @@ import numpy as np
 
 from .flightdata import load_flight
 from .manoeuvres import find_manoeuvres
-from .quality import judge_all
 
 COLUMNS = ("manoeuvre", "manoeuvre_start_time", "manoeuvre_end_time", "manoeuvre_type",
            "manoeuvre_verdict", "manoeuvre_inputs", "manoeuvre_reasons")
@@ -27,8 +26,7 @@ COLUMNS = ("manoeuvre", "manoeuvre_start_time", "manoeuvre_end_time", "manoeuvre
 
 def analyse(fl):
     """Found and judged manoeuvres of a FlightData."""
-    found = find_manoeuvres(fl.time, fl.channels, fl.units, fl.marks, fl.axes, fl.rate_hz)
-    return judge_all(fl, found)
+    return find_manoeuvres(fl)
 
 
 def _strings(h5, name, values, attrs):
