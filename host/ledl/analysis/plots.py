@@ -151,14 +151,20 @@ def _decorate(axes, fl, manoeuvres, t0, t1, label_manoeuvres=True):
             if t0 <= tm <= t1:
                 ax.axvline(tm, color=MARK_COLOUR, ls="--", lw=0.9)
     top = axes[0]
+    room = (t1 - t0) / 50  # labels closer than this would overlap: the later is left out
+    last = -np.inf
     for k, tm in enumerate(fl.marks):
-        if t0 <= tm <= t1:
+        if t0 <= tm <= t1 and tm - last >= room:
+            last = tm
             top.annotate(f"M{k + 1}", (tm, 1.0), xycoords=("data", "axes fraction"),
                          xytext=(2, 2), textcoords="offset points", fontsize=8,
                          color=MARK_COLOUR)
     if label_manoeuvres:
+        last = -np.inf
         for k, m in enumerate(manoeuvres):
-            if m.end >= t0 and m.start <= t1:
+            mid = (m.start + m.end) / 2
+            if m.end >= t0 and m.start <= t1 and mid - last >= room:
+                last = mid
                 top.annotate(f"{k + 1}", ((m.start + m.end) / 2, 1.0),
                              xycoords=("data", "axes fraction"), xytext=(0, 10),
                              textcoords="offset points", ha="center", fontsize=8,
