@@ -1,7 +1,7 @@
 """A control's departures from trim: the signal-processing half of the manoeuvre finder
 (manoeuvres.py names and groups them).
 
-Trim is a 2-minute running median, computed again with the departures left out; the
+Trim is a 2-minute running mode, refined by the median of the samples near it; the
 threshold is max(a physical floor, 6 x the control's activity in trimmed flight, 8 x
 its noise); a departure is a run beyond a third of the threshold that reaches it, runs
 closer than 1.5 s joined; its lobes are the runs of one sign beyond a fifth of its peak.
@@ -54,23 +54,49 @@ class Departure:
         return max(self.i0, _onset(self.x, first, s, self.tol, int(3 * rate_hz)))
 
 
-def running_median(x, n):
-    """Median over a centred window of n samples (NaN ignored), by blocks: cheap and
-    smooth enough for a trim that drifts over tens of seconds."""
+def _blocks(x, n, stat):
+    """stat(window) over windows of n samples centred where they can be (NaN left out),
+    one per n/4 samples, interpolated between: cheap and smooth enough for a slowly
+    drifting trim."""
     if len(x) == 0:
         return x.copy()
     block = max(1, n // 4)
-    centres, meds = [], []
+    centres, values = [], []
     for k in range(0, len(x), block):
-        lo, hi = max(0, k + block // 2 - n // 2), min(len(x), k + block // 2 + n // 2)
+        # a full window even at the ends of the flight (shifted inwards, not cut short)
+        lo = max(0, min(k + block // 2 - n // 2, len(x) - n))
+        hi = min(len(x), lo + n)
         seg = x[lo:hi]
         seg = seg[np.isfinite(seg)]
         if seg.size:
             centres.append(min(len(x) - 1, k + block // 2))
-            meds.append(np.median(seg))
-    if not meds:
+            values.append(stat(seg))
+    if not values:
         return np.zeros_like(x)
-    return np.interp(np.arange(len(x)), centres, meds)
+    return np.interp(np.arange(len(x)), centres, values)
+
+
+def running_median(x, n):
+    return _blocks(x, n, np.median)
+
+
+def _mode(seg, width):
+    """The densest value of seg (histogram of bins `width` wide), refined as the median
+    of the samples within two bins of it."""
+    lo, hi = seg.min(), seg.max()
+    width = max(width, (hi - lo) / 2000, 1e-12)
+    counts, edges = np.histogram(seg, bins=max(1, int(np.ceil((hi - lo) / width))))
+    k = int(np.argmax(counts))
+    centre = (edges[k] + edges[k + 1]) / 2
+    near = seg[np.abs(seg - centre) <= 2 * width]
+    return float(np.median(near)) if near.size else float(centre)
+
+
+def running_mode(x, n, width):
+    """The densest value over centred windows: where the control sits most of the time.
+    Unlike a median it is not pulled by a long hold or a manoeuvre that fills half the
+    window, as at either end of a flight where the window is cut short."""
+    return _blocks(x, n, lambda seg: _mode(seg, width))
 
 
 def noise_level(x, window=100):
@@ -145,9 +171,14 @@ def _onset(x, i, sign, tol, max_back):
 
 
 def trim_values(x, rate_hz, trim_window_s=120.0):
-    """The control's trim: a running median, again with the departures left out."""
+    """The control's trim: a running mode, then the running median of what lies within
+    a third of the threshold of it (the departures left out)."""
     n = int(trim_window_s * rate_hz)
-    trim = running_median(x, n)
+    finite = x[np.isfinite(x)]
+    if finite.size < 2:
+        return np.zeros_like(x)
+    spread = np.percentile(finite, 99) - np.percentile(finite, 1)
+    trim = running_mode(x, n, max(4 * noise_level(x), spread / 200))
     d = x - trim
     thr = threshold_for(d, "", rate_hz)
     quiet = x.copy()
