@@ -64,6 +64,16 @@ def test_found_with_marks_on_other_seeds(tmp_path, seed, calibrated):
     _check_against(_find(load_flight(path)), want)
 
 
+@pytest.mark.parametrize("seconds", [120, 180, 240])
+def test_a_flight_cut_short_by_the_landing(tmp_path, seconds):
+    # the last manoeuvre is cut off; what was flown of it is still named, and the trim
+    # at the end of the flight is still the trim
+    samples, truth = flightgen.model_counts("day", seed=2, seconds=seconds)
+    fl = load_flight(flightgen.write(tmp_path / "f.h5", samples, marks=truth["marks"]))
+    want = [(t0, name.replace("-", "_")) for t0, name, _ in truth["manoeuvres"]]
+    _check_against(_find(fl), want)
+
+
 def test_types_come_from_the_input_shapes_in_engineering_units_and_counts(day_file):
     path, truth = day_file
     found = _find(load_flight(path))
