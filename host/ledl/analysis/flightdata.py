@@ -77,7 +77,8 @@ class FlightData:
         """The calibrations used, e.g. 'flight model nominal (14 channels); 2 in counts'."""
         used = {}
         for name in self.channels:
-            used.setdefault(self.calibrations.get(name) or "", []).append(name)
+            raw = self.units.get(name) in ("count", "counts")  # "none: raw ADC counts"
+            used.setdefault("" if raw else self.calibrations.get(name) or "?", []).append(name)
         parts = [f"{cal} ({len(names)} channels)" for cal, names in used.items() if cal]
         raw = used.get("", [])
         if raw:
