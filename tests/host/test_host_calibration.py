@@ -207,10 +207,12 @@ def test_the_units_ledl_writes_are_udunits():
 def test_csv_per_manoeuvre(dump_file):
     assert _convert(dump_file).exit_code == 0
     h5 = dump_file.parent / "flight-001.h5"
-    with h5py.File(h5, "a") as f:                    # a manoeuvre table (issue 13's layout)
-        f["manoeuvre_start_time"] = np.array([1.0, 4.0])
-        f["manoeuvre_end_time"] = np.array([2.0, 6.0])
-        f["manoeuvre_type"] = np.array([b"rudder_doublet", b"steady_turn"])
+    from ledl.analysis.manoeuvres import Manoeuvre
+    from ledl.analysis.table import write_manoeuvre_table
+
+    # a manoeuvre table (issue 13's), in place of the one convert found (none here)
+    write_manoeuvre_table(h5, [Manoeuvre(1.0, 2.0, "rudder_doublet", verdict="estimation"),
+                               Manoeuvre(4.0, 6.0, "steady_turn", verdict="qualitative")])
     out = dump_file.parent / "f1.csv"
     r = CliRunner().invoke(cli, ["export", str(h5), "--csv", "--out", str(out),
                                  "--per-manoeuvre"])

@@ -61,8 +61,12 @@ def _flight_files(path, tmp):
         raise LedlError(f"{path}: no such file or folder")
     if path.suffix == ".dump":
         from ..store.convert import convert
+        from .calfile import FILE_NAME
+        from .calibration import finder
 
-        rep = convert(path, out_dir=Path(tmp), force=True)
+        cal = path.parent / FILE_NAME  # the logger folder's calibration, as download uses
+        rep = convert(path, out_dir=Path(tmp), force=True,
+                      calibration=finder(cal) if cal.exists() else None)
         return [f.path for f in rep.flights]
     return [path]
 

@@ -74,6 +74,13 @@ def _calibration(path):
     return finder(path)
 
 
+def _annotate():
+    """What store.convert calls on each flight file it writes: the manoeuvre table."""
+    from ..analysis.table import annotate
+
+    return annotate
+
+
 def _client(port, baud, trace=None):
     from ..link.client import Client
     from ..link.port import TraceLog

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import click
 
-from .common import _calibration, _client, baud_option, calibration_option, cli
+from .common import _annotate, _calibration, _client, baud_option, calibration_option, cli
 
 
 @cli.command()
@@ -22,7 +22,8 @@ def convert(dump, out, force, calibration):
     """
     from ..store.convert import convert as run_convert
 
-    _print_convert(run_convert(dump, out, force=force, calibration=_calibration(calibration)))
+    _print_convert(run_convert(dump, out, force=force, calibration=_calibration(calibration),
+                               annotate=_annotate()))
 
 
 def _print_convert(report):

@@ -81,7 +81,7 @@ def _place_dump(source, target, force):
     shutil.copyfile(source, target)
 
 
-def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
+def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None, annotate=None):
     """Convert the dump at `path`.
 
     out_dir: outputs go to OUT_DIR/<logger-id>/; default: the dump's own directory.
@@ -92,8 +92,9 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
     names) -> FlightCalibration or None (ledl.analysis.calibration.finder): calibrated
     channels are written in engineering units. What a flight was calibrated with is part
     of its digest, so a download after a new calibration rewrites the flight.
+    annotate: None, or a function called with each flight file written
+    (ledl.analysis.table.annotate adds the manoeuvre table).
     """
-    from ..analysis.table import annotate as annotate_manoeuvres
     from .hdf5 import channel_names, write_flight  # h5py and bincopy only when converting
     from .ihex import write_hex
 
@@ -124,7 +125,8 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None):
         if action in (WRITTEN, UPDATED):
             write_flight(target, fl, dump.logger_id, force=True, source_digest=digest,
                          calibration=cal)
-            annotate_manoeuvres(target)  # the manoeuvre table (analysis/table.py)
+            if annotate:
+                annotate(target)
         reports.append(flight_report(fl, target, action))
     image = dump.memory_image()
     hex_action = _decide(hex_path, force, existing, lambda: _hex_grown_from(hex_path, image))
