@@ -43,6 +43,7 @@ class FlightData:
     counts: dict = dataclasses.field(default_factory=dict)
     long_names: dict = dataclasses.field(default_factory=dict)
     calibrations: dict = dataclasses.field(default_factory=dict)
+    calibration_dates: dict = dataclasses.field(default_factory=dict)
     gap_causes: list = dataclasses.field(default_factory=list)
     manoeuvres: dict = dataclasses.field(default_factory=dict)  # the stored table, if any
 
@@ -74,16 +75,20 @@ class FlightData:
             return {}
 
     def calibration_summary(self):
-        """The calibrations used, e.g. 'flight model nominal (14 channels); 2 in counts'."""
-        used = {}
-        for name in self.channels:
-            raw = self.units.get(name) in ("count", "counts")  # "none: raw ADC counts"
-            used.setdefault("" if raw else self.calibrations.get(name) or "?", []).append(name)
-        parts = [f"{cal} ({len(names)} channels)" for cal, names in used.items() if cal]
-        raw = used.get("", [])
-        if raw:
-            parts.append(f"{len(raw)} channels in counts" if parts else "none (ADC counts)")
-        return "; ".join(parts) or "none"
+        """One line: which file, how many channels in engineering units, of which dates,
+        and which stay in counts."""
+        raw = [n for n in self.channels if self.units.get(n) in ("count", "counts")]
+        cal = [n for n in self.channels if n not in raw]
+        if not cal:
+            return "none: every channel in ADC counts"
+        source = str(self.attrs.get("calibration_file") or "")
+        source = Path(source).name if source and not source.startswith("none") else ""
+        dates = sorted({self.calibration_dates.get(n) for n in cal} - {None, ""})
+        text = f"{len(cal)} of {len(self.channels)} channels in engineering units"
+        text = f"{source}: {text}" if source else text
+        if dates:
+            text += f" (calibrated {', '.join(d[:10] for d in dates)})"
+        return text + (f"; in counts: {', '.join(raw)}" if raw else "")
 
 
 def _text(value):
@@ -190,6 +195,7 @@ def load_flight(path):
             fl.axes[name] = _axis(a)
             fl.long_names[name] = str(a.get("long_name") or name)
             fl.calibrations[name] = str(a.get("calibration") or "")
+            fl.calibration_dates[name] = str(a.get("calibration_date") or "")
             twin = _column(h5, name + "_counts", n)
             if twin is not None:
                 fl.counts[name] = twin[...]
