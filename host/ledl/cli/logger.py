@@ -3,7 +3,7 @@ import sys
 
 import click
 
-from .common import (_Failure, _calibration, _client, baud_max_option, baud_option,
+from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
 from .data import _print_convert
 
@@ -25,9 +25,12 @@ from .data import _print_convert
               help="Seconds to wait for a silent line or a vanished port before giving up "
                    "on what is left (run again to fetch only that).")
 @calibration_option
+@click.option("--no-report", is_flag=True,
+              help="Do not write the debrief report (OUT/<logger-id>/report/).")
 def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_max,
-             patience, calibration):
-    """Download new pages into the dump, then convert it.
+             patience, calibration, no_report):
+    """Download new pages into the dump, convert it, and write the debrief report
+    (OUT/<logger-id>/report/index.html).
 
     Only pages not yet verified on this PC are fetched; an interrupted download (cable,
     Ctrl-C, killed) run again continues where it stopped. Exit 130 when interrupted,
@@ -50,7 +53,12 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
     if not no_convert:
         from ..store.convert import UPDATE, convert
 
-        _print_convert(convert(report.dump_path, force=force, existing=UPDATE, calibration=cal))
+        _print_convert(convert(report.dump_path, force=force, existing=UPDATE, calibration=cal,
+                               annotate=_annotate()))
+        if not no_report:
+            from ..analysis.report import build_report
+
+            click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
 
