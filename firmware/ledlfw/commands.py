@@ -7,7 +7,7 @@
 import json
 import struct
 from micropython import const
-from ledlfw import pages, protocol
+from ledlfw import pages, protocol, live as live_mod
 from ledlfw.ring import page_address, NO_SEQ
 from ledlfw.config import ConfigError, MAX_JSON
 
@@ -30,6 +30,7 @@ ERASE = const(0x0D)
 ABORT = const(0x0E)
 PING = const(0x0F)
 SET_BAUD = const(0x10)
+LIVE = const(0x11)
 # replies
 R_OK = const(0x80)
 R_IDENTITY = const(0x81)
@@ -100,6 +101,7 @@ class Server:
         self.new_baud = 0  # a SET_BAUD waiting for its OK to leave the UART
         self.probation = False  # switched, no good packet at the new baud yet
         self.good_ms = 0  # when the last good packet arrived (or the baud changed)
+        self.live = None  # a running LIVE stream (live.Live), or None
         self.handlers = {
             IDENTIFY: self.identify, STATUS: self.status, LIST_FLIGHTS: self.list_flights,
             READ_PAGES: self.read_pages, READ_MEMORY: self.read_memory,
@@ -107,7 +109,7 @@ class Server:
             SET_CLOCK: self.set_clock, GET_CONFIG: self.get_config,
             SET_CONFIG: self.set_config, ERASE_TOKEN: self.erase_token,
             ERASE: self.erase, ABORT: self.abort, PING: self.ping,
-            SET_BAUD: self.set_baud,
+            SET_BAUD: self.set_baud, LIVE: self.live_cmd,
         }
 
     # --- the UART --------------------------------------------------------------------
@@ -127,7 +129,12 @@ class Server:
                 break
             self.good_ms = now
             self.probation = False
+            if self.live is not None:
+                self.live.heard_ms = now
             self.handle(*pkt)
+        if self.live is not None and \
+                lg.board.ticks_diff(now, self.live.heard_ms) > live_mod.TIMEOUT_MS:
+            self.live_stop()  # the host went away
         self.pump()
         if self.new_baud or self.baud != DEFAULT_BAUD:
             self._baud_duty(now)
@@ -145,6 +152,9 @@ class Server:
                 elif self.stream is not None:
                     n = self._stream_packet()
                     self.out = memoryview(self.tx)[0:n]
+                elif self.live is not None and self.live.pending:
+                    n = self.live.build()
+                    self.out = memoryview(self.live.buf)[0:n]
                 else:
                     return
                 self.out_pos = 0
@@ -214,6 +224,7 @@ class Server:
         if first + count > NO_SEQ:
             raise CommandError(E_BAD_ARGS, "seq range")
         chunk = self._chunk(chunk, pages.PAGE_SIZE)
+        self.live_stop()  # a download needs the line
         self.stream = _Stream(READ_PAGES, seq, first, first + count, chunk)
 
     def read_memory(self, seq, payload):
@@ -221,11 +232,13 @@ class Server:
         if address + length > self.logger.board.memory.size:
             raise CommandError(E_BAD_ARGS, "outside the memory")
         chunk = self._chunk(chunk, 4096)
+        self.live_stop()
         self.stream = _Stream(READ_MEMORY, seq, address, address + length, chunk)
 
     def abort(self, seq, payload):
         self._args(payload, "")
         self.stream = None  # an aborted stream ends without READ_DONE
+        self.live_stop()
         self.send(R_OK, seq)
 
     def start(self, seq, payload):
@@ -290,8 +303,38 @@ class Server:
         if baud not in BAUDS or not hasattr(self.uart, "set_baud"):
             raise CommandError(E_BAD_ARGS, "baud not offered")
         self.stream = None  # its packets would be garbled by the switch
+        self.live_stop()
         self.send(R_OK, seq, payload)  # at the old baud
         self.new_baud = baud
+
+    def live_cmd(self, seq, payload):
+        """LIVE rate: push frames at `rate` a second (0 stops); again to keep it alive
+        or change the rate. OK: rate u8, n_channels u8, battery_mv u16 (0: unknown)."""
+        rate, = self._args(payload, "<B")
+        lg = self.logger
+        if rate:
+            if rate not in live_mod.RATES:
+                raise CommandError(E_BAD_ARGS, "rate must be 1, 2, 4, 5, 10 or 20")
+            if not live_mod.fits_line(rate, lg.n_channels, self.baud):
+                raise CommandError(E_BAD_ARGS, "rate too high for the line")
+            s = self.live
+            if s is None or s.n != lg.n_channels:
+                s = live_mod.Live(seq, rate, lg.n_channels)
+            else:  # keep the frame waiting; frames from now on carry this seq
+                s.seq, s.rate, s.decim = seq, rate, live_mod.FRAME_RATE // rate
+            s.heard_ms = lg.board.ticks_ms()
+            self.live = s
+            lg.live_sampling(True)
+        else:
+            self.live_stop()
+        battery = lg.board.battery_mv() if hasattr(lg.board, "battery_mv") else 0
+        self.send(R_OK, seq, struct.pack("<BBH", rate, lg.n_channels,
+                                         max(0, min(battery, 0xFFFF))))
+
+    def live_stop(self):
+        if self.live is not None:
+            self.live = None
+            self.logger.live_sampling(False)
 
     def _baud_duty(self, now):
         """Switch once the OK of SET_BAUD is out; fall back to 9600 when the new

@@ -38,6 +38,7 @@ class Logger:
         self.boot_ms = board.ticks_ms()
         self._flight_cache = {}
         self._timer_running = False
+        self.idle_sampling = False  # the sampler runs for LIVE while not recording
         self._scratch = bytearray(pages.PAGE_SIZE)
         self._build_acquisition()
         self.server = Server(self, board.uart)
@@ -115,6 +116,7 @@ class Logger:
         self.marks = 0
         self.queue.clear()
         self.sampler.begin()
+        self.idle_sampling = False
         self.recording = True
         self.board.led(LED_RECORDING)
         return flight
@@ -138,6 +140,8 @@ class Logger:
         self.recording = False
         self.sampler.end()
         self.board.led(LED_IDLE)
+        if self.server.live is not None:
+            self.live_sampling(True)
 
     def mark(self, source):
         if not self.recording:
@@ -154,19 +158,40 @@ class Logger:
         q = self.queue
         rec = self.recorder
         n = self.n_channels
+        live = self.server.live
         while q.tail != q.head:
             slot = q.tail
-            try:
-                rec.add_frame(q.frame[slot], q.samples, slot * n)
-            except RingFull:
-                self.full = True
-                self.sampler.end()
-                self.recording = False
-                rec.close_page()
-                self.board.led(LED_FAULT)
-                q.clear()
-                return
+            if not self.idle_sampling:
+                try:
+                    rec.add_frame(q.frame[slot], q.samples, slot * n)
+                except RingFull:
+                    self.full = True
+                    self.sampler.end()
+                    self.recording = False
+                    rec.close_page()
+                    self.board.led(LED_FAULT)
+                    q.clear()
+                    if live is not None:
+                        self.live_sampling(True)
+                    return
+            if live is not None:  # after the recorder: LIVE never holds a frame up
+                live.offer(q.frame[slot], q.samples, slot * n, self.recording,
+                           self.sampler.gaps)
             q.release()
+
+    def live_sampling(self, on):
+        """Keep the sampler running for LIVE while not recording (frames go to the
+        stream only), or stop it when LIVE ends and nothing is being recorded."""
+        if self.recording:
+            return
+        if on and not self.idle_sampling:
+            self.queue.clear()
+            self.sampler.begin()
+            self.idle_sampling = True
+        elif not on and self.idle_sampling:
+            self.sampler.end()
+            self.queue.clear()
+            self.idle_sampling = False
 
     # --- state -----------------------------------------------------------------------
     def dropped(self):
@@ -222,6 +247,7 @@ class Logger:
         if self.recording:
             raise CommandError(E_BUSY, "stop recording first")
         cfg = merge(self.config, changes)
+        self.server.live_stop()  # its frames would change shape; the host asks again
         self.store.save(cfg)
         self._build_acquisition()
         if self._timer_running:  # the timer must call the new sampler, not the old one
@@ -267,5 +293,5 @@ class Logger:
         self.start_timer()
         while True:
             # wake early for UART input; never sleep past a few frames of queue
-            self.board.idle(2 if self.server.busy() else 20)
+            self.board.idle(2 if self.server.busy() else 5 if self.server.live else 20)
             self.service()

@@ -190,6 +190,7 @@ class Cmd(enum.IntEnum):
     ABORT = 0x0E
     PING = 0x0F
     SET_BAUD = 0x10
+    LIVE = 0x11
 
 
 class Reply(enum.IntEnum):
@@ -203,6 +204,7 @@ class Reply(enum.IntEnum):
     MEMORY_DATA = 0x87
     CONFIG = 0x88
     TOKEN = 0x89
+    LIVE_FRAME = 0x8A
     PONG = 0x8F
     ERROR = 0xFF
 
@@ -303,3 +305,59 @@ Error = c.Struct("code" / c.Int8ul, "message" / AsciiText)
 ERASE_ALL = 0xFFFFFFFF
 MAX_PING = 64
 CHUNK_MIN, CHUNK_MAX = 16, 4096
+
+
+# --- LIVE (PROTOCOL.md "LIVE") ---------------------------------------------------------
+LIVE_FRAME_RATE = 20  # frames a second the logger samples
+LIVE_RATES = (1, 2, 4, 5, 10, 20)  # what LIVE accepts (frames pushed a second)
+LIVE_TIMEOUT_S = 5.0  # the logger stops the stream after this long without a packet
+LIVE_LINE_SHARE = 0.80  # the logger refuses a rate whose packets need more of the line
+
+
+def unpack12(data, n):
+    """n 12-bit samples packed two in three bytes (low byte first), as numpy int16."""
+    import numpy as np
+
+    raw = np.frombuffer(bytes(data), np.uint8).astype(np.int16)
+    pairs = n // 2
+    need = 3 * pairs + (2 if n % 2 else 0)
+    if len(raw) < need:
+        raise ValueError(f"{len(raw)} bytes hold fewer than {n} 12-bit samples")
+    trip = raw[:3 * pairs].reshape(pairs, 3)
+    out = np.empty(n, np.int16)
+    out[0:2 * pairs:2] = trip[:, 0] | (trip[:, 1] & 0x0F) << 8
+    out[1:2 * pairs:2] = trip[:, 1] >> 4 | trip[:, 2] << 4
+    if n % 2:
+        out[-1] = raw[3 * pairs] | (raw[3 * pairs + 1] & 0x0F) << 8
+    return out
+
+
+def pack12(values):
+    """The inverse of unpack12 (tests, and anyone building frames)."""
+    v = [int(x) & 0xFFF for x in values]
+    out = bytearray()
+    for i in range(0, len(v) - 1, 2):
+        a, b = v[i], v[i + 1]
+        out += bytes((a & 0xFF, a >> 8 | (b & 0x0F) << 4, b >> 4))
+    if len(v) % 2:
+        out += bytes((v[-1] & 0xFF, v[-1] >> 8))
+    return bytes(out)
+
+
+def live_payload_size(n_channels):
+    return 3 + (3 * n_channels + 1) // 2
+
+
+def live_packet_size(n_channels):
+    return PACKET_OVERHEAD + live_payload_size(n_channels)
+
+
+LiveArgs = c.Struct("rate" / c.Int8ul)  # frames a second; 0 stops the stream
+LiveOk = c.Struct("rate" / c.Int8ul, "n_channels" / c.Int8ul,
+                  "battery_mv" / c.Int16ul)  # battery 0: the board does not measure it
+LiveInfo = c.BitStruct("recording" / c.Flag, "gaps" / c.BitsInteger(7))
+LiveFrame = c.Struct(
+    "frame" / c.Int16ul,  # low 16 bits of the frame index (flight's, or since LIVE began)
+    "info" / LiveInfo,  # gaps: the sampler's dropped-frame count, modulo 128
+    "packed" / c.GreedyBytes,  # n_channels samples, 12 bits each: unpack12(packed, n)
+)

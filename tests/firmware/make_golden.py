@@ -114,6 +114,33 @@ def make_exchanges(board, lg):
     return out
 
 
+def make_live_exchanges(board, lg, first_seq):
+    """LIVE (docs/PROTOCOL.md): a stream of idle frames at 20 a second, a rate that is
+    refused, and the stop. Appended after the other exchanges, which stay as they were."""
+    out = []
+    asks = [("live", 0x11, b"\x14", 60), ("live_bad_rate", 0x11, b"\x03", 0),
+            ("live_stop", 0x11, b"\x00", 0)]
+    for seq, (name, ptype, payload, ticks) in enumerate(asks, first_seq):
+        req = packet(ptype, seq, payload)
+        board.uart.inbox.extend(req)
+        for _ in range(100):
+            lg.server.poll()
+            if not lg.server.busy():
+                break
+        for t in range(ticks):  # idle sampling: the main loop's work after every frame
+            _levels(board, t)
+            board.ms += 5
+            lg.sampler.tick()
+            if t % 10 == 9:
+                lg.drain()
+                lg.server.poll()
+        sent = board.uart.take()
+        replies = ["".join("%02x" % b for b in p) for p in _split(sent)]
+        out.append({"name": name, "request": "".join("%02x" % b for b in req),
+                    "replies": replies})
+    return out
+
+
 def _split(data):
     packets = []
     i = 0
@@ -183,7 +210,9 @@ def main(outdir):
         f.write(json.dumps(desc))
     lg.stop()
     with open(outdir + "/exchanges.json", "w") as f:
-        f.write(json.dumps(make_exchanges(board, lg)))
+        exchanges = make_exchanges(board, lg)
+        exchanges += make_live_exchanges(board, lg, len(exchanges) + 1)
+        f.write(json.dumps(exchanges))
     made, desc = make_rice_pages()
     with open(outdir + "/rice_pages.bin", "wb") as f:
         for page, _status in made:
