@@ -2,10 +2,11 @@
 # frames, packed 12 bits a sample, pushed to the host for pre-flight checks.
 #
 # The main loop offers frames (`offer`, from Logger.drain, after the recorder has taken
-# them); the server sends the newest one offered whenever the UART is free (`build`).
-# A frame offered while the previous one is still waiting replaces it (counted in
-# `skipped`): the stream never holds up the recorder, and the host sees the skip as a
-# jump in the frame counter. Everything is preallocated; nothing here touches memory.
+# them); the server sends the oldest one waiting whenever the UART is free (`build`).
+# Up to DEPTH frames wait (a main loop that was late, a reply on the wire); when a
+# frame is offered with DEPTH waiting, the oldest is dropped (counted in `skipped`):
+# the stream never holds up the recorder, and the host sees the skip as a jump in the
+# frame counter. Everything is preallocated; nothing here touches memory.
 from micropython import const
 from ledlfw import protocol
 
@@ -15,6 +16,7 @@ RATES = (1, 2, 4, 5, 10, 20)  # frames per second the host may ask for
 TIMEOUT_MS = const(5000)  # no good packet from the host this long: the stream stops
 LINE_SHARE_PCT = const(80)  # a rate whose packets need more of the line is refused
 INFO_RECORDING = const(0x80)
+DEPTH = const(8)  # frames that may wait to be sent (0.4 s of a late main loop)
 
 
 def payload_size(n_channels):
@@ -38,7 +40,9 @@ class Live:
         self.decim = FRAME_RATE // rate
         self.n = n_channels
         self.size = payload_size(n_channels)
-        self.samples = bytearray(self.size)  # the payload of the frame waiting
+        self.waiting = bytearray(self.size * DEPTH)  # payloads of the frames waiting
+        self.head = 0  # next slot to fill
+        self.count = 0  # frames waiting
         self.buf = bytearray(protocol.OVERHEAD + self.size)
         self.pending = False
         self.heard_ms = 0  # when the last good packet from the host arrived
@@ -49,14 +53,18 @@ class Live:
         """Take frame `frame` (samples[base:base+n]) if its index is on the rate."""
         if frame % self.decim:
             return
-        if self.pending:
-            self.skipped += 1
-        p = self.samples
-        p[0] = frame & 0xFF
-        p[1] = (frame >> 8) & 0xFF
-        p[2] = (INFO_RECORDING if recording else 0) | (gaps & 0x7F)
+        if self.count == DEPTH:
+            self.skipped += 1  # the oldest waiting frame goes
+        else:
+            self.count += 1
+        p = self.waiting
+        j = self.head * self.size
+        self.head = (self.head + 1) % DEPTH
+        p[j] = frame & 0xFF
+        p[j + 1] = (frame >> 8) & 0xFF
+        p[j + 2] = (INFO_RECORDING if recording else 0) | (gaps & 0x7F)
         n = self.n
-        j = 3
+        j += 3
         i = 0
         while i + 1 < n:
             a = samples[base + i] & 0xFFF
@@ -73,8 +81,11 @@ class Live:
         self.pending = True
 
     def build(self):
-        """Frame the waiting frame into `buf`; returns the packet's length."""
-        self.buf[protocol.HEAD:protocol.HEAD + self.size] = self.samples
-        self.pending = False
+        """Frame the oldest waiting frame into `buf`; returns the packet's length."""
+        at = (self.head - self.count) % DEPTH * self.size
+        self.buf[protocol.HEAD:protocol.HEAD + self.size] = \
+            memoryview(self.waiting)[at:at + self.size]
+        self.count -= 1
+        self.pending = self.count > 0
         self.sent += 1
         return protocol.finish_packet(self.buf, R_LIVE_FRAME, self.seq, self.size)

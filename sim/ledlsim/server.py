@@ -252,6 +252,13 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
+    p.add_argument("--ground-crew", action="store_true",
+                   help="the aircraft on the ground, at rest, with a ground crew moving the "
+                   "controls through their range one after the other, over and over "
+                   "(ledlsim.ground; for an unattended `ledl preflight`)")
+    p.add_argument("--sensor-fault", action="append", default=[], metavar="CHANNEL:KIND",
+                   help="inject a sensor fault, KIND one of stuck, floating, saturated, "
+                   "noisy, reversed, drift (ledlsim.sensorfaults; repeatable)")
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -365,6 +372,8 @@ def main(argv=None):
     for sig in (signal.SIGUSR1, signal.SIGUSR2):
         signal.signal(sig, on_request)
     try:
+        from ledlsim import ground
+        source = ground.source_from_args(args)  # None: the scenario's source
         sim = SimLogger(
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
@@ -373,7 +382,7 @@ def main(argv=None):
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=args.firmware_arg,
-            ready_timeout=args.ready_timeout, params=args.param)
+            ready_timeout=args.ready_timeout, params=args.param, source=source)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
