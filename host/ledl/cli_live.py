@@ -3,12 +3,11 @@
 (After the restructure this module is cli/live.py; it registers its commands on the
 group when imported.)
 """
-import sys
 from pathlib import Path
 
 import click
 
-from .cli import _Failure, baud_option, cli, port_option
+from .cli import baud_option, cli, port_option
 
 EXIT_NO_GO = 5  # docs/HOST.md: preflight found at least one FAIL
 
@@ -59,8 +58,8 @@ def monitor(port, baud, rate, calibration):
 def _write_record(record, json_path, out_dir):
     if json_path:
         jp = Path(json_path)
-    else:
-        jp = Path(out_dir) / f"{record.id}.json"
+    else:  # beside the logger's downloads: OUT/<logger-id>/ (as `ledl download`)
+        jp = Path(out_dir) / str(record.logger_id) / f"{record.id}.json"
     jp.parent.mkdir(parents=True, exist_ok=True)
     tp = jp.with_suffix(".txt")
     from .atomic import atomic_path
@@ -78,7 +77,8 @@ def _write_record(record, json_path, out_dir):
               help="Write the record as JSON here (and as text beside it, .txt).")
 @click.option("--out", "-o", "out_dir", default=".", show_default=True,
               type=click.Path(file_okay=False),
-              help="Folder for the record (PF-<logger>-<time>.json/.txt) without --json.")
+              help="Without --json the record goes to OUT/<logger-id>/PF-<logger>-<time>.json "
+                   "and .txt, beside the logger's downloads.")
 @click.option("--flight-minutes", default=15.0, show_default=True, type=click.FloatRange(0),
               help="Planned flight length: memory must hold it.")
 @click.option("--rest-seconds", default=10.0, show_default=True,
@@ -135,7 +135,7 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
         return
     click.echo("NO-GO")
     for item in record.failing():
-        fails = "; ".join(r.text for r in item.results if r.flag == pf.Flag.FAIL)
+        fails = "; ".join(f"{r.test}: {r.text}" for r in item.results
+                          if r.flag == pf.Flag.FAIL)
         click.echo(f"{item.name}: {fails}")
-    sys.stdout.flush()
-    raise _Failure("NO-GO", EXIT_NO_GO)
+    click.get_current_context().exit(EXIT_NO_GO)

@@ -88,8 +88,8 @@ class GroundSource:
         self._generated = 0
         self._buffer = np.zeros((0, N_CHANNELS), "<i2")
         # each logger's sensors sit a little off nominal at rest (zero offsets)
-        self.rest = REST + self.rng.normal(0, 6, N_CHANNELS) * (np.arange(N_CHANNELS) !=
-                                                               sig.VREF)
+        sensors = ~np.isin(np.arange(N_CHANNELS), (sig.VREF, sig.SPARE))
+        self.rest = REST + self.rng.normal(0, 6, N_CHANNELS) * sensors
         self._breeze_phase = self.rng.uniform(0, 2 * np.pi, N_CHANNELS)
 
     def next_ticks(self, n):

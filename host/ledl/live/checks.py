@@ -112,7 +112,9 @@ def spikes(x, threshold=None, noise_rms=None, factor=12.0, floor=40.0):
         sigma = robust_noise(x) if noise_rms is None else noise_rms
         threshold = max(floor, factor * (sigma if np.isfinite(sigma) else 0.0))
     dev = np.abs(x[1:-1] - (x[:-2] + x[2:]) / 2)
-    n = int(np.sum(dev > threshold))
+    over = np.flatnonzero(dev > threshold)
+    # one spike lifts its neighbours' deviation too: count events, not frames
+    n = int(len(over) and 1 + np.sum(np.diff(over) > 2))
     flag = Flag.GOOD if n == 0 else Flag.SUSPECT if n == 1 else Flag.FAIL
     return Result("spike", flag, float(n), f"{n} spike(s) above {threshold:.0f} counts")
 

@@ -177,6 +177,7 @@ def channel_items(values, index, gaps, names, spec, decim=1, controls=()):
         res = [ck.saturated(x, fs), ck.noise(x, spec_noise), ck.spikes(x)]
         if name == spec.vref_channel:
             res.append(ck.within_tolerance(x, spec.vref_nominal, spec.vref_tolerance))
+            res.append(ck.drift(x, fs))  # a reference is steady: flat by design, no drift
         else:
             res.append(ck.flat_line(x, fs))
             res.append(ck.still_drift(x, fs) if name in moved else ck.drift(x, fs))

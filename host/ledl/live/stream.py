@@ -115,7 +115,7 @@ class LiveStream:
     reader, if any; `live_bytes` the bytes of LIVE_FRAME packets received.
     """
 
-    def __init__(self, link, n_channels, rate=20, keepalive_s=1.0, capacity=20 * 600):
+    def __init__(self, link, n_channels, rate=20, keepalive_s=0.5, capacity=20 * 600):
         if rate not in f.LIVE_RATES:
             raise LedlError(f"live rate must be one of {', '.join(map(str, f.LIVE_RATES))}")
         self.link = link
