@@ -8,7 +8,7 @@ from ledlfw.panel import BUTTON_MARK
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
         " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \
-        " [--cut-after-bytes N] [--mark-tick N]... [--encoding plain|rice]"
+        " [--cut-after-bytes N] [--mark-tick N]... [--encoding plain|rice] [--battery-mv N]"
 
 
 def parse(argv):
@@ -27,7 +27,7 @@ def parse(argv):
             opts[key].append(int(value))
         elif key in ("memory", "uart", "adc", "encoding"):
             opts[key] = value
-        elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes"):
+        elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes", "battery-mv"):
             opts[key] = int(value)
         elif key in ("speed", "start-time", "flight-gap"):
             opts[key] = float(value)
@@ -77,6 +77,8 @@ def main(argv):
     else:
         adc = FifoAdc(opts["adc"], clock)
     board = UnixBoard(memory, uart, adc, clock, opts["logger-id"])
+    if "battery-mv" in opts:  # the unix board measures no battery unless told one
+        board.battery_mv = lambda: opts["battery-mv"]
     try:
         logger = Logger(board)
         if "encoding" in opts and logger.config["encoding"] != opts["encoding"]:

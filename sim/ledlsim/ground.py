@@ -134,3 +134,12 @@ def source_from_args(args):
             if args.flight and args.scenario not in sig.SYNTHETIC else {}
         source = sig.get_source(args.scenario, args.seed, **kw)
     return sensorfaults.FaultySource(source, faults, args.seed) if faults else source
+
+
+def firmware_args(args):
+    """The firmware's extra command line for `ledl sim`: --firmware-arg ... and the
+    battery voltage the board is to report (--battery-mv)."""
+    extra = list(args.firmware_arg)
+    if getattr(args, "battery_mv", None) is not None:
+        extra += ["--battery-mv", str(args.battery_mv)]
+    return extra

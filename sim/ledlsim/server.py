@@ -256,6 +256,9 @@ def build_parser():
                    help="the aircraft on the ground, at rest, with a ground crew moving the "
                    "controls through their range one after the other, over and over "
                    "(ledlsim.ground; for an unattended `ledl preflight`)")
+    p.add_argument("--battery-mv", type=int, metavar="MV",
+                   help="the board reports this battery voltage (mV) in LIVE; e.g. 3300 for "
+                   "a low battery (default: the unix board measures none)")
     p.add_argument("--sensor-fault", action="append", default=[], metavar="CHANNEL:KIND",
                    help="inject a sensor fault, KIND one of stuck, floating, saturated, "
                    "noisy, reversed, drift (ledlsim.sensorfaults; repeatable)")
@@ -381,7 +384,7 @@ def main(argv=None):
             sheet=args.sheet, rig_faults=args.rig_fault,
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
-            firmware=args.firmware, extra_args=args.firmware_arg,
+            firmware=args.firmware, extra_args=ground.firmware_args(args),
             ready_timeout=args.ready_timeout, params=args.param, source=source)
         with sim:
             print(sim.port, flush=True)

@@ -101,8 +101,9 @@ def test_recording_with_live_on_loses_no_frame(tmp_path):
     assert (snap.gaps[rec] == snap.gaps[rec][0]).all()  # the sampler dropped nothing
 
 
-def _preflight(tmp_path, source, *extra):
-    with SimLogger(speed=SPEED, source=source) as sim:
+def _preflight(tmp_path, source, *extra, battery_mv=None):
+    fw = ("--battery-mv", str(battery_mv)) if battery_mv else ()
+    with SimLogger(speed=SPEED, source=source, extra_args=fw) as sim:
         out = tmp_path / "pf.json"
         r = CliRunner().invoke(cli, ["preflight", "--port", sim.port, "--json", str(out),
                                      "--control-timeout", "30", *extra])
@@ -211,3 +212,16 @@ def test_monitor_shows_every_channel_with_units_in_80x24(tmp_path):
             except (ProcessLookupError, ChildProcessError):
                 pass
             os.close(fd)
+
+
+@pytest.mark.parametrize("mv,code", [(3300, 5), (3950, 0)])
+def test_preflight_reads_the_battery(tmp_path, mv, code):
+    r, out = _preflight(tmp_path, GroundSource(seed=7, crew=False), "--skip-controls",
+                        battery_mv=mv)
+    assert r.exit_code == code, r.output
+    record = __import__("json").loads(out.read_text())
+    (bat,) = [i for i in record["items"] if i["name"] == "battery"]
+    assert bat["flag"] == ("FAIL" if code else "GOOD")
+    assert bat["results"][0]["value"] == mv
+    if code:
+        assert "battery: battery: 3.30 V" in r.output

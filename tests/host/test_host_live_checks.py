@@ -94,8 +94,10 @@ def test_drift_and_reference_out_of_tolerance():
 def test_frames_dropped_by_the_sampler_fail_lost_on_the_line_only_suspect():
     idx = np.arange(200)
     gaps = np.zeros(200, int)
-    gaps[100:] = 3
+    gaps[100:] = 8
     assert ck.frame_drops(gaps, idx).flag == Flag.FAIL
+    gaps[100:] = 1  # one frame in 200: a hiccup, not yet a failure
+    assert ck.frame_drops(gaps, idx).flag == Flag.SUSPECT
     keep = np.ones(200, bool)
     keep[::8] = False  # 12 % of packets never arrived, the logger dropped none
     assert ck.frame_drops(np.zeros(keep.sum(), int), idx[keep]).flag == Flag.SUSPECT

@@ -133,10 +133,11 @@ def drift(x, fs=20.0, suspect=0.5, fail=1.0):
     return Result("drift", flag, float(slope), f"drifts {slope:+.2f} counts/s")
 
 
-def frame_drops(gaps, index, decim=1, suspect_lost=0.05):
+def frame_drops(gaps, index, decim=1, suspect_lost=0.05, fail_dropped=0.02):
     """Sampling regularity: frames the logger's sampler dropped (`gaps`, its unwrapped
-    counter, per received frame) FAIL; frames lost on the way (jumps in `index` beyond
-    the stream's `decim`) only make the line SUSPECT when more than `suspect_lost`."""
+    counter, per received frame) are SUSPECT, FAIL above `fail_dropped` of the frames;
+    frames lost on the way (jumps in `index` beyond the stream's `decim`) only make the
+    line SUSPECT when more than `suspect_lost`."""
     gaps = np.asarray(gaps)
     index = np.asarray(index)
     if len(index) < 2:
@@ -145,8 +146,10 @@ def frame_drops(gaps, index, decim=1, suspect_lost=0.05):
     expected = int((index[-1] - index[0]) // decim) + 1
     lost = max(0, expected - len(index))
     if dropped:
-        return Result("frame_drops", Flag.FAIL, float(dropped),
-                      f"the logger dropped {dropped} frame(s) while sampling")
+        frames = int(index[-1] - index[0]) + 1
+        flag = Flag.FAIL if dropped > fail_dropped * frames else Flag.SUSPECT
+        return Result("frame_drops", flag, float(dropped),
+                      f"the logger dropped {dropped} of {frames} frames while sampling")
     share = lost / expected
     flag = Flag.SUSPECT if share > suspect_lost else Flag.GOOD
     return Result("frame_drops", flag, float(dropped),

@@ -127,6 +127,7 @@ class LiveStream:
         self.battery_mv = 0
         self.error = None
         self.live_bytes = 0
+        self.last_reply_at = self.started_at = None
         self.packets = 0
         self._send_lock = threading.Lock()
         self._cond = threading.Condition()
@@ -147,6 +148,7 @@ class LiveStream:
             raise LinkError(f"logger streams {ok.n_channels} channels, "
                             f"its configuration has {self.n_channels}")
         self.battery_mv = ok.battery_mv
+        self.started_at = self.last_reply_at  # when the LIVE OK arrived (monotonic)
         return self
 
     def close(self):
@@ -196,6 +198,7 @@ class LiveStream:
                 while self.error is None:
                     packet, t = self._replies.pop(seq, (None, 0.0))
                     if packet is not None and t >= sent:
+                        self.last_reply_at = t
                         break
                     packet = None
                     left = deadline - time.monotonic()
