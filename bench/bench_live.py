@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from ledl import formats as f
-from ledl.link import Link
+from ledl.link.port import Link
 from ledl.live.stream import open_stream
 from ledlsim.ground import GroundSource
 from ledlsim.server import SimLogger

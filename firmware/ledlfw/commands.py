@@ -308,21 +308,14 @@ class Server:
         self.new_baud = baud
 
     def live_cmd(self, seq, payload):
-        """LIVE rate: push frames at `rate` a second (0 stops); again to keep it alive
-        or change the rate. OK: rate u8, n_channels u8, battery_mv u16 (0: unknown)."""
+        """LIVE rate: push frames (live.py); 0 stops. OK: rate, n_channels, battery_mv."""
         rate, = self._args(payload, "<B")
         lg = self.logger
         if rate:
-            if rate not in live_mod.RATES:
-                raise CommandError(E_BAD_ARGS, "rate must be 1, 2, 4, 5, 10 or 20")
-            if not live_mod.fits_line(rate, lg.n_channels, self.baud):
-                raise CommandError(E_BAD_ARGS, "rate too high for the line")
-            s = self.live
-            if s is None or s.n != lg.n_channels:
-                s = live_mod.Live(seq, rate, lg.n_channels)
-            else:  # keep the frame waiting; frames from now on carry this seq
-                s.seq, s.rate, s.decim = seq, rate, live_mod.FRAME_RATE // rate
-            s.heard_ms = lg.board.ticks_ms()
+            s, problem = live_mod.arm(self.live, seq, rate, lg.n_channels, self.baud,
+                                      lg.board.ticks_ms())
+            if problem:
+                raise CommandError(E_BAD_ARGS, problem)
             self.live = s
             lg.live_sampling(True)
         else:

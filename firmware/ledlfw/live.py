@@ -33,6 +33,22 @@ def fits_line(rate, n_channels, baud):
     return rate * packet_size(n_channels) * 10 * 100 <= baud * LINE_SHARE_PCT
 
 
+def arm(current, seq, rate, n_channels, baud, now_ms):
+    """(the Live for a LIVE command asking for `rate` > 0, None) or (None, why not).
+    A stream already running keeps its waiting frames and takes the new rate and seq."""
+    if rate not in RATES:
+        return None, "rate must be 1, 2, 4, 5, 10 or 20"
+    if not fits_line(rate, n_channels, baud):
+        return None, "rate too high for the line"
+    s = current
+    if s is None or s.n != n_channels:
+        s = Live(seq, rate, n_channels)
+    else:
+        s.seq, s.rate, s.decim = seq, rate, FRAME_RATE // rate
+    s.heard_ms = now_ms
+    return s, None
+
+
 class Live:
     def __init__(self, seq, rate, n_channels):
         self.seq = seq  # the LIVE command's seq, echoed by every frame packet

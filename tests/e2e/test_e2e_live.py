@@ -24,7 +24,7 @@ from click.testing import CliRunner
 
 from ledl import formats as f
 from ledl.cli import cli
-from ledl.link import Link
+from ledl.link.port import Link
 from ledl.live.stream import open_stream
 from ledlsim.ground import CHANNEL_NAMES, GroundSource
 from ledlsim.sensorfaults import FaultySource, parse

@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 
 from ledl import formats as f
-from ledl.link import Receiver
+from ledl.link.framing import Receiver
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "exchanges.json"
 EXCHANGES = {x["name"]: x for x in json.loads(GOLDEN.read_text())}

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import formats as f
 from ..errors import LinkError, LedlError
-from ..link import device_error
+from ..link.port import device_error
 
 R = f.Reply
 
@@ -263,7 +263,7 @@ def open_stream(link, rate=20):
     Returns (stream, identity, config); the caller closes the stream."""
     import json
 
-    from ..client import Client
+    from ..link.client import Client
 
     client = Client(link)
     identity = client.identify()

@@ -1,20 +1,19 @@
 """`ledl monitor` and `ledl preflight`: thin click commands over ledl.live.
 
-(After the restructure this module is cli/live.py; it registers its commands on the
-group when imported.)
+Registered on the group by importing this module (cli/__init__.py).
 """
 from pathlib import Path
 
 import click
 
-from .cli import baud_option, cli, port_option
+from .common import baud_option, cli, port_option
 
 EXIT_NO_GO = 5  # docs/HOST.md: preflight found at least one FAIL
 
 
 def _open(port, baud, rate):
-    from .link import Link
-    from .live.stream import open_stream
+    from ..link.port import Link
+    from ..live.stream import open_stream
 
     link = Link.open(port, baud)
     try:
@@ -41,8 +40,8 @@ def monitor(port, baud, rate, calibration):
     """
     from rich.console import Console
 
-    from .live import monitor as mon
-    from .live import units
+    from ..live import monitor as mon
+    from ..live import units
 
     link, stream, identity, config = _open(port, baud, int(rate))
     try:
@@ -62,7 +61,7 @@ def _write_record(record, json_path, out_dir):
         jp = Path(out_dir) / str(record.logger_id) / f"{record.id}.json"
     jp.parent.mkdir(parents=True, exist_ok=True)
     tp = jp.with_suffix(".txt")
-    from .atomic import atomic_path
+    from ..store.atomic import atomic_path
 
     for path, text in ((jp, record.to_json() + "\n"), (tp, record.to_text())):
         with atomic_path(path, force=True) as tmp:
@@ -101,8 +100,8 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
 
     Example: ledl preflight --port /dev/ttyUSB0 --json preflight.json
     """
-    from .errors import DeviceError
-    from .live import preflight as pf
+    from ..errors import DeviceError
+    from ..live import preflight as pf
 
     spec = pf.Spec(rest_s=rest_seconds, flight_minutes=flight_minutes,
                    min_span_counts=min_span, control_timeout_s=control_timeout,
@@ -115,7 +114,7 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
         stream.close()
     try:
         if notes:
-            from .client import Client
+            from ..link.client import Client
 
             new = pf.notes_with_record(config.get("notes", ""), record)
             try:
