@@ -267,8 +267,8 @@ def open_stream(link, rate=20):
 
     client = Client(link)
     identity = client.identify()
-    # the configuration JSON is ~1.4 KB with 16 channels: size the reply timeout for it
-    reply = link.command(f.Cmd.GET_CONFIG, b"", (R.CONFIG,), f.CONFIG_JSON_MAX * 2, 2)
+    # the configuration JSON is ~1.4 KB with 16 channels (1.5 s at 9600): a timeout for 4 KB
+    reply = link.command(f.Cmd.GET_CONFIG, b"", (R.CONFIG,), 4096, 2)
     try:
         config = json.loads(reply.payload.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
