@@ -84,3 +84,20 @@ def test_sparkline_and_status_line():
     assert "clock NOT SET" in monitor.status_line(
         SimpleNamespace(recording=False, flight=0, pages_free=255, clock_set=False,
                         clock_ms=0), 0, [], {}, 16, 0, 0)
+
+
+def test_frame_buffer_unwraps_and_starts_an_epoch_when_the_counter_restarts():
+    buf = FrameBuffer(1)
+    v = np.zeros(1, np.int16)
+    t = 0.0
+    for frame in [65534, 65535, 0, 1, 3]:  # wraps; one frame lost
+        t += 0.05
+        buf.add(frame, False, 0, v, t)
+    for frame in [0, 1, 2]:  # the stream timed out and was started again
+        t += 0.05
+        buf.add(frame, False, 0, v, t)
+    buf.add(0, True, 2, v, t + 0.05)  # START: frames of the flight
+    snap = buf.snapshot()
+    assert list(snap.index) == [65534, 65535, 65536, 65537, 65539, 0, 1, 2, 0]
+    assert list(snap.epoch) == [0, 0, 0, 0, 0, 1, 1, 1, 2]
+    assert buf.lost == 1 and snap.gaps[-1] == 2

@@ -73,12 +73,14 @@ class FrameBuffer:
 
     def add(self, frame_u16, recording, gaps7, values, t_host):
         with self._lock:
-            if self._last is None or recording != self._last[1]:
+            step = (frame_u16 - self._last[0]) & 0xFFFF if self._last else 0
+            if self._last is None or recording != self._last[1] or step >= 0x8000:
+                # START, STOP, or a stream started again (it had timed out): the
+                # counter began at 0 again
                 if self._last is not None:
                     self._epoch_now += 1
                 self._index_now = frame_u16
             else:
-                step = (frame_u16 - self._last[0]) & 0xFFFF
                 if step > self.decim:
                     self.lost += step // self.decim - 1
                 self._index_now += step
@@ -128,6 +130,7 @@ class LiveStream:
         self.error = None
         self.live_bytes = 0
         self.last_reply_at = self.started_at = None
+        self._speed, self._speed_at = 1.0, 0.0  # the logger's clock rate, as frames show
         self.packets = 0
         self._send_lock = threading.Lock()
         self._cond = threading.Condition()
@@ -222,7 +225,7 @@ class LiveStream:
         try:
             while not self._stop.is_set():
                 now = time.monotonic()
-                if self._last_live and now - self._last_live > self.keepalive_s:
+                if self._last_live and now - self._last_live > self._keepalive_every():
                     self._keepalive()
                 packet = self.link.receive(time.monotonic() + 0.05)
                 if packet is not None:
@@ -231,6 +234,23 @@ class LiveStream:
             self.error = exc if isinstance(exc, LedlError) else LinkError(str(exc))
             with self._cond:
                 self._cond.notify_all()
+
+    def _keepalive_every(self):
+        """`keepalive_s`, shorter when the logger's clock runs faster than the host's
+        (a simulator at --speed X: its 5 s timeout is 5/X s here), as the frames show."""
+        now = time.monotonic()
+        if now - self._speed_at > 0.5:
+            snap = self.buffer.snapshot(last=200)
+            same = snap.epoch == snap.epoch[-1] if len(snap) else snap.epoch
+            idx, t = snap.index[same], snap.t_host[same]
+            speed = 1.0
+            if len(idx) >= 10 and t[-1] - t[0] > 0.1:
+                speed = (idx[-1] - idx[0]) / (t[-1] - t[0]) / f.LIVE_FRAME_RATE
+                self._speed_at = now  # a real estimate: again in 0.5 s
+            else:
+                speed = max(self._speed, 1.0)
+            self._speed = min(max(speed, 1.0), 100.0)
+        return self.keepalive_s / self._speed
 
     def _keepalive(self):
         self._last_live = time.monotonic()
