@@ -42,13 +42,17 @@ def _as_float(x):
 
 def robust_noise(x):
     """Noise rms estimated from second differences, robust to smooth motion (a control
-    being moved, a slow drift): 1.4826 * MAD(d2) / sqrt(6)."""
+    being moved, a slow drift): the rms of the second differences within 4 robust
+    sigmas (1.4826 MAD, at least 2 counts) of their median, over sqrt(6). (MAD alone
+    would be quantised to whole counts on 12-bit data.)"""
     x = _as_float(x)
     if len(x) < 5:
         return float("nan")
     d2 = np.diff(x, 2)
-    mad = np.median(np.abs(d2 - np.median(d2)))
-    return float(1.4826 * mad / np.sqrt(6.0))
+    centre = np.median(d2)
+    spread = max(1.4826 * np.median(np.abs(d2 - centre)), 2.0)
+    kept = d2[np.abs(d2 - centre) <= 4 * spread]
+    return float(np.sqrt(np.mean((kept - centre) ** 2)) / np.sqrt(6.0))
 
 
 def longest_flat_run(x, tolerance=0.0):
