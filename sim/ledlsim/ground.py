@@ -27,7 +27,7 @@ REST[sig.ACCEL2] = sig.MID + 400  # +1 g
 REST[sig.ELEVATOR] = sig.MID - 40
 REST[sig.ALPHA] = sig.MID - 350  # the vane hangs nose down
 REST[sig.AIRSPEED] = 600
-REST[sig.VREF] = round(2.5 / 3.3 * 4096)
+REST[sig.VREF] = 3103.4  # 2.5 V of 3.3 V: 3103.0; a real one falls between two counts
 REST[sig.SPARE] = 12
 
 NOISE_RMS = np.full(N_CHANNELS, 1.5)  # as the synthetic source's sensors

@@ -127,7 +127,7 @@ def test_preflight_says_go_for_a_healthy_logger(tmp_path, seed):
 FAULTS = [("gyro1:stuck", "flat_line"), ("accel1:floating", "noise"),
           ("tail_up:saturated", "saturated"), ("rwing:noisy", "noise"),
           ("rudder:reversed", "sign"), ("vref:drift", "drift"),
-          ("aileron:stuck", "moves"), ("elevator:drift", "drift")]
+          ("aileron:stuck", "moves"), ("elevator:drift", "drift"), ("vref:stuck", "flat_line")]
 
 
 @pytest.mark.parametrize("fault,check", FAULTS)

@@ -177,7 +177,11 @@ def channel_items(values, index, gaps, names, spec, decim=1, controls=()):
         res = [ck.saturated(x, fs), ck.noise(x, spec_noise), ck.spikes(x)]
         if name == spec.vref_channel:
             res.append(ck.within_tolerance(x, spec.vref_nominal, spec.vref_tolerance))
-            res.append(ck.drift(x, fs))  # a reference is steady: flat by design, no drift
+            res.append(ck.drift(x, fs))  # a reference is steady: no drift
+            # nearly flat by design (0.1 count of noise after the filter), but its true
+            # level falls between two counts: a whole window on one value is stuck
+            res.append(ck.flat_line(x, fs, suspect_s=min(8.0, 0.8 * len(x) / fs),
+                                    fail_s=min(8.0, 0.8 * len(x) / fs)))
         else:
             res.append(ck.flat_line(x, fs))
             res.append(ck.still_drift(x, fs) if name in moved else ck.drift(x, fs))
