@@ -54,6 +54,16 @@ def monitor(port, baud, rate, calibration):
         link.close()
 
 
+def _set_notes(link, notes):
+    """SET_CONFIG {"notes": ...}; its CONFIG reply is ~1.4 KB (1.5 s at 9600)."""
+    import json
+
+    from .. import formats as f
+
+    body = json.dumps({"notes": notes}, separators=(",", ":")).encode()
+    link.command(f.Cmd.SET_CONFIG, body, (f.Reply.CONFIG,), 4096, 1)
+
+
 def _write_record(record, json_path, out_dir):
     if json_path:
         jp = Path(json_path)
@@ -100,7 +110,7 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
 
     Example: ledl preflight --port /dev/ttyUSB0 --json preflight.json
     """
-    from ..errors import DeviceError
+    from ..errors import LedlError
     from ..live import preflight as pf
 
     spec = pf.Spec(rest_s=rest_seconds, flight_minutes=flight_minutes,
@@ -114,13 +124,11 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
         stream.close()
     try:
         if notes:
-            from ..link.client import Client
-
             new = pf.notes_with_record(config.get("notes", ""), record)
             try:
-                Client(link).set_config({"notes": new})
+                _set_notes(link, new)
                 record.notes.append(f"logger notes now: {new}")
-            except DeviceError as exc:
+            except LedlError as exc:  # recording (BUSY), or the line: the record stands
                 record.notes.append(f"notes not set ({exc})")
     finally:
         link.close()

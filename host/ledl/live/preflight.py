@@ -268,8 +268,9 @@ def run(stream, identity, config, spec=None, say=print, now=time.time):
     t0 = time.monotonic()
     values, index, gaps = _wait_frames(stream, t0, spec.rest_s, fs,
                                        t0 + 3 * spec.rest_s + 10)
+    # the control channels may be moved (by a crew) even when their checks are skipped
     rest = channel_items(values, index, gaps, names, spec, stream.buffer.decim,
-                         spec.controls)
+                         tuple(spec.controls) + CONTROLS)
     items += rest
     rest_noise = {n: ck.robust_noise(values[:, k]) for k, n in enumerate(names)}
     for control in spec.controls:
