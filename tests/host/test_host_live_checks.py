@@ -145,3 +145,19 @@ def test_worst_flag():
          ck.Result("c", Flag.NOT_EVALUATED, 0, "")]
     assert ck.worst(r) == Flag.SUSPECT
     assert ck.worst([ck.Result("c", Flag.NOT_EVALUATED, 0, "")]) == Flag.NOT_EVALUATED
+
+
+def test_frames_lost_on_the_way_do_not_make_spikes_noise_or_drift():
+    rng = np.random.default_rng(9)
+    x = _control(rng)
+    index = np.arange(len(x))
+    keep = rng.random(len(x)) > 0.2  # a fifth of the frames never arrived
+    xs, idx = x[keep], index[keep]
+    assert ck.spikes(xs).flag >= Flag.SUSPECT  # read as neighbours, the ramps jump
+    assert ck.spikes(xs, index=idx).flag == Flag.GOOD
+    assert ck.noise(xs, index=idx).flag == Flag.GOOD
+    assert ck.still_drift(xs, FS, index=idx).flag == Flag.GOOD
+    t = index / FS
+    walk = _filtered_noise(rng, 400, 1.5) + 2.0 * t
+    r = ck.drift(walk[keep], FS, index=idx)
+    assert r.flag == Flag.FAIL and abs(r.value - 2.0) < 0.2

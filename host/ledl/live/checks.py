@@ -40,7 +40,17 @@ def _as_float(x):
     return np.asarray(x, dtype=float)
 
 
-def robust_noise(x):
+def _consecutive(index, n):
+    """Mask of the n-2 triples (i-1, i, i+1) whose frames are neighbours (no frame lost
+    between them on the way), or all True without an index."""
+    if index is None:
+        return np.ones(max(n - 2, 0), bool)
+    d = np.diff(np.asarray(index))
+    step = np.min(d[d > 0]) if np.any(d > 0) else 1
+    return (d[:-1] == step) & (d[1:] == step)
+
+
+def robust_noise(x, index=None):
     """Noise rms estimated from second differences, robust to smooth motion (a control
     being moved, a slow drift): the rms of the second differences within 4 robust
     sigmas (1.4826 MAD, at least 2 counts) of their median, over sqrt(6). (MAD alone
@@ -48,7 +58,9 @@ def robust_noise(x):
     x = _as_float(x)
     if len(x) < 5:
         return float("nan")
-    d2 = np.diff(x, 2)
+    d2 = np.diff(x, 2)[_consecutive(index, len(x))]
+    if len(d2) < 3:
+        return float("nan")
     centre = np.median(d2)
     spread = max(1.4826 * np.median(np.abs(d2 - centre)), 2.0)
     kept = d2[np.abs(d2 - centre) <= 4 * spread]
@@ -95,9 +107,9 @@ def saturated(x, fs=20.0, margin=2, fail_s=0.25):
                   f"time (longest {longest:.2f} s)")
 
 
-def noise(x, spec=3.0, suspect_factor=0.7):
+def noise(x, spec=3.0, suspect_factor=0.7, index=None):
     """Noise above what the sensor shows at rest (`spec`, counts rms)."""
-    sigma = robust_noise(x)
+    sigma = robust_noise(x, index)
     if not np.isfinite(sigma):
         return Result("noise", Flag.NOT_EVALUATED, sigma, "too few frames")
     flag = Flag.FAIL if sigma > spec else \
@@ -105,7 +117,7 @@ def noise(x, spec=3.0, suspect_factor=0.7):
     return Result("noise", flag, sigma, f"noise {sigma:.2f} counts rms (spec {spec:g})")
 
 
-def spikes(x, threshold=None, noise_rms=None, factor=12.0, floor=40.0):
+def spikes(x, threshold=None, noise_rms=None, factor=12.0, floor=40.0, index=None):
     """QARTOD spike test: |x[i] - (x[i-1] + x[i+1]) / 2| above a threshold (default
     `factor` times the robust noise, at least `floor` counts). SUSPECT for one, FAIL for
     more than one in the window."""
@@ -113,25 +125,27 @@ def spikes(x, threshold=None, noise_rms=None, factor=12.0, floor=40.0):
     if len(x) < 3:
         return Result("spike", Flag.NOT_EVALUATED, 0.0, "too few frames")
     if threshold is None:
-        sigma = robust_noise(x) if noise_rms is None else noise_rms
+        sigma = robust_noise(x, index) if noise_rms is None else noise_rms
         threshold = max(floor, factor * (sigma if np.isfinite(sigma) else 0.0))
     dev = np.abs(x[1:-1] - (x[:-2] + x[2:]) / 2)
-    over = np.flatnonzero(dev > threshold)
+    over = np.flatnonzero((dev > threshold) & _consecutive(index, len(x)))
     # one spike lifts its neighbours' deviation too: count events, not frames
     n = int(len(over) and 1 + np.sum(np.diff(over) > 2))
     flag = Flag.GOOD if n == 0 else Flag.SUSPECT if n == 1 else Flag.FAIL
     return Result("spike", flag, float(n), f"{n} spike(s) above {threshold:.0f} counts")
 
 
-def drift(x, fs=20.0, suspect=0.5, fail=1.0):
+def drift(x, fs=20.0, suspect=0.5, fail=1.0, index=None):
     """A level that walks away at rest: the slope between the medians of the first and
-    last quarter of the window, counts per second."""
+    last quarter of the window, counts per second (times from `index` if given)."""
     x = _as_float(x)
     n = len(x)
     if n < 4 * fs:
         return Result("drift", Flag.NOT_EVALUATED, 0.0, "window shorter than 4 s")
     q = n // 4
-    slope = (np.median(x[-q:]) - np.median(x[:q])) / ((n - q) / fs)
+    t = np.arange(n) / fs if index is None else (np.asarray(index) - index[0]) / \
+        (np.min(np.diff(index)[np.diff(index) > 0]) * fs) if n > 1 else np.zeros(n)
+    slope = (np.median(x[-q:]) - np.median(x[:q])) / (np.median(t[-q:]) - np.median(t[:q]))
     a = abs(slope)
     flag = Flag.FAIL if a > fail else Flag.SUSPECT if a > suspect else Flag.GOOD
     return Result("drift", flag, float(slope), f"drifts {slope:+.2f} counts/s")
@@ -239,7 +253,8 @@ def find_movement(x, min_span, fs=20.0, still_s=0.5, still_tol=None):
     return None
 
 
-def still_drift(x, fs=20.0, still_s=0.5, still_tol=None, suspect=0.5, fail=1.0):
+def still_drift(x, fs=20.0, still_s=0.5, still_tol=None, suspect=0.5, fail=1.0,
+                index=None):
     """Drift of a channel that is moved now and then (a control): the slope of a line
     through the frames where it is still near its usual level, counts per second."""
     x = _as_float(x)
@@ -254,7 +269,8 @@ def still_drift(x, fs=20.0, still_s=0.5, still_tol=None, suspect=0.5, fail=1.0):
         covered[i:i + width] = True
     centre = np.median(x[covered]) if covered.any() else np.median(x)
     mask = covered & (np.abs(x - centre) <= max(60.0, 10 * sigma))
-    t = np.arange(len(x)) / fs
+    t = np.arange(len(x)) / fs if index is None else \
+        (np.asarray(index) - index[0]) / (np.min(np.diff(index)[np.diff(index) > 0]) * fs)
     if mask.sum() < 2 * fs or np.ptp(t[mask]) < 3.0:
         return Result("drift", Flag.NOT_EVALUATED, 0.0, "not still long enough")
     slope = float(np.polyfit(t[mask], x[mask], 1)[0])

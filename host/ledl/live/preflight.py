@@ -174,17 +174,19 @@ def channel_items(values, index, gaps, names, spec, decim=1, controls=()):
     for c, name in enumerate(names):
         x = values[:, c].astype(float)
         spec_noise = spec.noise_overrides.get(name, spec.noise_counts)
-        res = [ck.saturated(x, fs), ck.noise(x, spec_noise), ck.spikes(x)]
+        res = [ck.saturated(x, fs), ck.noise(x, spec_noise, index=index),
+               ck.spikes(x, index=index)]
         if name == spec.vref_channel:
             res.append(ck.within_tolerance(x, spec.vref_nominal, spec.vref_tolerance))
-            res.append(ck.drift(x, fs))  # a reference is steady: no drift
+            res.append(ck.drift(x, fs, index=index))  # a reference is steady: no drift
             # nearly flat by design (0.1 count of noise after the filter), but its true
             # level falls between two counts: a whole window on one value is stuck
             res.append(ck.flat_line(x, fs, suspect_s=min(8.0, 0.8 * len(x) / fs),
                                     fail_s=min(8.0, 0.8 * len(x) / fs)))
         else:
             res.append(ck.flat_line(x, fs))
-            res.append(ck.still_drift(x, fs) if name in moved else ck.drift(x, fs))
+            res.append(ck.still_drift(x, fs, index=index) if name in moved
+                       else ck.drift(x, fs, index=index))
         items.append(_item(name, "channel", res))
     return items
 
@@ -272,7 +274,7 @@ def run(stream, identity, config, spec=None, say=print, now=time.time):
     rest = channel_items(values, index, gaps, names, spec, stream.buffer.decim,
                          tuple(spec.controls) + CONTROLS)
     items += rest
-    rest_noise = {n: ck.robust_noise(values[:, k]) for k, n in enumerate(names)}
+    rest_noise = {n: ck.robust_noise(values[:, k], index) for k, n in enumerate(names)}
     for control in spec.controls:
         items.append(guided_control(stream, names, control, spec, rest_noise, say))
     go = not any(i.flag == Flag.FAIL for i in items)
