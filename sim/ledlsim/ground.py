@@ -132,6 +132,9 @@ def source_from_args(args):
     else:
         kw = {"seconds": args.flight[0]} \
             if args.flight and args.scenario not in sig.SYNTHETIC else {}
+        if args.scenario not in sig.SYNTHETIC:  # as SimLogger does: the logger's sensors
+            from ledlsim.server import DEFAULT_LOGGER_ID
+            kw["logger_id"] = DEFAULT_LOGGER_ID if args.logger_id is None else args.logger_id
         source = sig.get_source(args.scenario, args.seed, **kw)
     return sensorfaults.FaultySource(source, faults, args.seed) if faults else source
 
@@ -143,3 +146,17 @@ def firmware_args(args):
     if getattr(args, "battery_mv", None) is not None:
         extra += ["--battery-mv", str(args.battery_mv)]
     return extra
+
+
+def add_arguments(p):
+    """`ledl sim`'s options for the ground (server.build_parser calls this)."""
+    p.add_argument("--ground-crew", action="store_true",
+                   help="the aircraft on the ground, at rest, with a ground crew moving the "
+                   "controls through their range one after the other, over and over "
+                   "(ledlsim.ground; for an unattended `ledl preflight`)")
+    p.add_argument("--battery-mv", type=int, metavar="MV",
+                   help="the board reports this battery voltage (mV) in LIVE; e.g. 3300 for "
+                   "a low battery (default: the unix board measures none)")
+    p.add_argument("--sensor-fault", action="append", default=[], metavar="CHANNEL:KIND",
+                   help="inject a sensor fault, KIND one of stuck, floating, saturated, "
+                   "noisy, reversed, drift (ledlsim.sensorfaults; repeatable)")

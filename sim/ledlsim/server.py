@@ -17,7 +17,7 @@ import threading
 from pathlib import Path
 
 from ledlsim import line as line_mod
-from ledlsim import signals
+from ledlsim import ground, signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
 
 DEFAULT_LOGGER_ID = 0x4C450001  # firmware/main_unix.py's, for a memory without a config
@@ -252,16 +252,7 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
-    p.add_argument("--ground-crew", action="store_true",
-                   help="the aircraft on the ground, at rest, with a ground crew moving the "
-                   "controls through their range one after the other, over and over "
-                   "(ledlsim.ground; for an unattended `ledl preflight`)")
-    p.add_argument("--battery-mv", type=int, metavar="MV",
-                   help="the board reports this battery voltage (mV) in LIVE; e.g. 3300 for "
-                   "a low battery (default: the unix board measures none)")
-    p.add_argument("--sensor-fault", action="append", default=[], metavar="CHANNEL:KIND",
-                   help="inject a sensor fault, KIND one of stuck, floating, saturated, "
-                   "noisy, reversed, drift (ledlsim.sensorfaults; repeatable)")
+    ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -375,7 +366,6 @@ def main(argv=None):
     for sig in (signal.SIGUSR1, signal.SIGUSR2):
         signal.signal(sig, on_request)
     try:
-        from ledlsim import ground
         source = ground.source_from_args(args)  # None: the scenario's source
         sim = SimLogger(
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,

@@ -135,7 +135,7 @@ def test_preflight_catches_each_sensor_fault(tmp_path, fault, check):
     channel = fault.split(":")[0]
     src = FaultySource(GroundSource(seed=4, crew=True), [parse(fault, CHANNEL_NAMES)], seed=4)
     r, out = _preflight(tmp_path, src)
-    assert r.exit_code == 5, r.output
+    assert r.exit_code == 7, r.output
     lines = r.output.splitlines()
     tail = lines[lines.index("NO-GO") + 1:]
     assert any(line.startswith(f"{channel}: ") and f"{check}:" in line for line in tail), \
@@ -148,7 +148,7 @@ def test_preflight_catches_each_sensor_fault(tmp_path, fault, check):
 
 def test_preflight_without_the_crew_fails_the_controls_by_name(tmp_path):
     r, _out = _preflight(tmp_path, GroundSource(seed=5, crew=False), "--control-timeout", "3")
-    assert r.exit_code == 5, r.output
+    assert r.exit_code == 7, r.output
     lines = r.output.splitlines()
     tail = lines[lines.index("NO-GO") + 1:]
     for control in ("rudder", "elevator", "aileron"):
@@ -214,7 +214,7 @@ def test_monitor_shows_every_channel_with_units_in_80x24(tmp_path):
             os.close(fd)
 
 
-@pytest.mark.parametrize("mv,code", [(3300, 5), (3950, 0)])
+@pytest.mark.parametrize("mv,code", [(3300, 7), (3950, 0)])
 def test_preflight_reads_the_battery(tmp_path, mv, code):
     r, out = _preflight(tmp_path, GroundSource(seed=7, crew=False), "--skip-controls",
                         battery_mv=mv)

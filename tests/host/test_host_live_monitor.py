@@ -101,3 +101,26 @@ def test_frame_buffer_unwraps_and_starts_an_epoch_when_the_counter_restarts():
     assert list(snap.index) == [65534, 65535, 65536, 65537, 65539, 0, 1, 2, 0]
     assert list(snap.epoch) == [0, 0, 0, 0, 0, 1, 1, 1, 2]
     assert buf.lost == 1 and snap.gaps[-1] == 2
+
+
+def test_units_from_the_logger_folders_calibration_file(tmp_path):
+    folder = tmp_path / "1279590401"
+    folder.mkdir()
+    (folder / "calibration.toml").write_text('''logger_id = 1279590401
+reference_channel = "vref"
+
+[[channels.rudder]]
+date = 2026-12-15T09:12:00Z
+units = "degree"
+conversion = "linear"
+coefficients = [-68.27, 0.0333]
+valid_range = [-30.0, 30.0]
+''')
+    conv = units.load(folder, 1279590401, NAMES)
+    assert conv.units == {"rudder": "degree", "gyro1": "count", "vref": "count",
+                          "spare": "count"}
+    got = conv.convert("rudder", np.array([2048.0, 2948.0]))
+    assert np.allclose(got, [-68.27 + 0.0333 * 2048, -68.27 + 0.0333 * 2948])
+    from ledl.errors import LedlError
+    with __import__("pytest").raises(LedlError):
+        units.load(folder, 42, NAMES)  # another logger's file

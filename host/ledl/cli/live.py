@@ -8,7 +8,7 @@ import click
 
 from .common import baud_option, cli, port_option
 
-EXIT_NO_GO = 5  # docs/HOST.md: preflight found at least one FAIL
+EXIT_NO_GO = 7  # docs/HOST.md: preflight found at least one FAIL (5 is erase, 6 calibrate)
 
 
 def _open(port, baud, rate):
@@ -105,7 +105,7 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
               control_timeout, skip_controls, set_clock, notes):
     """Pre-flight checklist with GO / NO-GO: logger, every channel at rest, controls.
 
-    Exit status 0 on GO, 5 on NO-GO (each failing channel on its own line), 3/4 when the
+    Exit status 0 on GO, 7 on NO-GO (each failing channel on its own line), 3/4 when the
     logger cannot be reached or refuses.
 
     Example: ledl preflight --port /dev/ttyUSB0 --json preflight.json
