@@ -17,7 +17,7 @@ import threading
 from pathlib import Path
 
 from ledlsim import line as line_mod
-from ledlsim import signals
+from ledlsim import ground, signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
 
 DEFAULT_LOGGER_ID = 0x4C450001  # firmware/main_unix.py's, for a memory without a config
@@ -252,6 +252,7 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
+    ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
                        ("insert", "probability of a spurious byte after a byte"),
@@ -365,6 +366,7 @@ def main(argv=None):
     for sig in (signal.SIGUSR1, signal.SIGUSR2):
         signal.signal(sig, on_request)
     try:
+        source = ground.source_from_args(args)  # None: the scenario's source
         sim = SimLogger(
             baud=args.baud, speed=args.speed, flights=args.flight, memory=args.memory,
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
@@ -372,8 +374,8 @@ def main(argv=None):
             sheet=args.sheet, rig_faults=args.rig_fault,
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
-            firmware=args.firmware, extra_args=args.firmware_arg,
-            ready_timeout=args.ready_timeout, params=args.param)
+            firmware=args.firmware, extra_args=ground.firmware_args(args),
+            ready_timeout=args.ready_timeout, params=args.param, source=source)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "

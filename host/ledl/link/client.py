@@ -89,12 +89,13 @@ class Client:
                 return out
 
     def get_config(self):
-        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=1024))
+        # the JSON with the whole channel table is ~1.4 KB: budget the reply as a full packet
+        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
 
     def set_config(self, changes):
         """Merge `changes` (dict) into the configuration; returns the new configuration."""
         body = json.dumps(changes, separators=(",", ":")).encode()
-        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=1024))
+        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
 
     def ping(self, data=b"ledl", retries=2):
         reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data),
