@@ -10,9 +10,9 @@ simulated logger that has recorded the flight model's `day` scenario (eight mano
 with the pilot's event marks, 310 s), runs `ledl download --port <pty> --out OUT`
 against it at true 9600-baud speed (with the progress bar), which applies that
 calibration, prints where the outputs are and the minimum, mean and maximum of every
-channel of every flight in engineering units, read back from the HDF5 files, then runs
-`ledl report` on the logger's folder (unless the download already wrote
-OUT/<logger-id>/report/) and says where to open it.
+channel of every flight in engineering units, read back from the HDF5 files, fits the
+preliminary stability derivatives (`ledl estimate --compare`), then runs `ledl report` on
+the logger's folder and says where to open it.
 """
 
 import argparse
@@ -116,7 +116,7 @@ def main(argv=None):
         print(f"logger on {sim.port} at {args.baud} baud; downloading ...", flush=True)
         t0 = time.monotonic()
         code = run_ledl("download", "--port", sim.port, "--baud", str(args.baud),
-                        "--out", str(out), "--force")
+                        "--out", str(out), "--force", "--no-report")  # reported after the estimate
         real_s = time.monotonic() - t0
         stats = sim.line.stats()
     if code != 0:
@@ -136,14 +136,20 @@ def main(argv=None):
 
 
 def debrief(logger_dirs):
-    """The debrief pack of each logger folder (`ledl report`); prints where to open it."""
+    """Preliminary stability derivatives of every flight's usable rudder doublets
+    (`ledl estimate --compare`: rigid and lag models, Table 6), then the debrief pack of
+    each logger folder (`ledl report`, which shows them); prints where to open it."""
     for folder in logger_dirs:
+        for flight in sorted(folder.glob("flight-*.h5")):
+            print(f"\nstability derivatives of {flight.name} (ledl estimate --compare):",
+                  flush=True)
+            if run_ledl("estimate", str(flight), "--compare") != 0:
+                print("  (no estimate: see the message above)", flush=True)
         index = folder / "report" / "index.html"
-        if not index.exists():  # `ledl download` may already have made it
-            code = run_ledl("report", str(folder), "--out", str(folder / "report"))
-            if code != 0:
-                print(f"ledl report failed (exit code {code})", file=sys.stderr)
-                return code
+        code = run_ledl("report", str(folder), "--out", str(folder / "report"))
+        if code != 0:
+            print(f"ledl report failed (exit code {code})", file=sys.stderr)
+            return code
         print(f"\ndebrief pack: open {index.resolve().as_uri()} in a browser")
     return 0
 

@@ -128,7 +128,7 @@ def test_manoeuvre_table_picks_the_rudder_doublet(stiff_flight, tmp_path):
     r = _invoke(path, "--json", out, "--no-save", "--model", "rigid")
     assert r.exit_code == 0, r.output
     data = json.loads(out.read_text())
-    assert [mm["label"] for mm in data["manoeuvres"]] == ["manoeuvre 1"]
+    assert [mm["label"] for mm in data["manoeuvres"]] == ["M2 rudder doublet"]
     # 2 s of lead-in and 8 s of response, but not into the neighbours
     assert data["manoeuvres"][0]["start"] == pytest.approx(3.0)
     assert data["manoeuvres"][0]["end"] == pytest.approx(16.0)

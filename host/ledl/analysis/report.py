@@ -163,6 +163,7 @@ def render_flight(h5_path, out_dir, name):
         parts.append(f'<h2 id="m{k}">{k}. {_e(m.type.replace("_", " "))} '
                      f'{_verdict(m.verdict)}</h2><p>{_e("; ".join(m.reasons) or "all checks passed")}'
                      f'</p><img src="{name}/{png.name}" alt="manoeuvre {k}">')
+    parts += _estimate_section(h5_path, img_dir, name, images)
     spectra = flight_spectra(fl)
     if spectra:
         images.append(save(spectra_figure(fl, spectra, TABLE4_MODES), img_dir / "spectra.png"))
@@ -171,6 +172,29 @@ def render_flight(h5_path, out_dir, name):
     page = out_dir / f"{name}.html"
     page.write_text(_page(title, "\n".join(parts)), encoding="utf-8")
     return FlightPage(name, page, title, fl, found, images)
+
+
+def _estimate_section(h5_path, img_dir, name, images):
+    """The stability derivatives `ledl estimate` saved with the flight (Table 6 layout,
+    and its fit plot like the seed's Figs. 8-9), when there are any."""
+    import shutil
+
+    from .estimate.results import read_hdf5, table
+
+    saved = read_hdf5(h5_path)
+    if not saved:
+        return []
+    order = [k for k in ("rigid", "lag") if k in saved] + [k for k in saved
+                                                           if k not in ("rigid", "lag")]
+    parts = ["<h2>Stability derivatives (ledl estimate)</h2>",
+             f"<pre>{_e(table({k: saved[k] for k in order}))}</pre>"]
+    stem = Path(h5_path).with_suffix("")
+    for plot in sorted(stem.parent.glob(f"{stem.name}-estimate-*.png")):
+        copy = img_dir / plot.name
+        shutil.copyfile(plot, copy)
+        images.append(copy)
+        parts.append(f'<img src="{name}/{copy.name}" alt="measured and fitted outputs">')
+    return parts
 
 
 def _page_names(files):

@@ -57,7 +57,8 @@ def _flights(paths):
 @click.option("--compare/--no-compare", default=False,
               help="Also fit the other model and show both side by side (Table 6).")
 @click.option("--manoeuvre", "numbers", type=int, multiple=True, metavar="N",
-              help="Row N of the flight's manoeuvre table (repeatable). Default: every "
+              help="Row N (from 0) of the flight's manoeuvre table, which the report "
+                   "shows as manoeuvre N+1 (repeatable). Default: every "
                    "rudder doublet judged usable for estimation, or, without a table, the "
                    "rudder doublets found in the data.")
 @click.option("--window", metavar="START:END", help="Fit this time window (s) instead.")

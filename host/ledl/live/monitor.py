@@ -255,9 +255,9 @@ def run(stream, identity, config, units, console, fps=10.0, keys_in=None):
                 t0 = time.monotonic()
                 stream.check()
                 snap = stream.buffer.snapshot(last=int(SPARK_S * 20 * 1.5))
-                last_s = snap.tail(2.0)
-                fps_now = (len(last_s) - 1) / max(1e-6, np.ptp(last_s.t_host)) \
-                    if len(last_s) > 1 else 0.0
+                # frames that arrived in the last 2 s of this clock (they come in bursts,
+                # so the span between the first and last arrival would overstate the rate)
+                fps_now = len(snap.since(time.monotonic() - 2.0)) / 2.0
                 line = status_line(poller.status, stream.battery_mv, poller.flights, config,
                                    len(names), fps_now, stream.buffer.lost)
                 if poller.error:

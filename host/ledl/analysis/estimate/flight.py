@@ -185,5 +185,6 @@ def windows(flight, numbers=(), window=None, lead_s=2.0, tail_s=8.0):
         after = [o["start"] for o in table if o["start"] >= mv["end"] and o is not mv]
         a = max([t[0], mv["start"] - lead_s, *before])
         b = min([t[-1], mv["end"] + tail_s, *after])
-        out.append((f"manoeuvre {mv['number']}", float(a), float(b)))
+        # labelled as the report numbers them (from 1); the table row is from 0
+        out.append((f"M{mv['number'] + 1} {mv['type'].replace('_', ' ')}", float(a), float(b)))
     return out

@@ -206,6 +206,19 @@ def write_hdf5(path, results):
                 [data["parameters"][n]["fixed"] for n in names], np.int8))
 
 
+def read_hdf5(path):
+    """{model: dict} of the estimates saved in a flight file's estimate/ group (write_hdf5);
+    empty when the flight has none."""
+    import h5py
+
+    with h5py.File(path, "r") as h5:
+        top = h5.get("estimate")
+        if top is None:
+            return {}
+        return {kind: json.loads(g.attrs["json"]) for kind, g in top.items()
+                if "json" in g.attrs}
+
+
 def plot_fit(path, ests, title=""):
     """Measured vs model per output and the rudder on top, one column per manoeuvre
     (the seed's Figs. 8-9); ests: {model: Estimate} sharing segments."""
