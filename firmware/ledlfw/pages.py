@@ -21,6 +21,7 @@ KIND_HEADER = const(1)
 KIND_DATA = const(2)
 ENC_JSON = const(0)
 ENC_PLAIN = const(1)
+ENC_ARICE = const(3)  # (ledlfw.arice); its stream may claim unused event slots
 
 EV_MARK = const(1)
 EV_GAP = const(2)
@@ -52,12 +53,37 @@ def put_event(page, index, frame, kind, source, value):
                      value if value < 65535 else 65535)
 
 
+def stream_spill(page, payload_len):
+    """Encoding 3: the stream's whole bytes past the payload (payload_len > 1920), read
+    from the event slots they claim, slot 9 downward (FORMAT.md "Event slots a stream
+    claims"); empty for a stream within the payload."""
+    n = payload_len - PAYLOAD_SIZE
+    out = bytearray(n if n > 0 else 0)
+    for t in range(len(out)):
+        out[t] = page[EVENTS_AT + EVENT_SIZE * (MAX_EVENTS - 1 - t // 8) + t % 8]
+    return out
+
+
 def commit_crc(page, slot_at, n_events, payload_len):
+    """The CRC a slot must hold, over a page as stored (the stream's spill past the
+    payload read from its event slots)."""
     mv = memoryview(page)
     crc = binascii.crc32(mv[0:FIXED_SIZE])
     crc = binascii.crc32(mv[slot_at:slot_at + 8], crc)
     crc = binascii.crc32(mv[EVENTS_AT:EVENTS_AT + EVENT_SIZE * n_events], crc)
-    return binascii.crc32(mv[HEADER_SIZE:HEADER_SIZE + payload_len], crc)
+    end = min(payload_len, PAYLOAD_SIZE)
+    crc = binascii.crc32(mv[HEADER_SIZE:HEADER_SIZE + end], crc)
+    if payload_len > PAYLOAD_SIZE:
+        crc = binascii.crc32(stream_spill(page, payload_len), crc)
+    return crc
+
+
+def max_stream_bytes(page, n_events):
+    """Bytes a page's payload may cover: 1920, and for an encoding-3 data page also the
+    event slots its events leave (8 bytes each)."""
+    if page[5] == KIND_DATA and page[6] == ENC_ARICE:
+        return PAYLOAD_SIZE + EVENT_SIZE * (MAX_EVENTS - n_events)
+    return PAYLOAD_SIZE
 
 
 def fill_slot(page, commit, n_frames, payload_len, n_events):
@@ -72,7 +98,9 @@ def fill_slot(page, commit, n_frames, payload_len, n_events):
 
 def _slot_valid(page, at):
     n_frames, payload_len, n_events, commit, _r, crc = struct.unpack_from(_SLOT_FMT, page, at)
-    if payload_len > PAYLOAD_SIZE or n_events > MAX_EVENTS:
+    if n_events > MAX_EVENTS:
+        return -1
+    if payload_len + (page[at + 6] > 0) > max_stream_bytes(page, n_events):
         return -1
     if commit_crc(page, at, n_events, payload_len) != crc:
         return -1

@@ -17,8 +17,13 @@ import array
 # pays; otherwise frames go into a plain page, and the page after it tries again.
 # With `arice` (FORMAT.md "encoding 3", the default) the pending frames are coded into
 # one adaptive bit stream per page (ledlfw/arice.py); a commit covers its whole bytes and
-# carries the last 0..7 bits in the slot. Frames that are not 12-bit counts go into a
-# plain page (the page they would continue is closed first).
+# carries the last 0..7 bits in the slot. Once the stream fills the payload it goes on
+# into the event slots nobody uses, claiming them from slot 9 downward (FORMAT.md "Event
+# slots a stream claims"): the buffer holds the stream in one row past the page's end,
+# and each commit copies those bytes into their slots (slots.spill). Events still fill
+# the table from slot 0; the page is full when a frame or an event would collide.
+# Frames that are not 12-bit counts go into a plain page (the page they would continue
+# is closed first).
 #
 # Nothing here allocates per frame, commits included: the memory is written through
 # memoryviews made once (64-byte chunks of the page, its slots, events and magic), and
@@ -33,6 +38,7 @@ from ledlfw.ring import page_address
 MAX_COMMIT_FRAMES = 60
 ENCODINGS = {"plain": pages.ENC_PLAIN, "rice": ENC_RICE, "arice": ENC_ARICE}
 CHUNK = 64  # bytes of the page written per memory write of the commit path
+SPILL_MAX = pages.EVENT_SIZE * pages.MAX_EVENTS  # arice stream bytes past the payload
 
 
 class RingFull(Exception):
@@ -47,8 +53,10 @@ class Recorder:
         self.logger_id = logger_id
         self.frame_bytes = 2 * n_channels
         self.max_frames = pages.frames_per_page(n_channels)
-        # room past the page for the frame the arice coder tries and takes back
-        self.page = bytearray(pages.PAGE_SIZE + 4 * n_channels + 16)
+        # past the page: the arice stream's bytes that go into event slots (in stream
+        # order, copied to their slots at commits), then room for the frame the coder
+        # tries and takes back
+        self.page = bytearray(pages.PAGE_SIZE + SPILL_MAX + 4 * n_channels + 16)
         mv = self.mv = memoryview(self.page)
         self.chunks = tuple(mv[i:i + CHUNK] for i in range(0, pages.PAGE_SIZE, CHUNK))
         self.mv_magic = mv[0:4]
@@ -76,6 +84,7 @@ class Recorder:
         self.seq = self.addr = self.first_frame = 0
         self.n_frames = self.plen = self.n_events = self.commits = 0
         self.c_frames = self.c_plen = self.c_events = 0
+        self.claimed = 0  # event slots the open page's stream uses (arice)
 
     # --- flights -------------------------------------------------------------------
     def begin_flight(self, flight, header_json, overwrite, commit_frames, encoding="plain"):
@@ -132,11 +141,13 @@ class Recorder:
 
     def add_event(self, frame, kind, source, value):
         self.flush()  # the frames before an event are in a page first
+        if self.is_open and self.n_events + self.claimed >= pages.MAX_EVENTS:
+            self.close_page()  # the stream has claimed every free slot
         if not self.is_open:
             self._open(self.next_frame)
         pages.put_event(self.page, self.n_events, frame, kind, source, value)
         self.n_events += 1
-        if self.n_events == pages.MAX_EVENTS:
+        if self.n_events + self.claimed >= pages.MAX_EVENTS:
             self.close_page()
 
     def _gap(self, frame_index):
@@ -219,8 +230,9 @@ class Recorder:
                     self.close_page()  # committed events only: the frames need a new page
                 return s
             got = 1
-        got += coder.put(page, self.pend, s + got, m - s - got,
-                         pages.HEADER_SIZE + pages.PAYLOAD_SIZE)
+        # the payload, then the event slots the events leave free
+        got += coder.put(page, self.pend, s + got, m - s - got, pages.PAGE_SIZE
+                         + pages.EVENT_SIZE * (pages.MAX_EVENTS - self.n_events))
         self.n_frames += got
         s += got
         bs = coder.bs
@@ -228,6 +240,10 @@ class Recorder:
         nb = bs[2]
         self.tail_bits = nb
         self.tail = (bs[1] << (8 - nb)) & 255
+        end = bs[0] + (nb > 0)  # one past the stream's last byte, in the buffer
+        if end > pages.PAGE_SIZE:
+            self.claimed = (end - pages.PAGE_SIZE + pages.EVENT_SIZE - 1) // pages.EVENT_SIZE
+            slots.spill(page, end)
         self.commit()
         if s < m:
             self.close_page()  # full, or the next frame is not 12-bit counts
@@ -269,6 +285,7 @@ class Recorder:
         self.tail_bits = 0
         self.tail = 0
         self.n_events = 0
+        self.claimed = 0
         self.commits = 0
         self.c_frames = 0  # frames covered by the last commit
         self.c_plen = 0
@@ -285,13 +302,17 @@ class Recorder:
         addr = self.addr
         a = pages.HEADER_SIZE + self.c_plen
         b = pages.HEADER_SIZE + self.plen
+        spilt = b > pages.PAGE_SIZE and b > a  # new stream bytes in event slots
+        if b > pages.PAGE_SIZE:
+            b = pages.PAGE_SIZE
         if b > a:
             # whole chunks: bytes before `a` are rewritten with what they hold, bytes
             # after `b` are not covered by any commit yet
             chunks = self.chunks
             for i in range(a // CHUNK, (b + CHUNK - 1) // CHUNK):
                 memory.write(addr + CHUNK * i, chunks[i])
-        if self.n_events > self.c_events:  # the whole table: entries past n are ignored
+        if self.n_events > self.c_events or spilt:
+            # the whole table: what no commit covers yet is ignored, the rest unchanged
             memory.write(addr + pages.EVENTS_AT, self.mv_events)
         at = slots.fill_slot(self.page, self.commits, self.n_frames, self.plen,
                              self.n_events, self.tail_bits, self.tail)

@@ -12,6 +12,8 @@ SLOT_B = const(36)
 EVENTS_AT = const(48)
 EVENT_SIZE = const(8)
 HEADER_SIZE = const(128)
+PAGE_SIZE = const(2048)
+LAST_EVENT = const(9)  # the event slot an encoding-3 stream claims first
 
 
 def _table():
@@ -90,3 +92,15 @@ def zero(buf: ptr8, a: int, b: int):
     """buf[a:b] = 0, without a slice."""
     for i in range(a, b):
         buf[i] = 0
+
+
+@micropython.viper
+def spill(page: ptr8, end: int):
+    """Encoding 3: the stream's bytes past the payload, page[2048:end] of the recorder's
+    buffer (which continues the payload), into the event slots they claim (FORMAT.md):
+    stream byte 1920 + 8j + i goes to byte i of event slot 9 - j."""
+    t = PAGE_SIZE
+    while t < end:
+        r = t - PAGE_SIZE
+        page[EVENTS_AT + EVENT_SIZE * (LAST_EVENT - (r >> 3)) + (r & 7)] = page[t]
+        t += 1

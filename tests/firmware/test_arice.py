@@ -147,8 +147,9 @@ def _data_pages(memory, ring, strict=True):
         n_frames, plen, _e, _c = pages.slot_fields(page, at)
         if kind != pages.KIND_DATA:
             continue
-        payload = page[128:128 + plen]
+        payload = page[128:128 + min(plen, pages.PAYLOAD_SIZE)]
         if enc == ENC_ARICE:
+            payload += pages.stream_spill(page, plen)
             tail_bits = page[at + 6]
             bits = 8 * plen + tail_bits
             frames = decode(payload + bytes([page[at + 7]]), bits, n_frames, nch)
@@ -257,6 +258,95 @@ def test_power_cuts_keep_every_commit():
             _m, _r, rec = _recorder("arice", 10, memory)
             for f in range(len(frames)):
                 rec.add_frame(f, q.samples, f * NCH)
+                committed = rec.committed_end
+            raise AssertionError("no cut")
+        except PowerCut:
+            pass
+        memory.budget = -1
+        survived = []
+        for _enc, first, fr, _b in _data_pages(memory, Ring(memory, 0, 1), strict=False):
+            assert first == len(survived), (cut, first, len(survived))
+            survived.extend(fr)
+        assert len(survived) >= committed, (cut, len(survived), committed)
+        assert survived == frames[:len(survived)], cut
+
+
+def _tables(memory, ring):
+    """[(encoding, n_events, claimed slots, events)] of every committed data page."""
+    out = []
+    for seq in range(ring.next_seq):
+        page = bytearray(pages.PAGE_SIZE)
+        memory.read(page_address(seq), page)
+        at = pages.newest_slot(page)
+        kind, enc = page[5], page[6]
+        if at < 0 or kind != pages.KIND_DATA:
+            continue
+        _n, plen, n_events, _c = pages.slot_fields(page, at)
+        n_bytes = plen + (page[at + 6] > 0)
+        claimed = max(0, (n_bytes - pages.PAYLOAD_SIZE + 7) // 8)
+        assert enc == ENC_ARICE or claimed == 0, (enc, plen)
+        out.append((enc, n_events, claimed, pages.events(page, n_events)))
+    return out
+
+
+def test_streams_claim_the_event_slots_nobody_uses():
+    """Full pages of hard data run their stream on into the event table, slot 9 first,
+    8 bytes a slot: more frames a page than the payload alone holds."""
+    for kind in ("noise12", "spikes", "flight"):
+        memory, ring, rec = _recorder("arice", 10)
+        frames = _frames(kind, 900, seed=4)
+        q = _Queue(frames)
+        for f in range(900):
+            rec.add_frame(f, q.samples, f * NCH)
+        rec.end_flight(900)
+        tables = _tables(memory, ring)
+        assert max(t[2] for t in tables) >= 5, (kind, tables)
+        assert all(n + c <= pages.MAX_EVENTS for _e, n, c, _ev in tables), tables
+        assert _joined(_data_pages(memory, ring)) == frames, kind
+    # 12 bits a sample: 1920 bytes hold 80 frames of 16 channels, the slots one more
+    assert _data_pages(memory, ring)[0][2] and \
+        len(_record(_frames("noise12", 200, seed=2))[0][2]) == 81
+
+
+def test_events_and_a_claiming_stream_share_the_table():
+    """Marks land in slots 0, 1, ... while the stream claims slots 9, 8, ...; when the
+    next event or frame would collide the page closes, and nothing is lost: every frame
+    and every event comes back, in order."""
+    memory, ring, rec = _recorder("arice", 10)
+    frames = _frames("noise12", 700, seed=6)
+    q = _Queue(frames)
+    made = []
+    for f in range(700):
+        rec.add_frame(f, q.samples, f * NCH)
+        burst = 12 if f == 400 else (1 if f % 13 == 4 else 0)
+        for _ in range(burst):
+            made.append((f + 1, pages.EV_MARK, pages.SRC_HOST, len(made) + 1))
+            rec.add_event(*made[-1])
+    rec.end_flight(700)
+    tables = _tables(memory, ring)
+    got = [tuple(e) for t in tables for e in t[3]]
+    assert got == made + [(700, pages.EV_END, 0, 0)], got
+    assert all(n + c <= pages.MAX_EVENTS for _e, n, c, _ev in tables), tables
+    assert any(n > 0 and c > 0 and n + c == pages.MAX_EVENTS for _e, n, c, _ev in tables)
+    assert _joined(_data_pages(memory, ring)) == frames
+
+
+def test_power_cuts_while_the_stream_is_in_the_event_table():
+    """Cuts around the ends of pages whose streams claim slots (the commits that write
+    the event table): a clean prefix survives, holding every committed frame."""
+    from ledlfw.board_unix import PowerCut
+    frames = _frames("noise12", 260, seed=3)
+    q = _Queue(frames)
+    for cut in list(range(4500, 4950, 7)) + list(range(7400, 7850, 17)):
+        gc.collect()
+        memory = RamMemory(cut_after_bytes=cut)
+        committed = 0
+        try:
+            _m, _r, rec = _recorder("arice", 10, memory)
+            for f in range(len(frames)):
+                rec.add_frame(f, q.samples, f * NCH)
+                if f % 30 == 29:
+                    rec.add_event(f + 1, pages.EV_MARK, pages.SRC_HOST, f)
                 committed = rec.committed_end
             raise AssertionError("no cut")
         except PowerCut:

@@ -141,7 +141,8 @@ def test_one_flipped_bit_damages_exactly_one_page(tmp_path):
     rng = np.random.default_rng(3)
     for i in targets:
         bad = bytearray(memory)
-        at = 2048 * (i + 1) + 128 + int(rng.integers(0, len(good[i].payload) - 1))
+        r = int(rng.integers(0, len(good[i].payload) - 1))  # a covered stream byte
+        at = 2048 * (i + 1) + _stream_offset(good[i], r)
         bad[at] ^= 1 << int(rng.integers(0, 8))
         pages = checked_pages(bytes(bad))
         assert [j for j, p in enumerate(pages) if p.status is PageStatus.DAMAGED] == [i]
@@ -150,6 +151,75 @@ def test_one_flipped_bit_damages_exactly_one_page(tmp_path):
         kept[good[i].first_frame:good[i].first_frame + good[i].n_frames] = False
         n = min(len(flights[0].samples), len(x))  # (a damaged last page shortens it)
         assert np.array_equal(flights[0].samples[:n][kept[:n]], x[:n][kept[:n]])
+
+
+def _stream_offset(page, r):
+    """Page offset of byte r of a page's payload (an arice stream's may be in its event
+    slots)."""
+    if page.encoding != arice.ENC_ARICE or r < 1920:
+        return 128 + r
+    return int(arice.spill_offsets(r + 1)[-1])
+
+
+def test_streams_claim_event_slots_from_the_last_one_down(tmp_path):
+    """Near-incompressible data: full pages carry their stream on into the event table,
+    8 bytes a slot from slot 9 down; the END event still has its slot 0, and a flipped
+    bit in a claimed slot damages the page while one in a free slot does not."""
+    x = dict(_kinds())["noise12"]
+    memory = firmware_memory(tmp_path, x, "arice")
+    pages = checked_pages(memory)
+    data = [(i, p) for i, p in enumerate(pages) if p.valid and p.kind == 2 and p.n_frames]
+    full = [(i, p) for i, p in data if len(p.payload) > 1920]
+    assert len(full) >= 3, [len(p.payload) for _i, p in data]
+    flights, damaged = decode_pages(pages)
+    assert not damaged and np.array_equal(flights[0].samples, x) and flights[0].ended
+    i, p = full[0]
+    raw = memory[2048 * (i + 1):2048 * (i + 2)]
+    n = len(p.payload) - (p.payload_bits % 8 > 0)  # whole bytes the commit covers
+    assert arice.stream_bytes(raw, n) == p.payload[:n]
+    assert raw[48 + 72:48 + 80] == p.payload[1920:1928]  # slot 9 holds bytes 1920..1927
+    claimed = arice.claimed_slots(len(p.payload))
+    assert 0 < claimed <= 10 - len(p.events)
+    for offset, hurts in ((48 + 72 + 3, True), (48 + 8 * (10 - claimed) - 8, False)):
+        bad = bytearray(memory)
+        bad[2048 * (i + 1) + offset] ^= 0x10
+        status = checked_pages(bytes(bad))[i].status
+        assert (status is PageStatus.DAMAGED) == hurts, (offset, status)
+
+
+def test_a_stream_and_events_that_overlap_are_damage(tmp_path):
+    """A commit claiming more events than its stream leaves slots for (with a right
+    CRC: a firmware fault) is not decoded."""
+    from ledl import formats as f
+    from ledl.store.pages import check_page
+    x = dict(_kinds())["noise12"]
+    memory = firmware_memory(tmp_path, x, "arice")
+    pages = checked_pages(memory)
+    i = next(j for j, p in enumerate(pages) if p.valid and len(p.payload) > 1960)
+    raw = bytearray(memory[2048 * (i + 1):2048 * (i + 2)])
+    slot = f.SLOT_A_OFFSET if pages[i].commit % 2 == 0 else f.SLOT_B_OFFSET
+    assert check_page(bytes(raw)).valid
+    raw[slot + 4] = 10 - arice.claimed_slots(len(pages[i].payload)) + 1
+    n_events, plen = raw[slot + 4], int.from_bytes(raw[slot + 2:slot + 4], "little")
+    crc = f.crc32(raw[:24], raw[slot:slot + 8], raw[48:48 + 8 * n_events],
+                  arice.stream_bytes(raw, plen))
+    raw[slot + 8:slot + 12] = crc.to_bytes(4, "little")
+    other = f.SLOT_B_OFFSET if slot == f.SLOT_A_OFFSET else f.SLOT_A_OFFSET
+    raw[other + 8] ^= 0xFF  # the older commit is torn
+    assert check_page(bytes(raw)).status is PageStatus.DAMAGED
+
+
+def test_page_image_places_a_stream_around_the_events():
+    stream = bytes(range(256)) * 7 + bytes(range(200))  # 1992 bytes: 9 slots
+    assert arice.claimed_slots(len(stream)) == 9
+    payload, spill = arice.page_image(stream, 1)
+    raw = bytearray(2048)
+    raw[128:128 + len(payload)] = payload
+    for at, v in spill.items():
+        raw[at] = v
+    assert min(spill) == 48 + 8 and arice.stream_bytes(raw, len(stream)) == stream
+    with pytest.raises(FormatError):
+        arice.page_image(stream, 2)
 
 
 def test_a_stream_that_does_not_hold_its_frames_is_reported_not_fatal(tmp_path):

@@ -21,6 +21,9 @@ BIN, META = GOLDEN / "pages.bin", GOLDEN / "pages.json"
 RICE_BIN, RICE_META = GOLDEN / "rice_pages.bin", GOLDEN / "rice_pages.json"
 # the same flight in the adaptive encoding (encoding 3, the firmware's default)
 ARICE_BIN, ARICE_META = GOLDEN / "arice_pages.bin", GOLDEN / "arice_pages.json"
+# encoding 3 as the firmware wrote it before streams claimed unused event slots (kept,
+# not regenerated): such pages must decode unchanged
+ARICE0_BIN, ARICE0_META = GOLDEN / "arice_pages_v0.bin", GOLDEN / "arice_pages_v0.json"
 
 
 def _entries(bin_path, meta_path):
@@ -32,7 +35,7 @@ def _entries(bin_path, meta_path):
 
 
 ENTRIES = _entries(BIN, META) + _entries(RICE_BIN, RICE_META) + \
-    _entries(ARICE_BIN, ARICE_META)
+    _entries(ARICE_BIN, ARICE_META) + _entries(ARICE0_BIN, ARICE0_META)
 
 
 @pytest.mark.skipif(not ENTRIES, reason="no golden pages in tests/golden yet")
@@ -66,7 +69,8 @@ def test_golden_page(index):
 
 
 @pytest.mark.parametrize("bin_path, meta_path, encoding", [
-    (RICE_BIN, RICE_META, codec.ENC_RICE), (ARICE_BIN, ARICE_META, arice.ENC_ARICE)])
+    (RICE_BIN, RICE_META, codec.ENC_RICE), (ARICE_BIN, ARICE_META, arice.ENC_ARICE),
+    (ARICE0_BIN, ARICE0_META, arice.ENC_ARICE)])
 def test_golden_compressed_flight_decodes_whole_with_its_gap_and_mark(bin_path, meta_path,
                                                                       encoding):
     if not bin_path.exists():
@@ -113,3 +117,20 @@ def test_golden_adaptive_pages_carry_their_tails_in_the_slot():
     pages = [check_page(blob[i:i + 2048]) for i in range(0, len(blob), 2048)]
     streams = [p for p in pages if p.valid and p.encoding == arice.ENC_ARICE]
     assert any(p.payload_bits % 8 for p in streams)  # a commit ending inside a byte
+
+
+def test_golden_arice_streams_claim_event_slots_beside_events():
+    """The regenerated encoding-3 flight has pages whose stream runs into the event
+    table, one of them beside an event; the pre-claim vectors never do."""
+    def spills(bin_path):
+        blob = bin_path.read_bytes()
+        out = []
+        for i in range(0, len(blob), 2048):
+            p = check_page(blob[i:i + 2048])
+            if p.valid and p.encoding == arice.ENC_ARICE and p.kind == 2:
+                out.append((arice.claimed_slots(len(p.payload)), len(p.events)))
+        return out
+    new = spills(ARICE_BIN)
+    assert any(c > 0 and e > 0 for c, e in new), new
+    assert all(c + e <= 10 for c, e in new), new
+    assert all(c == 0 for c, _e in spills(ARICE0_BIN))

@@ -28,6 +28,42 @@ A_INIT = 8
 ORDER_DECAY = 5
 SAMPLE_BITS = 12
 PAD = 64  # zero bits appended to every lane, so that reads past a stream stay in bounds
+SPILL_MAX = f.EVENT_SIZE * f.N_EVENT_SLOTS  # stream bytes the event table can take (80)
+STREAM_MAX = f.PAYLOAD_SIZE + SPILL_MAX  # a page's stream, at most (2000 bytes)
+
+
+# --- event slots a stream claims (FORMAT.md) ----------------------------------------
+def claimed_slots(n_bytes):
+    """Event slots a stream of `n_bytes` bytes (its incomplete last byte included) uses:
+    the bytes past the payload, 8 a slot, from slot 9 downward."""
+    return max(0, -(-(n_bytes - f.PAYLOAD_SIZE) // f.EVENT_SIZE))
+
+
+def spill_offsets(n_bytes):
+    """Page offsets of stream bytes 1920 .. n_bytes-1: stream byte 1920 + 8j + i is byte
+    i of event slot 9 - j."""
+    r = np.arange(max(0, n_bytes - f.PAYLOAD_SIZE))
+    return f.EVENTS_OFFSET + f.EVENT_SIZE * (f.N_EVENT_SLOTS - 1 - r // f.EVENT_SIZE) \
+        + r % f.EVENT_SIZE
+
+
+def stream_bytes(raw, n_bytes):
+    """The first `n_bytes` bytes of a page's stream, from the payload and then from the
+    event slots it claims."""
+    head = raw[f.HEADER_SIZE:f.HEADER_SIZE + min(n_bytes, f.PAYLOAD_SIZE)]
+    if n_bytes <= f.PAYLOAD_SIZE:
+        return bytes(head)
+    page = np.frombuffer(bytes(raw), np.uint8)
+    return bytes(head) + page[spill_offsets(n_bytes)].tobytes()
+
+
+def page_image(stream, n_events=0):
+    """Where a stream's bytes lie in a page: (payload bytes, {page offset: byte}) for
+    the bytes past the payload; checks they leave room for `n_events` events."""
+    if claimed_slots(len(stream)) + n_events > f.N_EVENT_SLOTS:
+        raise FormatError("compressed page: stream and events overlap")
+    spill = stream[f.PAYLOAD_SIZE:]
+    return bytes(stream[:f.PAYLOAD_SIZE]), dict(zip(spill_offsets(len(stream)).tolist(), spill))
 
 
 # --- decoding ----------------------------------------------------------------------
@@ -347,7 +383,7 @@ def _put_arice(page, x, s, m, nch):
         page.state = [[int(v), 0, 0, A_INIT, 1, 0, 0, 0, 0] for v in x[s]]
         page.excess = -CREDIT_BITS
         got = 1
-    got += _put_frames(page, x, s + got, m - s - got, nch, 8 * f.PAYLOAD_SIZE)
+    got += _put_frames(page, x, s + got, m - s - got, nch, 8 * STREAM_MAX)
     page.n_frames += got
     page.committed = True
     if s + got < m:

@@ -292,7 +292,9 @@ def measure(samples, block_frames=10, encoding="arice"):
     got = np.concatenate(got) if got else x[:0]
     if not np.array_equal(got, x):
         raise FormatError("codec round trip failed")
-    total = f.PAGE_SIZE * max(len(pages) - 1, 0) + (f.HEADER_SIZE + sizes[-1] if pages else 0)
+    # the last page as far as it is filled (an arice stream may run into its event slots)
+    last = min(f.PAGE_SIZE, f.HEADER_SIZE + sizes[-1]) if pages else 0
+    total = f.PAGE_SIZE * max(len(pages) - 1, 0) + last
     n = x.size
     return dict(encoding=encoding, samples=n, pages=len(pages),
                 compressed_pages=sum(p.encoding == compressed for p in pages),

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import construct as c
 
 from .. import formats as f
-from .arice import CREDIT_BITS, ENC_ARICE, SAMPLE_BITS
+from .arice import CREDIT_BITS, ENC_ARICE, SAMPLE_BITS, stream_bytes
 from .codec import ENC_RICE, decode_cached
 from ..errors import FormatError
 
@@ -63,16 +63,31 @@ class PageInfo:
         return any(e.kind == kind for e in self.events)
 
 
-def _slot_is_valid(raw, offset, slot):
-    if slot.n_events > f.N_EVENT_SLOTS or slot.payload_len > f.PAYLOAD_SIZE:
+def _is_stream_page(raw):
+    """An encoding-3 data page: its stream may go on into unused event slots."""
+    return raw[5] == f.PageKind.DATA and raw[6] == ENC_ARICE
+
+
+def _slot_is_valid(raw, offset, slot, stream):
+    if slot.n_events > f.N_EVENT_SLOTS:
+        return False
+    room = f.PAYLOAD_SIZE
+    covered = slot.payload_len
+    if stream:  # the slots the events leave; the tail's byte needs room too
+        room += f.EVENT_SIZE * (f.N_EVENT_SLOTS - slot.n_events)
+        covered += (slot.reserved & 0xFF) > 0
+    if covered > room:
         return False
     events_end = f.EVENTS_OFFSET + f.EVENT_SIZE * slot.n_events
-    payload_end = f.HEADER_SIZE + slot.payload_len
+    if stream:
+        payload = stream_bytes(raw, slot.payload_len)
+    else:
+        payload = raw[f.HEADER_SIZE : f.HEADER_SIZE + slot.payload_len]
     crc = f.crc32(
         raw[: f.PAGE_HEADER_SIZE],
         raw[offset : offset + 8],
         raw[f.EVENTS_OFFSET : events_end],
-        raw[f.HEADER_SIZE : payload_end],
+        payload,
     )
     return crc == slot.crc
 
@@ -81,7 +96,8 @@ def newest_slot(raw):
     """The newest valid commit slot of a page (FORMAT.md rule), or None."""
     offsets = (f.SLOT_A_OFFSET, f.SLOT_B_OFFSET)
     slots = [_slot.parse(raw[o : o + f.SLOT_SIZE]) for o in offsets]
-    valid = [s for o, s in zip(offsets, slots) if _slot_is_valid(raw, o, s)]
+    stream = _is_stream_page(raw)
+    valid = [s for o, s in zip(offsets, slots) if _slot_is_valid(raw, o, s, stream)]
     if len(valid) < 2:
         return valid[0] if valid else None
     a, b = valid
@@ -167,7 +183,7 @@ def check_page(raw):
     bits = 8 * len(payload)
     if header.kind == f.PageKind.DATA and header.encoding == ENC_ARICE:
         tail, bits = _tail(slot)
-        payload += tail
+        payload = stream_bytes(raw, slot.payload_len) + tail
     return PageInfo(
         PageStatus.VALID, n_frames=slot.n_frames, events=events, payload=payload,
         commit=slot.commit, payload_bits=bits, **claims,
