@@ -50,11 +50,14 @@ def spill_offsets(n_bytes):
 def stream_bytes(raw, n_bytes):
     """The first `n_bytes` bytes of a page's stream, from the payload and then from the
     event slots it claims."""
-    head = raw[f.HEADER_SIZE:f.HEADER_SIZE + min(n_bytes, f.PAYLOAD_SIZE)]
-    if n_bytes <= f.PAYLOAD_SIZE:
-        return bytes(head)
-    page = np.frombuffer(bytes(raw), np.uint8)
-    return bytes(head) + page[spill_offsets(n_bytes)].tobytes()
+    head = bytes(raw[f.HEADER_SIZE:f.HEADER_SIZE + min(n_bytes, f.PAYLOAD_SIZE)])
+    spill = n_bytes - f.PAYLOAD_SIZE
+    if spill <= 0:
+        return head
+    last = f.EVENTS_OFFSET + f.EVENT_SIZE * (f.N_EVENT_SLOTS - 1)  # entry 9
+    claimed = b"".join(raw[last - f.EVENT_SIZE * j:last - f.EVENT_SIZE * (j - 1)]
+                       for j in range(claimed_slots(n_bytes)))
+    return head + bytes(claimed[:spill])
 
 
 def page_image(stream, n_events=0):
