@@ -21,6 +21,8 @@ from ledlfw.mb85rs4mt import MEMORY_SIZE  # the chip the unix board's memory fil
 TICKS_PERIOD = const(0x40000000)
 TICKS_HALF = const(0x20000000)
 TX_FIFO = const(256)
+LATE_MS = const(2000)  # real ms a due ADC tick waits for a late feed
+CATCH_UP = const(100)  # ticks run back to back at most before the main loop drains
 
 
 class PowerCut(BaseException):
@@ -89,8 +91,13 @@ class Clock:
 
 
 class FifoAdc:
-    """Ticks of 16 int16 counts from the simulator. A tick whose data are not there in
-    time is a failed read (a gap), except in simulated time, where time waits for data."""
+    """Ticks of 16 int16 counts from the simulator.
+
+    A real board's ADC answers every tick, so a tick never fails only because the
+    simulator's feed (another process, on a machine that may be busy) is late: in
+    simulated time, time waits for the data; in real time a due tick waits up to
+    LATE_MS of real time for them. A feed silent that long is dry: its reads fail at
+    once (frames not sampled, a GAP) until data arrive again."""
 
     def __init__(self, path, clock):
         self.f = open(path, "rb")
@@ -99,27 +106,52 @@ class FifoAdc:
         self.clock = clock
         self.buf = bytearray(2 * N_INPUTS * 128)
         self.mv = memoryview(self.buf)
+        self.views = [self.mv[32 * i:32 * i + 32] for i in range(len(self.buf) // 32)]
         self.pos = 0
         self.fill = 0
         self.inputs = bytearray(range(N_INPUTS))
         self.n = N_INPUTS
+        self.dry = False  # the feed stayed silent for LATE_MS: fail at once until data
+        self.late_waits = 0  # reads that had to wait for the feed (for tests)
 
     def configure(self, inputs):
         self.inputs = bytearray(inputs)
         self.n = len(inputs)
 
     def _refill(self):
+        """Move the ticks the FIFO holds into `buf`, one tick per read: a blocking
+        read of more than is there would wait for the rest (the unix port cannot read
+        a FIFO without blocking), and the simulator writes whole ticks, so a FIFO that
+        polls readable holds at least one. No allocation: the tick views are made once."""
         if self.pos:
             rest = self.fill - self.pos
             self.buf[0:rest] = self.mv[self.pos:self.fill]
             self.fill = rest
             self.pos = 0
-        wait = -1 if self.clock.simulated else 0
-        if not self.poller.poll(wait):
-            return
-        k = self.f.readinto(self.mv[self.fill:])
-        if k:
-            self.fill += k
+        poll = self.poller.poll
+        if not poll(0):
+            if self.clock.simulated:
+                wait = -1  # simulated time waits for the data
+            elif self.dry:
+                return
+            else:
+                wait = LATE_MS
+                self.late_waits += 1
+            if not poll(wait):
+                self.dry = True
+                return
+        f = self.f
+        views = self.views
+        i = self.fill // 32
+        while i < len(views):
+            if not f.readinto(views[i]):
+                self.dry = True  # end of file: the simulator has gone
+                break
+            i += 1
+            self.dry = False
+            if not poll(0):
+                break
+        self.fill = 32 * i
 
     @micropython.native
     def read(self):
@@ -269,17 +301,27 @@ class UnixBoard:
         self._next_us = self.clock.now_us() + self._period_us
 
     def run_due_ticks(self):
+        """Run the timer ticks that are due, at most CATCH_UP of them; True if more are
+        due. A board's timer interrupts the main loop on time; this process may have
+        been descheduled, and then catches up in bursts the main loop drains between,
+        so that its frame queue does not overflow for the machine's sake."""
         now = self.clock.now_us()
+        n = 0
         while self._timer is not None and now >= self._next_us:
+            if n == CATCH_UP:
+                return True
             self._timer()
             self._next_us += self._period_us
+            n += 1
+        return False
 
     def idle(self, max_ms):
         """Wait up to max_ms (simulated) for UART input, running timer ticks when due."""
         clock = self.clock
         deadline = clock.now_us() + max_ms * 1000
         while True:
-            self.run_due_ticks()
+            if self.run_due_ticks():
+                return  # behind: let the main loop drain the frames first
             now = clock.now_us()
             if now >= deadline:
                 return

@@ -36,9 +36,11 @@ bytes`), so a fault can flip bits, drop, insert or swallow bytes.
 """
 
 import errno
+import fcntl
 import math
 import os
 import select
+import struct
 import termios
 import threading
 import time
@@ -85,7 +87,16 @@ def set_speed(fd, baud):
     termios.tcsetattr(fd, termios.TCSANOW, attrs)
 
 
-# --- faults -------------------------------------------------------------------------
+def _backlog(fd):
+    """Bytes waiting to be read from a pty master (what its slave has written)."""
+    if fd is None:
+        return 0
+    try:
+        return struct.unpack("i", fcntl.ioctl(fd, termios.FIONREAD, b"\0" * 4))[0]
+    except OSError:
+        return 0
+
+
 
 
 class Direction:
@@ -100,6 +111,8 @@ class Direction:
         self.byte_s = byte_s  # real seconds per byte; 0: no pacing
         self.next_byte_s = byte_s  # the sender's speed now: applies from the next run
         self.sender_baud = self.receiver_baud = self.run_baud = 0  # 0: not followed
+        self.held = 0  # bytes sent before the sender's last speed change, not yet taken
+        self.held_byte_s, self.held_baud = byte_s, 0  # the speed they were sent at
         self.garbage = np.random.default_rng(0x5EED)
         self.garbled_bytes = 0
         self.silence = Silence()  # Line.silence() and Line.reconnect() drive it
@@ -121,9 +134,23 @@ class Direction:
         that everything left in the FIFO is still due in the future)."""
         if not self.fifo:
             self.run_t0, self.run_n = now, 0  # the line was idle: a new run
-            self.byte_s, self.run_baud = self.next_byte_s, self.sender_baud
+            if self.held:  # sent before the sender changed speed: at the old speed
+                self.byte_s, self.run_baud = self.held_byte_s, self.held_baud
+            else:
+                self.byte_s, self.run_baud = self.next_byte_s, self.sender_baud
+        self.held = max(0, self.held - len(data))
         self.fifo += data
         self.bytes_in += len(data)
+
+    def sender_speed(self, baud, byte_s, backlog):
+        """The sender now runs at `baud`; the `backlog` bytes it had already written
+        (waiting in the pty when the change was seen) still go out at the old speed."""
+        if baud == self.sender_baud:
+            return
+        if backlog and not self.held:
+            self.held_byte_s, self.held_baud = self.next_byte_s, self.sender_baud
+        self.held = backlog
+        self.next_byte_s, self.sender_baud = byte_s, baud
 
     def _due(self, n):
         """Delivery time of byte n of the current run (0-based)."""
@@ -228,8 +255,8 @@ class Line:
                 setattr(self, name, _SPEEDS[code])
         for d, sender, receiver in ((self.to_logger, self.host_baud, self.logger_baud),
                                     (self.to_host, self.logger_baud, self.host_baud)):
-            d.next_byte_s = self._byte_s(sender)
-            d.sender_baud, d.receiver_baud = sender, receiver
+            d.sender_speed(sender, self._byte_s(sender), _backlog(d.src))
+            d.receiver_baud = receiver
 
     # --- unplugging the host side (a USB-serial adapter pulled out) -----------------------
     def unplug_host(self):
