@@ -124,6 +124,9 @@ class Direction:
         self.bytes_in = 0  # read from src
         self.bytes_out = 0  # written to dst (after faults)
         self.last_out = None  # monotonic time the last byte was written to dst
+        self.first_take = None  # monotonic time the first byte was read from src
+        self.runs = 0  # runs of back-to-back bytes started
+        self.lost_s = 0.0  # schedule lost to a late line thread (see deliver)
         self.enabled = True  # False: the receiver is powered off; bytes vanish
 
     def room(self):
@@ -132,8 +135,11 @@ class Direction:
     def take(self, data, now):
         """Bytes read from src at `now` join the schedule (call `deliver(now)` first, so
         that everything left in the FIFO is still due in the future)."""
+        if self.first_take is None:
+            self.first_take = now
         if not self.fifo:
             self.run_t0, self.run_n = now, 0  # the line was idle: a new run
+            self.runs += 1
             if self.held:  # sent before the sender changed speed: at the old speed
                 self.byte_s, self.run_baud = self.held_byte_s, self.held_baud
             else:
@@ -166,9 +172,15 @@ class Direction:
                 return
         else:
             n = len(self.fifo)
+        late = max(0.0, now - self._due(self.run_n + n - 1)) if self.byte_s else 0.0
         chunk = bytes(self.fifo[:n])
         del self.fifo[:n]
         self.run_n += n
+        if not self.fifo:
+            # the run ends, `late` after its last byte was due: time the line thread lost
+            # (a busy machine), as the next run starts from when bytes are next taken.
+            # A line on time loses nothing inside a run (its deadlines do not drift).
+            self.lost_s += late
         if self.run_baud != self.receiver_baud:  # the receiver is at another speed
             chunk = self.garbage.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
             self.garbled_bytes += len(chunk)

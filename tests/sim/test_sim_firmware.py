@@ -64,14 +64,21 @@ def test_recorded_flight_is_listed_and_survives_a_power_cycle(tmp_path):
 
 
 def test_line_paces_the_firmware_replies(tmp_path):
-    """A 64-byte PING and its PONG: 148 bytes on the wire, 154 ms at 9600 baud."""
+    """A 64-byte PING and its PONG: 148 bytes on the wire, 154 ms at 9600 baud, never
+    less (an unpaced line answers in a millisecond). How much more is the logger's
+    turnaround and the machine's load: bench/bench_line.py measures it."""
     with SimLogger(speed=1.0) as sim:
         with serial.serial_for_url(sim.port, baudrate=9600, timeout=0.01) as port:
             command(port, 0x0F, b"warm-up")
+            before = sim.line.stats()
             t0 = time.monotonic()
             assert command(port, 0x0F, bytes(64), seq=2) == (0x8F, bytes(64))
             dt = time.monotonic() - t0
-    assert 0.150 < dt < 0.154 + 0.1  # wire time, plus the logger's turnaround
+            after = sim.line.stats()
+    assert dt > 148 * 10 / 9600 * 0.999
+    # the PONG's 74 bytes took their wire time on the line's own clock
+    assert after["bytes_to_host"] - before["bytes_to_host"] == 74
+    assert after["last_to_host"] - after["last_to_logger"] >= 74 * 10 / 9600 * 0.999
 
 
 def test_server_with_firmware_exits_zero_on_sigterm(tmp_path):

@@ -25,35 +25,54 @@ def _send_in_thread(fd, data):
     return t
 
 
-def _rate(stamps, first_count):
-    """Bytes per second between the first and the last read."""
-    (t0, n0), (t1, n1) = stamps[0], stamps[-1]
-    assert n0 <= first_count
-    return (n1 - n0) / (t1 - t0)
+def _prefill(fd, data):
+    """Write `data` into a pty before the line starts: the line's source never runs
+    dry, so every pause in its deliveries is the line's own."""
+    writer = _send_in_thread(fd, data)
+    writer.join(10)
+    assert not writer.is_alive(), "the pty should hold the whole test message"
+
+
+def _check_paced(direction, n, byte_s, stamps, t_before):
+    """The line delivered n bytes at one per `byte_s`, from its own clock and counters:
+
+    - never early: at each of the reader's reads, no more bytes than were due since
+      the line could first have taken one (exact, whatever the machine's load);
+    - not late beyond what the line thread lost: a line on time keeps its deadline
+      schedule inside a run; a thread woken so late that its FIFO ran empty starts
+      the next run late, and counts that (`lost_s`). So the first-to-last span is
+      n byte times plus what was lost, within 3 % (sleep granularity)."""
+    for t, count in stamps:
+        assert count <= (t - t_before) / byte_s + 1e-9
+    span = direction.last_out - direction.first_take
+    assert span >= n * byte_s * (1 - 1e-9)
+    assert span <= n * byte_s * 1.03 + direction.lost_s
 
 
 @pytest.mark.parametrize("baud,speed", [(9600, 10.0), (9600, 1.0), (115200, 1.0)])
 def test_pacing_matches_baud(ptys, baud, speed):
-    rate = baud / 10 * speed
-    n = int(rate * 0.5)  # half a second of line time
+    byte_s = 10 / baud / speed
+    n = int(0.5 / byte_s)  # half a second of line time
     data = os.urandom(n)
+    _prefill(ptys.host_slave, data)
+    t_before = time.monotonic()
     with ptys.line(baud=baud, speed=speed) as line:
-        _send_in_thread(ptys.host_slave, data)
         stamps = []
         got = read_exactly(ptys.logger_slave, n, stamps=stamps)
     assert got == data
-    assert _rate(stamps, 64) == pytest.approx(rate, rel=0.03)
+    _check_paced(line.to_logger, n, byte_s, stamps, t_before)
     assert line.to_logger.bytes_out == n
     assert line.to_host.bytes_out == 0
 
 
 def test_directions_are_independent(ptys):
-    rate = 960 * 10.0
-    n = int(rate * 0.4)
+    byte_s = 10 / 9600 / 10.0
+    n = int(0.4 / byte_s)
     up, down = os.urandom(n), os.urandom(n)
+    _prefill(ptys.host_slave, up)
+    _prefill(ptys.logger_slave, down)
+    t_before = time.monotonic()
     with ptys.line(baud=9600, speed=10.0) as line:
-        _send_in_thread(ptys.host_slave, up)
-        _send_in_thread(ptys.logger_slave, down)
         stamps_up, stamps_down, got_down = [], [], []
         t = threading.Thread(target=lambda: got_down.append(
             read_exactly(ptys.host_slave, n, stamps=stamps_down)))
@@ -61,18 +80,29 @@ def test_directions_are_independent(ptys):
         got_up = read_exactly(ptys.logger_slave, n, stamps=stamps_up)
         t.join()
     assert got_up == up and got_down == [down]
-    assert _rate(stamps_up, 64) == pytest.approx(rate, rel=0.03)
-    assert _rate(stamps_down, 64) == pytest.approx(rate, rel=0.03)
+    _check_paced(line.to_logger, n, byte_s, stamps_up, t_before)
+    _check_paced(line.to_host, n, byte_s, stamps_down, t_before)
+    # both ran at once: each took its own n byte times, not one after the other
+    overlap = min(line.to_logger.last_out, line.to_host.last_out) - \
+        max(line.to_logger.first_take, line.to_host.first_take)
+    assert overlap > 0
     assert line.stats()["bytes_to_host"] == n
     assert line.stats()["sim_elapsed"] >= 0.4 * 0.97
 
 
 def test_sim_elapsed_scales_with_speed(ptys):
+    """The line's simulated clock is real time x speed: bracketed by real-time reads
+    on either side of each reading of it, so a descheduled test cannot blur it."""
+    def sample():
+        a = time.monotonic()
+        s = line.sim_elapsed()
+        return a, s, time.monotonic()
+
     with ptys.line(baud=9600, speed=20.0) as line:
-        t0, s0 = time.monotonic(), line.sim_elapsed()
-        wait_for(lambda: time.monotonic() - t0 > 0.1)
-        ratio = (line.sim_elapsed() - s0) / (time.monotonic() - t0)
-    assert ratio == pytest.approx(20.0, rel=0.05)
+        a0, s0, b0 = sample()
+        wait_for(lambda: time.monotonic() - b0 > 0.1)
+        a1, s1, b1 = sample()
+    assert 20.0 * (a1 - b0) <= s1 - s0 <= 20.0 * (b1 - a0)
 
 
 @pytest.mark.parametrize("baud", [0, 9600])
@@ -105,7 +135,8 @@ def test_baud_zero_is_pass_through(ptys):
         got = read_exactly(ptys.logger_slave, len(data))
         dt = time.monotonic() - t0
     assert got == data
-    assert dt < 100_000 / 960 / 100  # far faster than any paced line
+    assert dt < 100_000 / 960 / 10  # ten times faster than a 9600 line, even when busy
+    assert line.to_logger.runs >= 1 and line.to_logger.lost_s == 0  # nothing scheduled
     assert line.to_logger.bytes_out == len(data)
 
 
