@@ -15,6 +15,7 @@ import serial
 
 from ledlsim.logger_proc import FIRMWARE_MAIN
 from ledlsim.server import SimLogger
+from simhelpers import wait_for
 
 pytestmark = pytest.mark.skipif(not FIRMWARE_MAIN.exists(), reason="no firmware/main_unix.py")
 
@@ -70,10 +71,13 @@ def test_line_paces_the_firmware_replies(tmp_path):
     with SimLogger(speed=1.0) as sim:
         with serial.serial_for_url(sim.port, baudrate=9600, timeout=0.01) as port:
             command(port, 0x0F, b"warm-up")
+            # the line counts a byte just after the host may have read it
+            wait_for(lambda: sim.line.stats()["bytes_to_host"] >= 10 + 7)
             before = sim.line.stats()
             t0 = time.monotonic()
             assert command(port, 0x0F, bytes(64), seq=2) == (0x8F, bytes(64))
             dt = time.monotonic() - t0
+            wait_for(lambda: sim.line.stats()["bytes_to_host"] - before["bytes_to_host"] >= 74)
             after = sim.line.stats()
     assert dt > 148 * 10 / 9600 * 0.999
     # the PONG's 74 bytes took their wire time on the line's own clock
