@@ -326,7 +326,9 @@ class UnixBoard:
             if now >= deadline:
                 return
             until = min(deadline, self._next_us) if self._timer else deadline
-            real_ms = int((until - now) / clock.speed / 1000)
+            # never negative: poll(-1) would sleep until UART input, not until a tick
+            # that fell due while this process was descheduled (or waiting for its ADC)
+            real_ms = max(0, int((until - now) / clock.speed / 1000))
             if self.uart.poller.poll(real_ms):
                 self.run_due_ticks()
                 return

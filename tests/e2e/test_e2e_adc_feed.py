@@ -44,15 +44,25 @@ class HeldSource:
         return self.inner.next_ticks(n)
 
 
-def _record(sim, while_recording):
-    """Start a flight, run `while_recording(client)`, let 3 s more be recorded, stop;
-    returns the final STATUS."""
+def _lag(status):
+    """Frames the logger's committed count trails its own clock by (20 frames/s)."""
+    return status.uptime_ms // 50 - status.frames
+
+
+def _record(sim, disturb):
+    """Start a flight, `disturb()` it, then 6 s simulated with no host traffic at all:
+    the logger must go on recording on its own (not only when a request wakes it).
+    Stops; returns the final STATUS."""
     with Client.open(sim.port) as client:
         client.start()
         wait_until(lambda: client.status().frames >= 20, 30, "the first frames")
-        while_recording(client)
-        at = client.status().frames
-        wait_until(lambda: client.status().frames >= at + 60, 60, "frames after it")
+        lag0 = _lag(client.status())
+        disturb()
+        t0 = sim_time(sim)
+        wait_until(lambda: sim_time(sim) > t0 + 6.0, 30, "6 s of simulated time")
+        # commits every 10 frames, and a request is answered between catch-up bursts
+        # of 10 frames: a logger that slept through the 120 frames would trail by them
+        assert _lag(client.status()) - lag0 < 40
         client.stop()
         return client.status()
 
@@ -70,7 +80,7 @@ def test_a_late_feed_costs_no_frames(tmp_path):
     source = HeldSource(signals.get_source("synthetic", 2))
     with SimLogger(memory=_memory_with_a_flight(tmp_path), speed=SPEED,
                    source=source) as sim:
-        def stall(_client):
+        def stall():
             source.hold()
             wait_until(source.waiting.is_set, 30, "the feed to be held")
             t0 = sim_time(sim)
@@ -87,7 +97,7 @@ def test_a_descheduled_firmware_catches_up_without_overflowing(tmp_path):
     """The firmware process is stopped for 6 s of simulated time: 120 frames fall due
     at once, three times what its frame queue holds; none is lost."""
     with SimLogger(memory=_memory_with_a_flight(tmp_path), speed=SPEED, seed=3) as sim:
-        def freeze(_client):
+        def freeze():
             pid = sim.logger.proc.pid
             os.kill(pid, signal.SIGSTOP)
             try:
