@@ -77,6 +77,15 @@ def test_a_cable_pulled_at_a_random_point_costs_at_most_one_page(tmp_path, trial
     assert report.duplicate_bytes <= 2048, report.duplicate_bytes
 
 
+# Bytes received twice after an unplug: the page the cut fell in, and the page the
+# logger's old stream had reached when the host's new request replaced it. The stream
+# runs on in simulated time while the host, in real time, polls for the port (0.2 s) and
+# reopens it, so whether that second page is partial depends on the machine's load
+# (seen under a CPU hog: 4096). Typically one page: bench_faults.py measures that
+# figure; the test holds the bound that load cannot break.
+TWICE_AT_MOST = 2 * 2048
+
+
 @pytest.mark.parametrize("trial", range(2))
 def test_an_unplugged_usb_adapter_is_found_again_by_its_name(tmp_path, trial):
     rng = random.Random(200 + trial)
@@ -94,7 +103,7 @@ def test_an_unplugged_usb_adapter_is_found_again_by_its_name(tmp_path, trial):
         memory = sim.memory_path.read_bytes()
     check_against_memory(report, memory)
     assert report.complete and report.reconnects >= 1
-    assert report.duplicate_bytes <= 2048, report.duplicate_bytes
+    assert report.duplicate_bytes <= TWICE_AT_MOST, report.duplicate_bytes
 
 
 def test_a_power_cycle_mid_download(tmp_path):
