@@ -18,7 +18,7 @@ import select
 import statistics
 import time
 
-from ledl.client import Client
+from ledl.link.client import Client
 from ledlsim.line import Line, open_pty
 from ledlsim.server import SimLogger
 

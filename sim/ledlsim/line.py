@@ -36,67 +36,24 @@ bytes`), so a fault can flip bits, drop, insert or swallow bytes.
 """
 
 import errno
-import fcntl
 import math
 import os
 import select
-import struct
 import termios
 import threading
 import time
-import tty
 
 import numpy as np
 
 from ledlsim.faults import (  # noqa: F401  (re-exported: line.BitErrors etc.)
     BitErrors, Bursts, DropBytes, Fault, InsertBytes, Silence)
+from ledlsim.ptys import SPEEDS, backlog, open_pty, set_speed  # noqa: F401  (re-exported)
 
 FIFO_SIZE = 256
 BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
 MIN_SLEEP_S = 0.001
 SPEED_POLL_S = 0.005  # how often the ends' termios speeds are read (real seconds)
-_SPEEDS = {getattr(termios, f"B{b}"): b for b in
-           (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
-           if hasattr(termios, f"B{b}")}
 _READ_ERRORS = (errno.EIO, errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR)
-
-
-def open_pty():
-    """Create a raw pty pair: `(master_fd, slave_fd, slave_path)`.
-
-    The slave is opened with O_NOCTTY so that no process gets it as its controlling
-    terminal (and a SIGHUP when the other end closes); the master is non-blocking.
-    """
-    master, slave = os.openpty()
-    path = os.ttyname(slave)
-    os.close(slave)
-    slave = os.open(path, os.O_RDWR | os.O_NOCTTY)
-    tty.setraw(master)
-    tty.setraw(slave)
-    os.set_blocking(master, False)
-    return master, slave, path
-
-
-def set_speed(fd, baud):
-    """Set a tty's termios speed (what a serial port's owner does; the line reads it)."""
-    code = getattr(termios, f"B{baud}", None)
-    if code is None:
-        return
-    attrs = termios.tcgetattr(fd)
-    attrs[4] = attrs[5] = code
-    termios.tcsetattr(fd, termios.TCSANOW, attrs)
-
-
-def _backlog(fd):
-    """Bytes waiting to be read from a pty master (what its slave has written)."""
-    if fd is None:
-        return 0
-    try:
-        return struct.unpack("i", fcntl.ioctl(fd, termios.FIONREAD, b"\0" * 4))[0]
-    except OSError:
-        return 0
-
-
 
 
 class Direction:
@@ -148,14 +105,14 @@ class Direction:
         self.fifo += data
         self.bytes_in += len(data)
 
-    def sender_speed(self, baud, byte_s, backlog):
-        """The sender now runs at `baud`; the `backlog` bytes it had already written
-        (waiting in the pty when the change was seen) still go out at the old speed."""
+    def sender_speed(self, baud, byte_s, waiting):
+        """The sender now runs at `baud`; the `waiting` bytes it had already written
+        (in the pty when the change was seen) still go out at the old speed."""
         if baud == self.sender_baud:
             return
-        if backlog and not self.held:
+        if waiting and not self.held:
             self.held_byte_s, self.held_baud = self.next_byte_s, self.sender_baud
-        self.held = backlog
+        self.held = waiting
         self.next_byte_s, self.sender_baud = byte_s, baud
 
     def _due(self, n):
@@ -263,11 +220,11 @@ class Line:
                 code = termios.tcgetattr(fd)[5]
             except (termios.error, OSError):
                 continue
-            if code in _SPEEDS:
-                setattr(self, name, _SPEEDS[code])
+            if code in SPEEDS:
+                setattr(self, name, SPEEDS[code])
         for d, sender, receiver in ((self.to_logger, self.host_baud, self.logger_baud),
                                     (self.to_host, self.logger_baud, self.host_baud)):
-            d.sender_speed(sender, self._byte_s(sender), _backlog(d.src))
+            d.sender_speed(sender, self._byte_s(sender), backlog(d.src))
             d.receiver_baud = receiver
 
     # --- unplugging the host side (a USB-serial adapter pulled out) -----------------------

@@ -8,7 +8,7 @@ import signal
 import threading
 
 from faulthelpers import sim_time, wait_until
-from ledl.client import Client
+from ledl.link.client import Client
 from ledl.errors import LinkError
 from ledlsim import signals
 from ledlsim.server import SimLogger
