@@ -93,6 +93,8 @@ def test_simlogger_api_and_power_cycle(tmp_path):
     memory = tmp_path / "m.bin"
     with SimLogger(flights=[0.5], memory=memory, speed=20, firmware=FAKE) as sim:
         assert _echo(sim.port, b"before") == b"before"
+        # the line counts a byte just after the host may have read it
+        wait_for(lambda: sim.line.stats()["bytes_to_host"] >= 6)
         stats = sim.line.stats()
         assert stats["bytes_to_logger"] == 6 and stats["bytes_to_host"] == 6
         assert stats["sim_elapsed"] > 0
