@@ -6,6 +6,7 @@ import time
 
 from ledl.link.client import Client
 from ledl.transfer.download import download
+from ledl.errors import DumpError
 from ledl.store.dump import dump_path, read_dump
 from ledl.store.pages import check_page
 
@@ -94,5 +95,10 @@ def sim_time(sim):
 
 
 def dump_records(out, logger_id):
+    """Records in the dump so far; 0 while the downloader is still creating it (a
+    reader polling it can find the file before its header is written)."""
     path = dump_path(out, logger_id)
-    return len(read_dump(path).records) if path.exists() else 0
+    try:
+        return len(read_dump(path).records) if path.exists() else 0
+    except DumpError:
+        return 0

@@ -74,9 +74,14 @@ def test_a_faster_link_that_degrades_mid_download_falls_back(tmp_path):
 
 def test_a_logger_left_at_speed_by_a_killed_host_is_found(tmp_path):
     with SimLogger(flights=[9], speed=SPEED, seed=4) as sim:
-        client = Client.open(sim.port)
-        Session(client, 115200).connect()  # then the host dies without SET_BAUD 9600
-        client.close()
+        for _attempt in range(5):  # a busy machine can make the probe miss probation
+            client = Client.open(sim.port)
+            session = Session(client, 115200)
+            session.connect()  # then the host dies without SET_BAUD 9600
+            client.close()
+            if session.link.baud == 115200:  # its probe got through: the logger stays
+                break
+        assert session.link.baud == 115200
         wait_until(lambda: sim.line.logger_baud == 115200, 30, "the logger at 115200")
         report = fetch(sim, tmp_path, baud_max=115200)
         memory = sim.memory_path.read_bytes()
