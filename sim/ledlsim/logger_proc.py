@@ -7,9 +7,8 @@ docs/ARCHITECTURE.md, "The unix board") what a board would have:
   line, and keeps a slave fd open too, so that the pty survives the firmware's restarts;
 - an ADC: a FIFO fed by a writer thread from a signal source, one tick of `n_channels`
   little-endian int16 counts per 200 Hz oversample. The writer blocks while the FIFO is
-  full, so the firmware's reads pace the source (the FIFO is shrunk to two pages, so that
-  what the firmware reads is at most ~1.3 s old, and at least one page, 0.64 s of
-  ticks, is there for it while the writer keeps up);
+  full, so the firmware's reads pace the source (the FIFO is shrunk to one page, so that
+  what the firmware reads is at most ~0.6 s old);
 - a memory file, which outlives the process (power cycles keep it).
 
 The firmware prints `ready` on stdout once it serves the UART (after any `--flight`
@@ -36,10 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 FIRMWARE_MAIN = REPO / "firmware" / "main_unix.py"
 MICROPYTHON = Path(sys.executable).parent / "micropython"
 READY = "ready"
-# Linux lets a writer into a pipe (POLLOUT) only when one of its page-sized slots is
-# free: a one-page FIFO is writable only when empty, so it held just one write. With
-# two pages the FIFO holds 4-8 KiB, 128-256 ticks, whenever the writer keeps up.
-FIFO_PIPE_SIZE = 8192
+FIFO_PIPE_SIZE = 4096
 _TICKS_PER_WRITE = 20  # 0.1 s of signal per write
 
 

@@ -75,7 +75,7 @@ def _memory_with_a_flight(tmp_path):
 
 
 def test_a_late_feed_costs_no_frames(tmp_path):
-    """The feed stops for 3 s of simulated time (the FIFO holds at most 1.3 s): the
+    """The feed stops for 3 s of simulated time (the FIFO holds 0.1 s, the board 0.6 s): the
     firmware waits for the data it is due, as the board's ADC would have had them."""
     source = HeldSource(signals.get_source("synthetic", 2))
     with SimLogger(memory=_memory_with_a_flight(tmp_path), speed=SPEED,
