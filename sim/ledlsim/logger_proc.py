@@ -196,7 +196,9 @@ class LoggerProcess:
         deadline = time.monotonic() + timeout
         while not self._ready.wait(0.05):
             if self.proc.poll() is not None:
-                self._join_readers()
+                self._join_readers()  # its last lines may still be on their way
+                if self._ready.is_set():
+                    return  # it was ready, then died: check() reports that
                 raise LoggerDied("firmware exited before it was ready",
                                  self.proc.returncode, self.stderr)
             if time.monotonic() > deadline:
