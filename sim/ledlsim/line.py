@@ -42,50 +42,18 @@ import select
 import termios
 import threading
 import time
-import tty
 
 import numpy as np
 
 from ledlsim.faults import (  # noqa: F401  (re-exported: line.BitErrors etc.)
     BitErrors, Bursts, DropBytes, Fault, InsertBytes, Silence)
+from ledlsim.ptys import SPEEDS, backlog, open_pty, set_speed  # noqa: F401  (re-exported)
 
 FIFO_SIZE = 256
 BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
 MIN_SLEEP_S = 0.001
 SPEED_POLL_S = 0.005  # how often the ends' termios speeds are read (real seconds)
-_SPEEDS = {getattr(termios, f"B{b}"): b for b in
-           (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
-           if hasattr(termios, f"B{b}")}
 _READ_ERRORS = (errno.EIO, errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR)
-
-
-def open_pty():
-    """Create a raw pty pair: `(master_fd, slave_fd, slave_path)`.
-
-    The slave is opened with O_NOCTTY so that no process gets it as its controlling
-    terminal (and a SIGHUP when the other end closes); the master is non-blocking.
-    """
-    master, slave = os.openpty()
-    path = os.ttyname(slave)
-    os.close(slave)
-    slave = os.open(path, os.O_RDWR | os.O_NOCTTY)
-    tty.setraw(master)
-    tty.setraw(slave)
-    os.set_blocking(master, False)
-    return master, slave, path
-
-
-def set_speed(fd, baud):
-    """Set a tty's termios speed (what a serial port's owner does; the line reads it)."""
-    code = getattr(termios, f"B{baud}", None)
-    if code is None:
-        return
-    attrs = termios.tcgetattr(fd)
-    attrs[4] = attrs[5] = code
-    termios.tcsetattr(fd, termios.TCSANOW, attrs)
-
-
-# --- faults -------------------------------------------------------------------------
 
 
 class Direction:
@@ -100,6 +68,8 @@ class Direction:
         self.byte_s = byte_s  # real seconds per byte; 0: no pacing
         self.next_byte_s = byte_s  # the sender's speed now: applies from the next run
         self.sender_baud = self.receiver_baud = self.run_baud = 0  # 0: not followed
+        self.held = 0  # bytes sent before the sender's last speed change, not yet taken
+        self.held_byte_s, self.held_baud = byte_s, 0  # the speed they were sent at
         self.garbage = np.random.default_rng(0x5EED)
         self.garbled_bytes = 0
         self.silence = Silence()  # Line.silence() and Line.reconnect() drive it
@@ -111,6 +81,9 @@ class Direction:
         self.bytes_in = 0  # read from src
         self.bytes_out = 0  # written to dst (after faults)
         self.last_out = None  # monotonic time the last byte was written to dst
+        self.first_take = None  # monotonic time the first byte was read from src
+        self.runs = 0  # runs of back-to-back bytes started
+        self.lost_s = 0.0  # schedule lost to a late line thread (see deliver)
         self.enabled = True  # False: the receiver is powered off; bytes vanish
 
     def room(self):
@@ -119,11 +92,28 @@ class Direction:
     def take(self, data, now):
         """Bytes read from src at `now` join the schedule (call `deliver(now)` first, so
         that everything left in the FIFO is still due in the future)."""
+        if self.first_take is None:
+            self.first_take = now
         if not self.fifo:
             self.run_t0, self.run_n = now, 0  # the line was idle: a new run
-            self.byte_s, self.run_baud = self.next_byte_s, self.sender_baud
+            self.runs += 1
+            if self.held:  # sent before the sender changed speed: at the old speed
+                self.byte_s, self.run_baud = self.held_byte_s, self.held_baud
+            else:
+                self.byte_s, self.run_baud = self.next_byte_s, self.sender_baud
+        self.held = max(0, self.held - len(data))
         self.fifo += data
         self.bytes_in += len(data)
+
+    def sender_speed(self, baud, byte_s, waiting):
+        """The sender now runs at `baud`; the `waiting` bytes it had already written
+        (in the pty when the change was seen) still go out at the old speed."""
+        if baud == self.sender_baud:
+            return
+        if waiting and not self.held:
+            self.held_byte_s, self.held_baud = self.next_byte_s, self.sender_baud
+        self.held = waiting
+        self.next_byte_s, self.sender_baud = byte_s, baud
 
     def _due(self, n):
         """Delivery time of byte n of the current run (0-based)."""
@@ -139,9 +129,15 @@ class Direction:
                 return
         else:
             n = len(self.fifo)
+        late = max(0.0, now - self._due(self.run_n + n - 1)) if self.byte_s else 0.0
         chunk = bytes(self.fifo[:n])
         del self.fifo[:n]
         self.run_n += n
+        if not self.fifo:
+            # the run ends, `late` after its last byte was due: time the line thread lost
+            # (a busy machine), as the next run starts from when bytes are next taken.
+            # A line on time loses nothing inside a run (its deadlines do not drift).
+            self.lost_s += late
         if self.run_baud != self.receiver_baud:  # the receiver is at another speed
             chunk = self.garbage.integers(0, 256, len(chunk), dtype=np.uint8).tobytes()
             self.garbled_bytes += len(chunk)
@@ -224,12 +220,12 @@ class Line:
                 code = termios.tcgetattr(fd)[5]
             except (termios.error, OSError):
                 continue
-            if code in _SPEEDS:
-                setattr(self, name, _SPEEDS[code])
+            if code in SPEEDS:
+                setattr(self, name, SPEEDS[code])
         for d, sender, receiver in ((self.to_logger, self.host_baud, self.logger_baud),
                                     (self.to_host, self.logger_baud, self.host_baud)):
-            d.next_byte_s = self._byte_s(sender)
-            d.sender_baud, d.receiver_baud = sender, receiver
+            d.sender_speed(sender, self._byte_s(sender), backlog(d.src))
+            d.receiver_baud = receiver
 
     # --- unplugging the host side (a USB-serial adapter pulled out) -----------------------
     def unplug_host(self):
