@@ -17,7 +17,6 @@ import array
 import micropython
 from micropython import const
 
-ENC_ARICE = const(3)
 MAX_SAMPLE = const(4095)
 CREDIT_BITS = const(256)
 K_RAW = const(11)  # k >= K_RAW: the sample is stored raw, 12 bits

@@ -30,13 +30,15 @@ import array
 # the commit CRC is computed in viper (ledlfw/slots.py).
 from ledlfw import pages
 from ledlfw import slots
-from ledlfw.arice import Coder as ArCoder, ENC_ARICE
+from ledlfw.arice import Coder as ArCoder
+from ledlfw.pages import ENC_ARICE
+from ledlfw.config import ENCODINGS
 from ledlfw.codec import Coder, ENC_RICE
 from ledlfw.filter import copy_bytes
 from ledlfw.ring import page_address
 
 MAX_COMMIT_FRAMES = 60
-ENCODINGS = {"plain": pages.ENC_PLAIN, "rice": ENC_RICE, "arice": ENC_ARICE}
+_NUMBERS = dict(zip(ENCODINGS, (pages.ENC_PLAIN, ENC_RICE, ENC_ARICE)))  # by config name
 CHUNK = 64  # bytes of the page written per memory write of the commit path
 SPILL_MAX = pages.EVENT_SIZE * pages.MAX_EVENTS  # arice stream bytes past the payload
 
@@ -91,7 +93,7 @@ class Recorder:
         self.flight = flight
         self.overwrite = overwrite
         self.commit_frames = commit_frames
-        self.encoding = ENCODINGS[encoding]
+        self.encoding = _NUMBERS[encoding]
         self.next_frame = 0
         self.committed_end = 0
         self.n_pend = 0

@@ -6,14 +6,17 @@ import array
 import micropython
 from micropython import const
 
-FIXED_SIZE = const(24)
-SLOT_A = const(24)
-SLOT_B = const(36)
-EVENTS_AT = const(48)
-EVENT_SIZE = const(8)
-HEADER_SIZE = const(128)
-PAGE_SIZE = const(2048)
-LAST_EVENT = const(9)  # the event slot an encoding-3 stream claims first
+# pages.py's geometry, as private constants the viper code below inlines (a module's
+# public const is an attribute lookup in viper); the tests comparing these slots with
+# pages.fill_slot's, byte for byte, tie the two
+_FIXED_SIZE = const(24)
+_SLOT_A = const(24)
+_SLOT_B = const(36)
+_EVENTS_AT = const(48)
+_EVENT_SIZE = const(8)
+_HEADER_SIZE = const(128)
+_PAGE_SIZE = const(2048)
+_LAST_EVENT = const(9)  # the event slot an encoding-3 stream claims first
 
 
 def _table():
@@ -43,16 +46,16 @@ def _crc(page: ptr8, t: ptr32, slot: int, n_events: int, payload_len: int):
     for r in range(4):
         if r == 0:
             a = 0
-            b = FIXED_SIZE
+            b = _FIXED_SIZE
         elif r == 1:
             a = slot
             b = slot + 8
         elif r == 2:
-            a = EVENTS_AT
-            b = EVENTS_AT + EVENT_SIZE * n_events
+            a = _EVENTS_AT
+            b = _EVENTS_AT + _EVENT_SIZE * n_events
         else:
-            a = HEADER_SIZE
-            b = HEADER_SIZE + payload_len
+            a = _HEADER_SIZE
+            b = _HEADER_SIZE + payload_len
         i = a
         while i + 4 <= b:
             crc ^= uint(page[i]) | (uint(page[i + 1]) << 8) | (uint(page[i + 2]) << 16) \
@@ -74,7 +77,7 @@ def fill_slot(page, commit, n_frames, payload_len, n_events, tail_bits=0, tail=0
     """Commit number `commit` into its slot (A for even, B for odd) of the page buffer;
     returns the slot's offset. `tail_bits`, `tail`: the reserved bytes, which encoding 3
     uses for the stream's last incomplete byte (0 for the other encodings)."""
-    at = SLOT_A if commit & 1 == 0 else SLOT_B
+    at = _SLOT_A if commit & 1 == 0 else _SLOT_B
     page[at] = n_frames & 255
     page[at + 1] = n_frames >> 8
     page[at + 2] = payload_len & 255
@@ -99,8 +102,8 @@ def spill(page: ptr8, end: int):
     """Encoding 3: the stream's bytes past the payload, page[2048:end] of the recorder's
     buffer (which continues the payload), into the event slots they claim (FORMAT.md):
     stream byte 1920 + 8j + i goes to byte i of event slot 9 - j."""
-    t = PAGE_SIZE
+    t = _PAGE_SIZE
     while t < end:
-        r = t - PAGE_SIZE
-        page[EVENTS_AT + EVENT_SIZE * (LAST_EVENT - (r >> 3)) + (r & 7)] = page[t]
+        r = t - _PAGE_SIZE
+        page[_EVENTS_AT + _EVENT_SIZE * (_LAST_EVENT - (r >> 3)) + (r & 7)] = page[t]
         t += 1

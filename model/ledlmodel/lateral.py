@@ -23,9 +23,8 @@ tan(theta0) r, psi' = r / cos(theta0).
 import math
 
 from .linsys import sig
-from .params import G
+from .params import G, R
 
-R = 180.0 / math.pi
 
 STATES = ("beta", "p", "r", "phi", "psi")
 

@@ -18,10 +18,9 @@ import numpy as np
 
 from . import atmosphere, lateral, longitudinal, pilot, structure
 from .linsys import LinSys, Sig, discretize, sig
-from .params import G, Params
+from .params import G, Params, R
 
 CONTROLS = ("de", "dr", "da")
-R = 180.0 / math.pi
 
 
 class Model:

@@ -25,6 +25,7 @@ import math
 
 DEG = math.pi / 180.0
 G = 9.81
+R = 180.0 / math.pi  # degrees per radian: the seed's (and pEst's) R = 57.3
 
 # Table 6 of the seed, all three columns, for reference and for overrides
 # (beta and deflection derivatives per degree, rate derivatives per rad of pb/2V).

@@ -19,15 +19,13 @@ bad run is made of, and the sheet does not know about them.
 import numpy as np
 
 from . import sensors
+from .source import SEGMENT, TICK_HZ
 
-TICK_HZ = 200
 MOVE_S = 1.0        # setting the next value
 SETTLE_S = 1.0      # waiting for it to settle before pressing the mark
 HOLD_S = 3.0        # held after the mark
 LEAD_S = 4.0        # recording before the first point
 TAIL_S = 2.0
-SEGMENT = 4000      # ticks generated at a time (20 s)
-G = 9.80665
 
 # (group, how, channels -> (sensor description, crew units, factor to model units, values))
 CARD = (

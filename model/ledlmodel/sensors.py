@@ -54,12 +54,12 @@ import math
 import numpy as np
 
 from .linsys import Stepper
+from .params import R
 
 ANALOG_CUTOFF_HZ = 50.0
 VREF = 3.3
 FULL = 4096
 ADC_NOISE_LSB = 0.5
-R = 180.0 / math.pi
 
 # name: (units, V per unit, V at zero, noise rms in units, pedal pickup in units)
 CHANNELS = {

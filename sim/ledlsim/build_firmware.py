@@ -13,7 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from .logger_proc import REPO
+
 FIRMWARE = REPO / "firmware"
 MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 KEEP_SOURCE = ("main.py", "boot.py")

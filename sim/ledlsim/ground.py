@@ -15,12 +15,10 @@ import numpy as np
 
 from ledlsim import signals as sig
 
-TICK_HZ = sig.TICK_HZ
-N_CHANNELS = sig.N_CHANNELS
 
 # Rest levels on the ground (counts): 1 g on the normal accelerometer, the spars
 # carrying the wings on their lift wires, the vanes and the airspeed at zero.
-REST = np.full(N_CHANNELS, float(sig.MID))
+REST = np.full(sig.N_CHANNELS, float(sig.MID))
 REST[[sig.RWING, sig.LWING]] = sig.MID + 180
 REST[sig.TAIL_UP] = sig.MID - 120
 REST[sig.ACCEL2] = sig.MID + 400  # +1 g
@@ -30,7 +28,7 @@ REST[sig.AIRSPEED] = 600
 REST[sig.VREF] = 3103.4  # 2.5 V of 3.3 V: 3103.0; a real one falls between two counts
 REST[sig.SPARE] = 12
 
-NOISE_RMS = np.full(N_CHANNELS, 1.5)  # as the synthetic source's sensors
+NOISE_RMS = np.full(sig.N_CHANNELS, 1.5)  # as the synthetic source's sensors
 NOISE_RMS[[sig.GYRO1, sig.GYRO2, sig.ACCEL1, sig.ACCEL2]] = 3.0
 NOISE_RMS[[sig.VREF, sig.SPARE]] = (0.5, 4.0)
 
@@ -59,9 +57,9 @@ CYCLE_S = CONTROL_PERIOD_S * len(CREW_ORDER)  # then the first again
 
 
 def crew_deflections(t):
-    """(len(t), N_CHANNELS) counts added to the rest levels by the crew at times t (s)."""
+    """(len(t), sig.N_CHANNELS) counts added to the rest levels by the crew at times t (s)."""
     t = np.asarray(t, float)
-    out = np.zeros((len(t), N_CHANNELS))
+    out = np.zeros((len(t), sig.N_CHANNELS))
     phase = np.mod(t, CYCLE_S)
     which = (phase // CONTROL_PERIOD_S).astype(int)
     local = phase - which * CONTROL_PERIOD_S
@@ -78,19 +76,19 @@ class GroundSource:
     Generated in one-second blocks from one seeded generator, so samples depend only on
     the seed and the tick index."""
 
-    n_channels = N_CHANNELS
-    tick_hz = TICK_HZ
+    n_channels = sig.N_CHANNELS
+    tick_hz = sig.TICK_HZ
 
     def __init__(self, seed=0, crew=True):
         self.seed, self.crew = seed, crew
         self.rng = np.random.default_rng(seed)
         self.tick = 0
         self._generated = 0
-        self._buffer = np.zeros((0, N_CHANNELS), "<i2")
+        self._buffer = np.zeros((0, sig.N_CHANNELS), "<i2")
         # each logger's sensors sit a little off nominal at rest (zero offsets)
-        sensors = ~np.isin(np.arange(N_CHANNELS), (sig.VREF, sig.SPARE))
-        self.rest = REST + self.rng.normal(0, 6, N_CHANNELS) * sensors
-        self._breeze_phase = self.rng.uniform(0, 2 * np.pi, N_CHANNELS)
+        sensors = ~np.isin(np.arange(sig.N_CHANNELS), (sig.VREF, sig.SPARE))
+        self.rest = REST + self.rng.normal(0, 6, sig.N_CHANNELS) * sensors
+        self._breeze_phase = self.rng.uniform(0, 2 * np.pi, sig.N_CHANNELS)
 
     def next_ticks(self, n):
         while len(self._buffer) < n:
@@ -100,10 +98,10 @@ class GroundSource:
         return out
 
     def _block(self):
-        n = TICK_HZ
-        t = (self._generated + np.arange(n)) / TICK_HZ
+        n = sig.TICK_HZ
+        t = (self._generated + np.arange(n)) / sig.TICK_HZ
         self._generated += n
-        x = self.rest + self.rng.standard_normal((n, N_CHANNELS)) * NOISE_RMS
+        x = self.rest + self.rng.standard_normal((n, sig.N_CHANNELS)) * NOISE_RMS
         # a light breeze stirs the vanes and the pitot a little (slow, a count)
         breeze = np.sin(2 * np.pi * 0.07 * t[:, None] + self._breeze_phase)
         x[:, [sig.ALPHA, sig.BETA, sig.AIRSPEED]] += 1.0 * breeze[:, [sig.ALPHA, sig.BETA,

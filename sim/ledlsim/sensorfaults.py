@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .signals import FULL_SCALE
+
 KINDS = ("stuck", "floating", "saturated", "noisy", "reversed", "drift")
-FULL_SCALE = 4095
 DRIFT_COUNTS_S = 5.0
 NOISY_RMS = 25.0
 FLOAT_RMS, FLOAT_TAU_S, FLOAT_PICKUP = 150.0, 2.0, 20.0

@@ -9,7 +9,8 @@ import gc
 import micropython
 from mpytest import run
 from ledlfw import pages
-from ledlfw.arice import ENC_ARICE, CREDIT_BITS
+from ledlfw.arice import CREDIT_BITS
+from ledlfw.pages import ENC_ARICE
 from ledlfw.recorder import Recorder
 from ledlfw.ring import Ring, page_address
 from fakeboard import RamMemory

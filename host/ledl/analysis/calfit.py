@@ -2,7 +2,7 @@
 
 The crew holds a sensor at known values one after the other and presses the event mark
 at each (calsheet.py says which value after which mark). For each point the steady
-stretch after its mark (from SETTLE_S after it, HOLD_S long, ending early at the next
+stretch after its mark (from STEADY_AFTER_MARK_S after it, HOLD_S long, ending early at the next
 mark) gives the mean counts; least squares through the points gives the conversion
 (value = c0 + c1*counts, a polynomial of order 2-3, or a scale through zero for a single
 reference value), and the fit is refused, with the reason, when
@@ -26,7 +26,7 @@ from ..errors import CalibrationError, FitRefused
 from . import calibration
 from .calfile import Entry
 
-SETTLE_S = 0.5       # after the mark, before the stretch
+STEADY_AFTER_MARK_S = 0.5       # after the mark, before the stretch
 HOLD_S = 2.0         # the stretch
 MIN_SAMPLES = 10
 TOLERANCE = 0.01     # of the points' span (scale fit: of the value)
@@ -85,7 +85,7 @@ class Fit:
         return out
 
 
-def stretch(time, marks, number, settle=SETTLE_S, hold=HOLD_S):
+def stretch(time, marks, number, settle=STEADY_AFTER_MARK_S, hold=HOLD_S):
     """Boolean selection of the steady stretch after mark `number`."""
     t0 = marks[number] + settle
     later = [t for t in marks.values() if t > marks[number]]

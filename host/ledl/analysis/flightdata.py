@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
+from ..formats import FILL_VALUE
 
-FILL_VALUE = -32768
 TABLE_PREFIXES = ("gap", "mark", "manoeuvre")
 _BODY_AXES = ("x", "y", "z")
 

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-FILE_NAME = "calibration.toml"
+from ..analysis.calfile import FILE_NAME
+
 
 
 class Counts:
