@@ -48,3 +48,7 @@ class CalibrationError(LedlError):
 
 class FitRefused(CalibrationError):
     """`ledl calibrate` refuses a fit (non-monotone, off the line, not steady, ...)."""
+
+
+class BusyError(LedlError):
+    """A port or a logger's folder is held by another program (one download at a time)."""

@@ -7,6 +7,7 @@ import random
 import pytest
 from click.testing import CliRunner
 
+from ledl.link import adapt
 from faulthelpers import (SPEED, START, When, bytes_to_host, check_against_memory, fetch,
                           ring_pages, sim_time)
 from ledl.cli import cli
@@ -52,9 +53,12 @@ def test_a_high_error_rate_makes_the_packets_smaller_a_clean_line_keeps_pages(tm
         clean = fetch(sim, tmp_path / "clean")
     check_against_memory(noisy, memory)
     check_against_memory(clean, memory)
-    assert noisy.chunks[0] == 2048 and min(noisy.chunks) <= 256, noisy.chunks
+    # both start small (the first packets measure the line); the noisy one goes down,
+    # the clean one climbs to whole pages
+    assert noisy.chunks[0] == adapt.START and min(noisy.chunks) <= 128, noisy.chunks
     assert noisy.repaired_packets > 0 and noisy.lost_packets > 0
-    assert clean.chunks == [2048] and clean.lost_packets == 0 and clean.reread == 0
+    assert clean.chunks[0] == adapt.START and clean.chunks[-1] == 2048, clean.chunks
+    assert clean.lost_packets == 0 and clean.reread == 0
 
 
 @pytest.mark.parametrize("trial", range(3))

@@ -12,7 +12,9 @@ from faulthelpers import (SPEED, START, check_against_memory, dump_records, fetc
                           ring_pages, wait_until)
 from ledl.cli import cli
 from ledl.link.client import Client
+from ledl.store.convert import load
 from ledl.store.dump import read_dump
+from ledl.store.verify import assess
 from ledlsim.server import SimLogger
 
 LEDL = [sys.executable, "-m", "ledl.cli"]
@@ -53,7 +55,8 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
         assert r.exit_code == 0, r.output
         memory = sim.memory_path.read_bytes()
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
-    assert not dump.torn
+    # a record torn by the kill (rare: one write per record) stays, and costs nothing
+    assert not assess(dump, load(dump.path)[1]).lost
     pages = ring_pages(memory)
     have = {info.seq for info, rec in dump.best_pages()
             if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
@@ -78,7 +81,7 @@ def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):
         message = [line for line in err.splitlines() if "interrupted" in line]
         assert len(message) == 1 and "run the same command to continue" in message[0], err
         dump = read_dump(next(tmp_path.glob("*/*.dump")))
-        assert not dump.torn
+        assert not dump.torn  # Ctrl-C: the record being written is finished first
         report = fetch(sim, tmp_path)
         memory = sim.memory_path.read_bytes()
     check_against_memory(report, memory)

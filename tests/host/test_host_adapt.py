@@ -4,15 +4,34 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ledl.link.adapt import ChunkPolicy, efficiency
+from ledl.link.adapt import START, ChunkPolicy, efficiency
 from ledl.link.framing import Packet, Receiver, encode_packet
 
 
-def test_clean_line_keeps_whole_pages():
+def test_clean_line_climbs_to_whole_pages_within_a_few_kilobytes_and_stays():
     p = ChunkPolicy()
-    for _ in range(200):
+    assert p.chunk == START < 2048  # the first packets measure the line cheaply
+    sent = 0
+    while p.chunk < 2048:
+        sent += p.chunk
+        p.observe(p.chunk + 16, "clean")
+        assert sent <= 12288, p.changes
+    climbed = list(p.changes)
+    for _ in range(500):
         p.observe(2064, "clean")
-    assert p.chunk == 2048 and p.changes == []
+    assert p.chunk == 2048 and p.changes == climbed  # no wavering once there
+
+
+def test_noisy_start_settles_near_the_best_size_at_once():
+    # REFERENCE.md section 2: at BER 1e-4 the best chunk is 256 (0.92), 2048 gives 0.51
+    rng = random.Random(3)
+    p, ber = ChunkPolicy(), 1e-4
+    for _ in range(40):
+        n = p.chunk + 16
+        errors = sum(rng.random() < ber for _ in range(8 * n))
+        p.observe(n, "clean" if errors == 0 else "repaired" if errors == 1 else "lost")
+        assert p.chunk <= 512, p.changes
+    assert efficiency(p.chunk, ber) > 0.85
 
 
 def test_noisy_line_goes_down_then_back_up():

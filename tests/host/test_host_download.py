@@ -57,9 +57,14 @@ def test_full_download(client, tmp_path, pages):
     assert 0 < report.efficiency
 
 
+# The re-read tests fix the packet size at a page (as --chunk 2048 does): the adaptive
+# size's climb from small packets (test_host_adapt.py) would move the packet boundaries.
+WHOLE = 2048
+
+
 def test_corrupted_packet_is_reread_alone(client, fake_logger, tmp_path, pages):
     fake_logger.corrupt_once, fake_logger.corrupt_mask = {12, 15}, 0x81  # two bits each
-    report = download(client, tmp_path)
+    report = download(client, tmp_path, chunk=WHOLE)
     assert report.fetched == len(pages) and report.reread == 2 and not report.unread
     assert report.lost_packets == 2 and report.duplicate_bytes == 0
     # only the lost packets' bytes are asked for again, by address
@@ -71,7 +76,7 @@ def test_corrupted_packet_is_reread_alone(client, fake_logger, tmp_path, pages):
 
 def test_one_flipped_bit_is_repaired_not_reread(client, fake_logger, tmp_path, pages):
     fake_logger.corrupt_once = {12, 15}
-    report = download(client, tmp_path)
+    report = download(client, tmp_path, chunk=WHOLE)
     assert report.fetched == len(pages) and report.reread == 0
     assert report.repaired_packets == 2 and report.lost_packets == 0
     dump = read_dump(report.dump_path)
@@ -83,7 +88,7 @@ def test_corrupted_length_of_the_last_page_still_finds_read_done(client, fake_lo
     # The last page's length field grows by 256: the receiver waits for bytes that never
     # come; when the line goes quiet it drops that start and finds READ_DONE behind it.
     fake_logger.corrupt_once, fake_logger.corrupt_offset = {17}, 5
-    report = download(client, tmp_path, read_config=False)
+    report = download(client, tmp_path, read_config=False, chunk=WHOLE)
     assert report.fetched == len(pages) and report.reread == 1
 
 

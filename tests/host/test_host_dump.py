@@ -3,7 +3,9 @@ import pytest
 
 import pagebuilder as pb
 from ledl import formats as f
+from ledl.store.convert import load
 from ledl.store.dump import DumpWriter, read_dump
+from ledl.store.verify import assess
 from ledl.errors import DumpError
 
 
@@ -29,26 +31,39 @@ def test_torn_last_record_is_reported_and_the_rest_used(dump_file, pages, cut):
     blob = dump_file.read_bytes()
     dump_file.write_bytes(blob[:-cut])
     dump = read_dump(dump_file)
-    assert dump.torn and len(dump.records) == len(pages)  # the last page is gone
+    assert dump.torn and len(dump.damage) == 1 and dump.damage[0].at_end
+    intact = [r for r in dump.records if not r.salvaged]
+    assert len(intact) == len(pages)  # the last record is damaged, all others intact
+    if cut <= 4:  # only the CRC is torn: the page's own commit CRC still holds
+        assert [r.salvaged for r in dump.records][-1]
 
 
-def test_corrupt_record_ends_the_readable_part(dump_file):
+def test_corrupt_record_costs_only_that_record(dump_file, pages):
     blob = bytearray(dump_file.read_bytes())
-    blob[16 + 2068 + 100] ^= 1  # inside the second record
+    blob[16 + 2068 + 16 + 5] ^= 1  # the second record: a page header byte under its CRC
     dump_file.write_bytes(bytes(blob))
     dump = read_dump(dump_file)
-    assert "CRC" in dump.torn and len(dump.records) == 1
+    assert len(dump.records) == len(pages)  # config + every page but the first
+    (d,) = dump.damage
+    assert (d.start, d.end) == (16 + 2068, 16 + 2 * 2068)
+    assert [c.seq for c in d.claims if c.seq is not None] == [pages[0][0]]
+    check = assess(dump, load(dump_file)[1])
+    assert check.lost and check.stretches[0].lost_pages == [pages[0][0]]
 
 
-def test_reopening_cuts_a_torn_tail_and_appends(dump_file, pages):
+def test_reopening_never_cuts_and_appends_after_the_damage(dump_file, pages):
     blob = dump_file.read_bytes()
     dump_file.write_bytes(blob[:-5])
     seq, raw = pages[-1]
     with DumpWriter(dump_file, pb.LOGGER_ID) as w:
         assert w.cut
         w.append(f.page_address(seq), raw, f.RecordStatus.VERIFIED)
-    assert read_dump(dump_file).torn == ""
-    assert dump_file.read_bytes() == blob
+    after = dump_file.read_bytes()
+    assert after[: len(blob) - 5] == blob[:-5]  # every byte kept as it was
+    dump = read_dump(dump_file)
+    assert [info.seq for info, _ in dump.best_pages()] == [s for s, _ in pages]
+    check = assess(dump, load(dump_file)[1])
+    assert check.damaged and not check.lost
 
 
 def test_most_frames_wins_then_verified(tmp_path):
@@ -66,7 +81,7 @@ def test_most_frames_wins_then_verified(tmp_path):
 
 def test_not_a_dump(tmp_path):
     bad = tmp_path / "x.dump"
-    bad.write_bytes(b"hello world, not a dump at all")
+    bad.write_bytes(b"hello world, not a dump at all")  # and no name to recover one
     with pytest.raises(DumpError, match="not a ledl dump"):
         read_dump(bad)
     with pytest.raises(DumpError, match="cannot read"):

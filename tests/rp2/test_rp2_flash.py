@@ -96,6 +96,21 @@ def test_flash_refuses_when_no_board_answers(bundle):
     assert last.startswith("Error: no board answers on /dev/ttyLEDL-NONE"), r.output
 
 
+@pytest.mark.parametrize("line, ok", [
+    ("ledl-probe 1.29.0 2822 linux [GCC 12.2.0] version", True),  # the unix port here
+    ("ledl-probe 1.23.0 4870 Raspberry Pi Pico with RP2040", True),  # 6.3, armv6m
+    ("ledl-probe 1.22.2 4614 Raspberry Pi Pico with RP2040", False),  # .mpy 6.2
+    ("ledl-probe 1.19.1 0 Raspberry Pi Pico with RP2040", False),
+])
+def test_the_boards_micropython_must_load_mpy_6_3(line, ok):
+    if ok:
+        assert fl.check_board("/dev/ttyACM0", line + "\n")[:2] >= (1, 23)
+    else:
+        with pytest.raises(fl.FlashError, match=r"on /dev/ttyACM0 runs MicroPython 1\.(22|19)"
+                                                r".*needs MicroPython 1\.23 or later"):
+            fl.check_board("/dev/ttyACM0", line)
+
+
 def test_flash_without_a_bundle_says_how_to_build_one(tmp_path):
     r = CliRunner().invoke(cli, ["flash", "--port", "/dev/null", "--bundle", str(tmp_path)])
     assert r.exit_code != 0 and "make firmware" in r.output

@@ -2,9 +2,10 @@
 opening a logger."""
 import click
 
-from ..errors import DeviceError, LedlError, LinkError
+from ..errors import BusyError, DeviceError, LedlError, LinkError
 
-EXIT_CODES = {LinkError: 3, DeviceError: 4}
+# docs/HOST.md "Exit status"; the first matching class wins
+EXIT_CODES = {BusyError: 7, LinkError: 3, DeviceError: 4}
 
 
 class _Failure(click.ClickException):

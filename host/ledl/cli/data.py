@@ -1,9 +1,10 @@
-"""Commands on files the PC holds: convert, info, codec."""
+"""Commands on files the PC holds: convert, info, verify, codec."""
 from pathlib import Path
 
 import click
 
-from .common import _annotate, _calibration, _client, baud_option, calibration_option, cli
+from .common import (_Failure, _calibration, _client, baud_option, calibration_option,
+                     cli)
 
 
 @cli.command()
@@ -22,8 +23,17 @@ def convert(dump, out, force, calibration):
     """
     from ..store.convert import convert as run_convert
 
-    _print_convert(run_convert(dump, out, force=force, calibration=_calibration(calibration),
-                               annotate=_annotate()))
+    exit_if_lost(_print_convert(run_convert(dump, out, force=force,
+                                            calibration=_calibration(calibration))))
+
+
+def exit_if_lost(check):
+    """Exit EXIT_LOST (8) once everything recoverable is written, when damage in the
+    dump cost data (docs/HOST.md "Exit status")."""
+    if check is not None and check.lost:
+        from ..store.verify import EXIT_LOST
+
+        raise _Failure(check.summary(), EXIT_LOST)
 
 
 def _print_convert(report):
@@ -33,12 +43,14 @@ def _print_convert(report):
                    f" -> {fl.path} {state}")
     hex_state = report.hex_action if report.hex_action != "kept" else "kept (exists)"
     click.echo(f"memory image -> {report.hex_path} {hex_state}")
-    for note in ([report.torn] if report.torn else []) + report.problems:
+    check = report.check
+    for note in (check.lines() if check else []) + report.problems:
         click.echo(f"warning: {note}", err=True)
     for page in report.damaged:
         cost = f", cost frames {page.cost.start_frame}+{page.cost.frames}" if page.cost else ""
         click.echo(f"warning: damaged page seq {page.seq} (flight {page.flight}{cost}):"
                    f" {page.problem}", err=True)
+    return check
 
 
 @cli.command()
@@ -52,10 +64,33 @@ def info(source, baud):
     from ..store import info as show
 
     if Path(source).is_file():
-        click.echo(show.dump_table(source))
+        text, check = show.dump_table(source)
+        click.echo(text)
+        exit_if_lost(check)
     else:
         with _client(source, baud) as client:
             click.echo(show.device_table(client))
+
+
+@cli.command()
+@click.argument("dump", type=click.Path(dir_okay=False))
+def verify(dump):
+    """Read a dump end to end and say what is damaged and what that cost (byte
+    ranges, pages, flights, frames), writing nothing. Exit 0 when nothing was lost
+    (damage that intact copies cover is listed), 8 when data was lost.
+
+    Example: ledl verify flights/305419896/logger-305419896.dump
+    """
+    from ..store.verify import check as run_check
+
+    check = run_check(dump)
+    click.echo(f"dump {dump}: logger {check.logger_id}, {check.records} intact records"
+               + (f" ({check.salvaged} salvaged)" if check.salvaged else "")
+               + f", {check.size} bytes")
+    for line in check.lines():
+        click.echo(line)
+    click.echo(check.summary())
+    exit_if_lost(check)
 
 
 @cli.command("codec")

@@ -3,9 +3,9 @@ import sys
 
 import click
 
-from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
+from .common import (_Failure, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
-from .data import _print_convert
+from .data import _print_convert, exit_if_lost
 
 
 @cli.command()
@@ -33,8 +33,9 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
     (OUT/<logger-id>/report/index.html).
 
     Only pages not yet verified on this PC are fetched; an interrupted download (cable,
-    Ctrl-C, killed) run again continues where it stopped. Exit 130 when interrupted,
-    3 when pages are left unread.
+    Ctrl-C, killed) run again continues where it stopped; pages a damaged dump lost
+    are fetched again if the logger still has them. Exit 130 when interrupted, 3 when
+    pages are left unread, 8 when the dump is damaged and data is lost for good.
 
     Example: ledl download --port /dev/ttyUSB0 --baud 9600 --out flights/
     """
@@ -53,14 +54,12 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
     if not no_convert:
         from ..store.convert import UPDATE, convert
 
-        _print_convert(convert(report.dump_path, force=force, existing=UPDATE, calibration=cal,
-                               annotate=_annotate()))
-        if not no_report:
-            from ..analysis.report import build_report
-
-            click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
+        check = _print_convert(convert(report.dump_path, force=force, existing=UPDATE,
+                                       calibration=cal))
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
+    if not no_convert:
+        exit_if_lost(check)
 
 
 class _ProgressBar:

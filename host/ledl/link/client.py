@@ -107,6 +107,25 @@ class Client:
     def abort(self):
         self._call(f.Cmd.ABORT)
 
+    def end_stream(self):
+        """End a READ stream an earlier session left running (a host killed mid-stream:
+        the logger would go on streaming for minutes, each reply waiting behind a
+        stream packet). ABORT is answered after the packet on the wire, so the wait is
+        one packet time at most; a silent line ends it sooner. True when answered."""
+        link = self.link
+        seq = link.send(f.Cmd.ABORT)
+        deadline = time.monotonic() + link.reply_timeout(0, 0) + link.gap_timeout(f.PAGE_SIZE)
+        idle = link.reply_timeout(0, 16)
+        while (packet := link.receive(deadline, idle)) is not None:
+            if packet.seq == seq and packet.type in (R.OK, R.ERROR):
+                return True
+        return False
+
+    def hello(self):
+        """IDENTIFY after ending any stream left running: the first words of a session."""
+        self.end_stream()
+        return self.identify()
+
     def set_clock(self, unix_s=None):
         """Set the logger's clock to `unix_s` (default: now), rebuilt on every attempt."""
         def payload():

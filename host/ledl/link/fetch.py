@@ -9,8 +9,10 @@ packets of a stream that a new request replaced still count. The next request go
 as soon as the current one's bytes are all in (no wait for READ_DONE); a request ends
 early when the line falls silent for the stream-gap timeout.
 
-The packet size follows the error rate (adapt.py); when it moves by a step in the middle
-of a long stream, the rest is asked for again at the new size.
+The packet size follows the error rate (adapt.py). A request asks for at most
+REQUEST_PACKETS packets, so a new size applies from the next request; only when the line
+got worse in the middle of a request is the rest asked for again at once, smaller (the
+packets already on their way are not asked for twice).
 """
 import time
 
@@ -23,6 +25,10 @@ CONFIG = "config"
 MERGE_GAP = 64  # covered bytes between two holes re-read rather than paying a turnaround
 LOST_PER_GAP = 4  # stream packets counted as lost per hole: longer holes are outages
 WHOLE_READS = 4  # READ_PAGES of a page that fails its check, before giving up on it
+IN_FLIGHT_SMALL = 2  # packets of <= 512 B still arriving after a stream is replaced
+REQUEST_PACKETS = 16  # packets a request of less than whole pages asks for at most: a
+# new size applies from the next request without replacing a stream (a turnaround per
+# 16 packets: ~1 % at 256 B a packet)
 
 
 class Target:
@@ -53,9 +59,13 @@ class Target:
     def complete(self):
         return self.mask.count(0) == 0
 
-    def holes(self):
-        """[(start, end)] of uncovered bytes, holes closer than MERGE_GAP merged."""
+    def holes(self, skip=None):
+        """[(start, end)] of uncovered bytes, holes closer than MERGE_GAP merged; bytes
+        in `skip` (page offsets: a packet on its way) count as covered."""
         out, i, mask = [], 0, self.mask
+        if skip is not None:
+            mask = bytearray(mask)
+            mask[skip[0]:skip[1]] = b"\1" * (skip[1] - skip[0])
         while True:
             start = mask.find(0, i)
             if start < 0:
@@ -84,26 +94,53 @@ class Request:
         self.reached = -1  # memory address of the last good packet
         self.per_page = -(-f.PAGE_SIZE // chunk)
 
+    def next_packet(self):
+        """(start, end) memory addresses of the packet(s) after the last good one: those
+        the logger has sent or is sending when a new request replaces this stream (the
+        one on the wire, and for small packets one more in the transmit buffers)."""
+        i = self.last_index + 1
+        n = IN_FLIGHT_SMALL if self.chunk <= 512 else 1
+        if self.kind == "pages":
+            seq, offset = self.first + i // self.per_page, (i % self.per_page) * self.chunk
+            if seq >= self.first + self.count:
+                return None
+            start = f.page_address(seq) + offset
+            return start, min(start + n * self.chunk, f.page_address(seq) + f.PAGE_SIZE)
+        start = self.first + i * self.chunk
+        end = self.first + self.count
+        return (start, min(start + n * self.chunk, end)) if start < end else None
+
     def index(self, seq=None, offset=0, address=None):
         if self.kind == "pages":
             return (seq - self.first) * self.per_page + offset // self.chunk
         return (address - self.first) // self.chunk
 
 
-def plan_requests(targets, chunk):
-    """Requests for everything still missing, in address order."""
+def plan_requests(targets, chunk, in_flight=None):
+    """Requests for everything still missing, in address order; `in_flight` (memory
+    addresses) is a packet still on its way, not asked for again."""
     whole = sorted(t.key for t in targets.values() if t.whole)
-    out = []
-    for first, count in _runs(whole):
-        ranges = {s: (0, f.PAGE_SIZE) for s in range(first, first + count)}
-        out.append(Request("pages", first, count, chunk, ranges))
+    # below whole pages the size may still climb: at most REQUEST_PACKETS a request, so
+    # a new size applies from the next one; whole pages have nowhere to climb
+    out, limit = [], REQUEST_PACKETS * chunk if chunk < f.PAGE_SIZE else f.MEMORY_SIZE
+    per_request = max(1, limit // f.PAGE_SIZE)
+    for run_first, run_count in _runs(whole):
+        for first in range(run_first, run_first + run_count, per_request):
+            count = min(per_request, run_first + run_count - first)
+            ranges = {s: (0, f.PAGE_SIZE) for s in range(first, first + count)}
+            out.append(Request("pages", first, count, chunk, ranges))
     holes = []
     for t in sorted((t for t in targets.values() if not t.whole), key=lambda t: t.address):
-        holes += [(t.address + a, t.address + b, t) for a, b in t.holes()]
-    for start, end, members in _merge(holes):
-        ranges = {t.key: (max(start - t.address, 0), min(end - t.address, f.PAGE_SIZE))
-                  for t in members}
-        out.append(Request("memory", start, end - start, chunk, ranges))
+        skip = None
+        if in_flight and in_flight[0] < t.address + f.PAGE_SIZE and t.address < in_flight[1]:
+            skip = (max(in_flight[0] - t.address, 0), min(in_flight[1] - t.address, f.PAGE_SIZE))
+        holes += [(t.address + a, t.address + b, t) for a, b in t.holes(skip)]
+    for hole_start, hole_end, members in _merge(holes):
+        for start in range(hole_start, hole_end, limit):
+            end = min(start + limit, hole_end)
+            ranges = {t.key: (max(start - t.address, 0), min(end - t.address, f.PAGE_SIZE))
+                      for t in members if t.address < end and start < t.address + f.PAGE_SIZE}
+            out.append(Request("memory", start, end - start, chunk, ranges))
     return out
 
 
@@ -144,6 +181,7 @@ class Fetcher:
         self.targets = {}
         self.by_address = {}
         self.gone = []
+        self.in_flight = None  # (start, end) of a replaced stream's last packet
 
     def add(self, target):
         self.targets[target.key] = target
@@ -153,7 +191,8 @@ class Fetcher:
         last_progress = time.monotonic()
         while self.targets:
             progress = 0
-            for request in plan_requests(self.targets, self.policy.chunk):
+            in_flight, self.in_flight = self.in_flight, None
+            for request in plan_requests(self.targets, self.policy.chunk, in_flight):
                 progress += self._do(request)
                 if request.chunk != self.policy.chunk or not self.targets:
                     break  # the size moved: plan again from what is missing now
@@ -218,8 +257,10 @@ class Fetcher:
                 self.on_bytes(new)
             if packet.seq == request.seq and packet.type in (R.READ_DONE, R.ERROR):
                 break
-            if request.chunk != self.policy.chunk and left > 4 * self.policy.chunk:
+            if self.policy.chunk < request.chunk and left > 4 * self.policy.chunk:
+                # the line got worse: packets this big are being lost, ask again smaller
                 self._mark_tried(request, partial_only=True)
+                self.in_flight = request.next_packet()  # comes anyway: not asked again
                 return got  # re-plan at the new size
         self._mark_tried(request)
         if request.last_index < 0 and link.bytes_in - heard > request.chunk:
@@ -248,6 +289,7 @@ class Fetcher:
             return 0
         wire = len(packet.payload) + f.PACKET_OVERHEAD
         mine = packet.seq == request.seq
+        self.stats.repaired_packets += self.client.link.rx.last_corrected
         if packet.type == R.NO_PAGE:
             if mine and request.kind == "pages":
                 request.last_index = (item.seq - request.first + 1) * request.per_page - 1
@@ -294,6 +336,9 @@ class Fetcher:
                 self._drop(target)  # keeps failing its check: left unread
                 self.stats.unread.append(target.key)
             else:
+                if not target.reread:  # read whole again: the same bytes mean damage
+                    target.reread = True
+                    self.stats.reread += 1
                 target.reset()
 
     def _drop(self, target):
@@ -308,5 +353,4 @@ class Fetcher:
             self.policy.observe(request.chunk + 16, "lost")
             self.stats.lost_packets += 1
         self.policy.observe(wire, "repaired" if repaired else "clean")
-        self.stats.repaired_packets += repaired
 

@@ -9,7 +9,7 @@ import random
 import time
 
 from .. import formats as f
-from ..errors import DeviceError, LinkError
+from ..errors import BusyError, DeviceError, LinkError
 from .framing import Packet, Receiver, encode_packet
 
 POLL_S = 0.05  # longest a single port read blocks; every wait is bounded by a deadline
@@ -44,6 +44,8 @@ class Link:
         self._capacity = 0.0
         self.reopened = 0
         self.bytes_in = 0  # bytes received, garbage included
+        self.packets_in = 0  # good packets received, of any kind
+        self.echoes_in = 0  # of those, commands (what a loopback or an echoing modem sends)
 
     @classmethod
     def open(cls, url, baud=f.DEFAULT_BAUD, trace=None):
@@ -128,6 +130,24 @@ class Link:
             self.trace("send", packet)
         return self._seq
 
+    def _got(self, packet):
+        self.packets_in += 1
+        self.echoes_in += packet.type < 0x80  # command types: our own packets come back
+        if self.trace:
+            self.trace("recv", packet)
+        return packet
+
+    def heard(self):
+        """What the line has brought so far, for a message about a silent logger."""
+        if self.packets_in and self.echoes_in == self.packets_in:
+            return "it only echoes what is sent (a loopback, a modem?)"
+        if self.packets_in:
+            return f"{self.packets_in} packet(s) received"
+        if self.bytes_in:
+            return f"{self.bytes_in} byte(s) received, none a ledl packet (another device," \
+                   f" or another speed?)"
+        return "nothing received"
+
     def receive(self, deadline, idle=None, chunk=f.PAGE_SIZE):
         """The next good packet, or None.
 
@@ -142,9 +162,7 @@ class Link:
         while True:
             packet = self.rx.next_packet()
             if packet is not None:
-                if self.trace:
-                    self.trace("recv", packet)
-                return packet
+                return self._got(packet)
             now = time.monotonic()
             if self.rx.partial and now - self._last_rx > silence:
                 self.rx.drop_first()  # a packet that never completes
@@ -161,9 +179,7 @@ class Link:
             self.rx.drop_first()
             packet = self.rx.next_packet()
             if packet is not None:
-                if self.trace:
-                    self.trace("recv", packet)
-                return packet
+                return self._got(packet)
         return None
 
     def _read(self, wanted):
@@ -194,19 +210,52 @@ class Link:
                     raise device_error(packet, ptype)
                 if packet.type in expect:
                     return packet
-        raise LinkError(f"{f.type_name(ptype)}: no reply after {retries + 1} attempt(s)")
+        where = f" on {self.url}" if self.url else ""
+        raise LinkError(f"{f.type_name(ptype)}: no reply{where} after {retries + 1} "
+                        f"attempt(s) at {self.baud} baud ({self.heard()})")
 
 
 def _open_port(url, baud):
     import serial
 
     try:
-        return serial.serial_for_url(url, baudrate=baud, timeout=POLL_S)
+        # exclusive: a second ledl on the same port is refused instead of sharing bytes
+        return serial.serial_for_url(url, baudrate=baud, timeout=POLL_S, exclusive=True)
     except (serial.SerialException, ValueError, OSError) as exc:
+        if "exclusively lock" in str(exc):
+            raise PortBusy(f"{url} is in use{holders(url)}: one program at a time on a "
+                           f"logger's port") from None
         # pyserial wraps the OS error ("could not open port X: [Errno 2] ..."): say it once
         cause = getattr(exc.__context__, "strerror", None) or \
             getattr(exc, "strerror", None) or str(exc)
         raise LinkError(f"cannot open {url}: {cause}") from None
+
+
+class PortBusy(BusyError, LinkError):
+    """Another program holds the port."""
+
+
+def holders(path):
+    """' by PID (command)' for processes that have `path` open (Linux /proc), or ''."""
+    import os
+
+    try:
+        target = os.path.realpath(path)
+        found = []
+        for pid in filter(str.isdigit, os.listdir("/proc")):
+            if int(pid) == os.getpid():
+                continue
+            try:
+                fds = os.listdir(f"/proc/{pid}/fd")
+                if any(os.path.realpath(f"/proc/{pid}/fd/{fd}") == target for fd in fds):
+                    with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                        cmd = fh.read().replace(b"\0", b" ").decode(errors="replace").strip()
+                    found.append(f"{pid} ({cmd[:80]})")
+            except OSError:
+                continue
+        return f" by process {', '.join(found)}" if found else ""
+    except OSError:
+        return ""
 
 
 def device_error(packet, ptype):

@@ -12,6 +12,11 @@ from .. import formats as f
 from ..errors import DeviceError, LedlError, LinkError
 from .port import SETTLE_S, PortGone
 
+
+
+class NoLogger(LinkError):
+    """Nothing like a logger answers on the port: fail now, not patiently."""
+
 PROBE = bytes([0x00, 0xFF, 0x55, 0xAA, 0xEB, 0x90, 0x0D, 0x0A, 0x11, 0x13]) * 6 + b"ledl"
 
 
@@ -30,22 +35,47 @@ class Session:
 
     # --- connecting ----------------------------------------------------------------------
     def connect(self):
-        """IDENTIFY (at the port's baud, else at baud_max), then speed up if allowed."""
-        try:
-            ident = self.client.identify()
-        except LinkError:
-            if self.baud_max <= self.link.baud:
-                raise
-            start = self.link.baud
-            self._switch_host(self.baud_max)  # an interrupted session may have left it there
-            try:
-                ident = self.client.identify()
-            except LinkError:
-                self._switch_host(start)
-                raise LinkError(f"no reply at {start} or {self.baud_max} baud") from None
+        """End any stream a dead host left running, IDENTIFY (at the port's baud, else at
+        baud_max, else, when bytes came at the wrong speed, at the other speeds: an
+        interrupted session may have left the logger there), then speed up if allowed.
+
+        NoLogger (fail at once, naming the port) when no ledl packet came back at all."""
+        start, t0 = self.link.baud, time.monotonic()
+        ident = self._hello()
+        others = [self.baud_max] if self.baud_max > start else []
+        for baud in others + sorted(b for b in f.BAUDS if b not in (start, self.baud_max)):
+            echoes = self.link.packets_in and self.link.echoes_in == self.link.packets_in
+            if ident is not None or echoes:
+                break
+            if baud != self.baud_max and not self.link.bytes_in:
+                break  # silence: no logger is streaming at another speed either
+            self._switch_host(baud)
+            ident = self._hello(thorough=baud == self.baud_max)
+        if ident is None:
+            self._switch_host(start)
+            heard = self.link.heard()
+            cls = LinkError if self.link.packets_in > self.link.echoes_in else NoLogger
+            raise cls(f"no logger answers on {self.link.url or 'the port'} at "
+                      f"{start}{'+' if others else ''} baud after "
+                      f"{time.monotonic() - t0:.1f} s ({heard}): wrong port, logger off "
+                      f"or not connected?")
         self.logger_id = ident.logger_id
+        if self.link.baud > max(self.baud_max, start):
+            self.fall_back()  # found above what this session may use: back to 9600
         self.speed_up()
         return ident
+
+    def _hello(self, thorough=True):
+        """IDENTIFY after ending a stale stream; not thorough: only if ABORT was answered
+        (a quick look at a speed the logger might have been left at)."""
+        try:
+            if not self.client.end_stream() and not thorough:
+                return None
+            return self.client.identify()
+        except PortGone:
+            raise
+        except LinkError:
+            return None
 
     def speed_up(self):
         """Negotiate the fastest speed both ends allow; True if the link got faster."""

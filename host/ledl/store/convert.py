@@ -13,6 +13,7 @@ from pathlib import Path
 from .atomic import check_writable
 from .decode import decode_pages
 from .dump import dump_path, logger_dir, read_dump
+from .verify import assess
 from ..errors import DumpError
 
 # What to do with outputs already there (without force): ERROR refuses before writing
@@ -49,9 +50,10 @@ class ConvertReport:
     hex_path: Path
     hex_written: bool
     hex_action: str
-    torn: str  # the dump's torn tail, if any
+    torn: str  # one line on the dump's damage, "" if intact
     damaged: list  # DamagedPage entries, all flights
     problems: list
+    check: object = None  # verify.DumpCheck: what damage in the dump cost
 
 
 def load(path):
@@ -101,7 +103,8 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None, a
     path = Path(path)
     dump, flights, damaged = load(path)
     if not dump.records:
-        raise DumpError(f"{path}: dump holds no records")
+        why = f" ({dump.torn})" if dump.torn else ""
+        raise DumpError(f"{path}: dump holds no intact record{why}")
     target_dir = logger_dir(out_dir, dump.logger_id) if out_dir else path.parent
     targets = {fl.number: target_dir / f"flight-{fl.number:03d}.h5" for fl in flights}
     hex_path = target_dir / f"logger-{dump.logger_id}.hex"
@@ -138,7 +141,7 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None, a
                  and existing == UPDATE]
     return ConvertReport(dump.logger_id, target_dir, path, reports, hex_path,
                          hex_action in (WRITTEN, UPDATED), hex_action, dump.torn, damaged,
-                         problems)
+                         problems, assess(dump, flights))
 
 
 def flight_digest(flight):

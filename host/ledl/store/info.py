@@ -16,9 +16,12 @@ COLUMNS = ("flight", "start (UTC)", "duration s", "frames", "gaps", "marks", "pa
 
 
 def dump_table(path):
+    """(text, verify.DumpCheck) for a dump file."""
     from .convert import flight_report, load
+    from .verify import assess
 
     dump, flights, damaged = load(path)
+    check = assess(dump, flights)
     rows = []
     for fl in flights:
         r = flight_report(fl, None, None)
@@ -30,13 +33,13 @@ def dump_table(path):
     orphans = [d for d in damaged if d.flight not in {fl.number for fl in flights}]
     if orphans:
         lines.append(f"{len(orphans)} damaged page(s) of no known flight")
-    if dump.torn:
-        lines.append(f"warning: {dump.torn}")
-    return "\n".join(lines)
+    if check.damaged:
+        lines += check.lines() + [check.summary()]
+    return "\n".join(lines), check
 
 
 def device_table(client):
-    ident = client.identify()
+    ident = client.hello()
     flights = client.list_flights()
     rows = []
     for fl in flights:

@@ -93,6 +93,18 @@ def newest_slot(raw):
     return max(valid, key=lambda s: (s.payload_len, s.n_events))
 
 
+def slots_intact(raw):
+    """False when a commit slot holds something but fails its CRC: the page may have
+    held more than its newest valid commit covers (used on salvaged dump pages)."""
+    for offset in (f.SLOT_A_OFFSET, f.SLOT_B_OFFSET):
+        blob = bytes(raw[offset : offset + f.SLOT_SIZE])
+        if blob in (bytes(f.SLOT_SIZE), b"\xff" * f.SLOT_SIZE):
+            continue
+        if not _slot_is_valid(raw, offset, _slot.parse(blob)):
+            return False
+    return True
+
+
 def _content_problem(header, slot, raw):
     if header.version != f.FORMAT_VERSION:
         return f"format version {header.version}"

@@ -14,10 +14,11 @@ from pathlib import Path
 from .. import formats as f
 from ..link.adapt import ChunkPolicy
 from ..store.dump import DumpWriter, dump_path, read_dump
-from ..errors import LinkError
+from ..store.lock import FolderLock
+from ..errors import LedlError, LinkError
 from ..link.fetch import CONFIG, Fetcher, Target
 from ..store.pages import check_page
-from ..link.session import Session
+from ..link.session import NoLogger, Session
 
 PATIENCE_S = 60.0  # how long a download waits for a silent or vanished line
 
@@ -52,7 +53,8 @@ class DownloadReport:
     bad: list = dataclasses.field(default_factory=list)  # seqs recorded as damaged
     unread: list = dataclasses.field(default_factory=list)  # seqs never complete
     gone: list = dataclasses.field(default_factory=list)  # seqs the logger no longer has
-    config_read: bool = False
+    config_read: bool = False  # the configuration area is in the dump (read, or unchanged)
+    config_unchanged: bool = False  # its slot headers matched the dump's copy: not re-read
     bytes: int = 0  # data bytes received, re-reads and duplicates included
     duplicate_bytes: int = 0  # data bytes received for bytes already held
     useful_bytes: int = 0  # bytes appended to the dump
@@ -65,7 +67,7 @@ class DownloadReport:
     stalls: int = 0  # rounds in which nothing came in
     elapsed_s: float = 0.0
     capacity_bytes: float = 0.0  # what the line could have carried meanwhile
-    dump_repaired: str = ""  # torn tail cut off the existing dump, if any
+    dump_damage: str = ""  # damage the existing dump had (kept as found, never cut)
     interrupted: bool = False  # stopped by Ctrl-C (what was verified is in the dump)
 
     @property
@@ -95,8 +97,12 @@ def report_lines(report):
         f"  line: {r.requests} requests, {r.lost_packets} packets lost, "
         f"{r.repaired_packets} repaired, chunk {arrows(r.chunks)} B"
         + (f", {r.reconnects} reconnect(s)" if r.reconnects else ""),
-        f"dump: {r.dump_path}",
+        f"dump: {r.dump_path}" + ("; configuration area unchanged (not read again)"
+                                  if r.config_unchanged else ""),
     ]
+    if r.dump_damage:
+        lines.append(f"the dump was damaged before this download ({r.dump_damage}); "
+                     f"intact records kept, what the logger still had fetched again")
     if r.bad:
         lines.append(f"damaged in the logger's memory (kept as damaged): seq {seq_ranges(r.bad)}")
     if r.unread:
@@ -205,10 +211,13 @@ class Downloader:
             todo = plan(flights, final_seqs(existing, flights), self.everything)
             report.planned = len(todo)
             report.skipped = sum(fl.last_seq - fl.first_seq + 1 for fl in flights) - len(todo)
-            self._total = f.PAGE_SIZE * (len(todo) + self.read_config)
-            with DumpWriter(path, ident.logger_id) as writer:
-                report.dump_repaired = writer.cut
-                self._fetch(todo, writer, report)
+            with FolderLock(path.parent), DumpWriter(path, ident.logger_id) as writer:
+                report.dump_damage = writer.cut
+                config = self.read_config and not self.everything and \
+                    self._config_unchanged(existing)
+                report.config_read = report.config_unchanged = config
+                self._total = f.PAGE_SIZE * (len(todo) + (self.read_config and not config))
+                self._fetch(todo, writer, report, self.read_config and not config)
         except KeyboardInterrupt:
             if report is None:
                 raise
@@ -220,11 +229,15 @@ class Downloader:
 
     def _query(self, ask):
         """A query that keeps being asked (with recoveries) for `patience` seconds: on a
-        bad line a short command can fail three times in a row."""
+        bad line a short command can fail three times in a row. A port where nothing
+        like a logger answers fails at once (NoLogger): patience is for a logger that
+        went quiet, not for one that never answered."""
         deadline = time.monotonic() + self.patience
         while True:
             try:
                 return ask()
+            except NoLogger:
+                raise
             except LinkError:
                 if time.monotonic() >= deadline:
                     raise
@@ -240,13 +253,36 @@ class Downloader:
         report.chunks = [self.policy.changes[0][0]] + [b for _a, b in self.policy.changes] \
             if self.policy.changes else [self.policy.chunk]
 
-    def _fetch(self, todo, writer, report):
+    def _config_unchanged(self, existing):
+        """Whether the logger's configuration area is the one the dump already holds:
+        both slot headers (generation, length, CRC of the text) read back equal to the
+        newest intact copy. 2 x 16 bytes instead of 2 KiB (2.1 s at 9600 baud)."""
+        held = None if existing is None else next(
+            (r for r in reversed(existing.records) if r.address == 0 and not r.salvaged
+             and r.status == f.RecordStatus.RAW and len(r.data) == f.PAGE_SIZE), None)
+        if held is None:
+            return False
+        for start in (0, f.CONFIG_SLOT_SIZE):
+            want = held.data[start:start + f.CONFIG_HEADER_SIZE]
+            try:
+                got = bytearray(len(want))
+                for kind, item in self.client.read_memory(start, len(want)):
+                    if kind == f.Reply.MEMORY_DATA and item.address >= start:
+                        got[item.address - start:item.address - start + len(item.data)] = \
+                            item.data[:len(want) - (item.address - start)]
+            except LedlError:
+                return False  # read it whole: the safe way
+            if bytes(got) != want:
+                return False
+        return True
+
+    def _fetch(self, todo, writer, report, read_config=True):
         def complete(target):
             return self._complete(target, writer, report)
 
         fetcher = Fetcher(self.session, self.policy, report, self.patience, complete,
                           self._tick)
-        if self.read_config:
+        if read_config:
             fetcher.add(Target(CONFIG, 0))
         for seq in todo:
             fetcher.add(Target(seq, f.page_address(seq)))

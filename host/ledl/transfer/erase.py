@@ -41,7 +41,7 @@ def erase_plan(flights, dump, through_seq=f.ERASE_ALL):
 
 def verified_erase(client, out_dir, force=False, through_seq=f.ERASE_ALL):
     """Erase the logger behind `client` if OUT_DIR holds every page it would free."""
-    ident = client.identify()
+    ident = client.hello()
     flights = list(client.list_flights())
     recording = [fl for fl in flights if fl.flags.recording]
     if recording and through_seq == f.ERASE_ALL:

@@ -3,7 +3,9 @@
 Steps, each one mpremote command on PORT (docs/HARDWARE.md, "First power-up"):
 
 1. probe: the board must answer at its REPL (mpremote stops a running main.py with
-   Ctrl-C); a port where nothing answers is refused with one line;
+   Ctrl-C); a port where nothing answers is refused with one line, and so is a board
+   whose MicroPython cannot load the bundle (mpy-cross 1.29 writes .mpy 6.3, which
+   MicroPython before 1.23 refuses): checked before anything is copied;
 2. remove the old `ledlfw/` (stale `.py` files there would shadow the new `.mpy`);
 3. copy the bundle that `make firmware` built (build/firmware/: `main.py` and
    `ledlfw/*.mpy`) with `fs cp -r`;
@@ -29,7 +31,10 @@ from ..errors import LedlError
 
 BUNDLE = Path(__file__).resolve().parents[2] / "build" / "firmware"
 CONFIG_NAME = "ledl-config.json"
-PROBE = "import sys; print('ledl-probe', sys.implementation._machine)"
+PROBE = ("import sys; i = sys.implementation; print('ledl-probe', "
+         "'%d.%d.%d' % i.version[:3], getattr(i, '_mpy', 0), i._machine)")
+MIN_MICROPYTHON = (1, 23)  # the first to load .mpy 6.3 (what mpy-cross 1.29 writes)
+MPY = (6, 3)  # .mpy version of the bundle: major, sub-version
 TIMEOUT_S = 60
 PROBE_TIMEOUT_S = 10  # mpremote waits forever on a port where nothing answers
 
@@ -64,6 +69,29 @@ def check_bundle(bundle=BUNDLE):
     if not (bundle / "main.py").is_file() or not list(bundle.glob("ledlfw/*.mpy")):
         raise FlashError(f"no firmware bundle in {bundle}: run `make firmware` first")
     return bundle
+
+
+def check_board(port, probe_output):
+    """The board's MicroPython version (tuple) from the probe's output; FlashError (one
+    line) when it cannot load the bundle's .mpy files."""
+    import re
+
+    m = re.search(r"ledl-probe (\d+)\.(\d+)\.(\d+) (\d+)", probe_output)
+    if m is None:
+        raise FlashError(f"the board on {port} did not say its MicroPython version")
+    version = tuple(int(x) for x in m.groups()[:3])
+    mpy = int(m.group(4))
+    board_mpy = (mpy & 0xFF, (mpy >> 8) & 3) if mpy else None
+    too_old = version[:2] < MIN_MICROPYTHON or (board_mpy and (
+        board_mpy[0] != MPY[0] or board_mpy[1] < MPY[1]))
+    if too_old:
+        reads = f" (reads .mpy {board_mpy[0]}.{board_mpy[1]})" if board_mpy else ""
+        raise FlashError(
+            f"the board on {port} runs MicroPython {'.'.join(map(str, version))}{reads}; "
+            f"this firmware is .mpy {MPY[0]}.{MPY[1]} and needs MicroPython "
+            f"{'.'.join(map(str, MIN_MICROPYTHON))} or later: update the board first "
+            f"(docs/HARDWARE.md)")
+    return version
 
 
 def plan(port, bundle, config_path):
@@ -112,6 +140,10 @@ def flash(port, logger_id=None, config=None, bundle=BUNDLE, timeout=TIMEOUT_S,
                                     or "ledl-probe" not in proc.stdout):
                 why = "no answer" if proc is None else _last_line(proc)
                 raise FlashError(f"no board answers on {port} ({why})")
+            if what == "probe":
+                version = check_board(port, proc.stdout)
+                if log:
+                    log(f"MicroPython {'.'.join(map(str, version))}")
             if proc is None:
                 raise FlashError(f"{what}: mpremote timed out after {timeout} s on {port}")
             if proc.returncode != 0 and not may_fail:
