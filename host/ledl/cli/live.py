@@ -8,7 +8,7 @@ import click
 
 from .common import baud_option, cli, port_option
 
-EXIT_NO_GO = 7  # docs/HOST.md: preflight found at least one FAIL (5 is erase, 6 calibrate)
+EXIT_NO_GO = 9  # docs/HOST.md exit codes: preflight found at least one FAIL
 
 
 def _open(port, baud, rate):
