@@ -105,7 +105,7 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
               control_timeout, skip_controls, set_clock, notes):
     """Pre-flight checklist with GO / NO-GO: logger, every channel at rest, controls.
 
-    Exit status 0 on GO, 7 on NO-GO (each failing channel on its own line), 3/4 when the
+    Exit status 0 on GO, 9 on NO-GO (each failing channel on its own line), 3/4 when the
     logger cannot be reached or refuses.
 
     Example: ledl preflight --port /dev/ttyUSB0 --json preflight.json

@@ -133,17 +133,21 @@ def is_final(info, flight):
 
     `flight` is the logger's LIST_FLIGHTS entry of the page's flight (None: not there any
     more). Header pages are written once; a data page is final once it is closed: an END
-    or GAP event, a full event table, a full payload, or it is the last page of a flight
-    that is not recording and the copy holds all the flight's frames (a cut flight)."""
+    or GAP event, a later page of its flight, a full event table, a full plain payload, or
+    it is the last page of a flight that is not recording and the copy holds all the
+    flight's frames (a cut flight). The last page of a flight being recorded may grow."""
     if flight is None or info.kind == f.PageKind.HEADER:
         return True
     if info.has_event(f.EventKind.END) or info.has_event(f.EventKind.GAP):
         return True
+    if info.seq != flight.last_seq:
+        return True  # a later page of the flight exists: the recorder has closed this one
     if len(info.events) >= f.N_EVENT_SLOTS:
         return True
-    if info.n_channels and info.n_frames >= f.PAYLOAD_SIZE // (2 * info.n_channels):
+    plain = info.encoding == f.Encoding.PLAIN  # a compressed page's capacity varies
+    if plain and info.n_channels and info.n_frames >= f.PAYLOAD_SIZE // (2 * info.n_channels):
         return True
-    if info.seq == flight.last_seq and not flight.flags.recording:
+    if not flight.flags.recording:
         return info.first_frame + info.n_frames >= flight.frames
     return False
 
