@@ -112,11 +112,12 @@ def newest_slot(raw):
 def slots_intact(raw):
     """False when a commit slot holds something but fails its CRC: the page may have
     held more than its newest valid commit covers (used on salvaged dump pages)."""
+    stream = _is_stream_page(raw)
     for offset in (f.SLOT_A_OFFSET, f.SLOT_B_OFFSET):
         blob = bytes(raw[offset : offset + f.SLOT_SIZE])
         if blob in (bytes(f.SLOT_SIZE), b"\xff" * f.SLOT_SIZE):
             continue
-        if not _slot_is_valid(raw, offset, _slot.parse(blob)):
+        if not _slot_is_valid(raw, offset, _slot.parse(blob), stream):
             return False
     return True
 
