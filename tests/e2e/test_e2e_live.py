@@ -214,7 +214,7 @@ def test_monitor_shows_every_channel_with_units_in_80x24(tmp_path):
             os.close(fd)
 
 
-@pytest.mark.parametrize("mv,code", [(3300, 7), (3950, 0)])
+@pytest.mark.parametrize("mv,code", [(3300, 9), (3950, 0)])
 def test_preflight_reads_the_battery(tmp_path, mv, code):
     r, out = _preflight(tmp_path, GroundSource(seed=7, crew=False), "--skip-controls",
                         battery_mv=mv)

@@ -134,3 +134,29 @@ def test_plan_and_runs():
     assert plan([Fl(1, 3), Fl(4, 6)], have={2, 3}) == [1, 4, 5, 6]
     assert plan([Fl(1, 3)], have={1, 2, 3}, everything=True) == [1, 2, 3]
     assert runs([1, 4, 5, 6, 9]) == [(1, 1), (4, 3), (9, 1)]
+
+
+def test_a_copy_is_final_only_when_it_holds_all_its_page_will_hold():
+    from types import SimpleNamespace as NS
+
+    from ledl import formats as f
+    from ledl.transfer.download import is_final
+
+    def page(seq, first, n, enc=f.Encoding.ARICE, events=()):
+        return NS(kind=f.PageKind.DATA, encoding=enc, n_channels=16, n_frames=n, seq=seq,
+                  flight=3, first_frame=first, events=list(events), valid=True,
+                  has_event=lambda kind, ev=tuple(events): kind in ev)
+
+    recording = NS(last_seq=12, frames=0, flags=NS(recording=True))
+    ended = NS(last_seq=12, frames=400, flags=NS(recording=False))
+    # a compressed page copied while it was being recorded holds more than a plain page
+    # could, and may still grow
+    assert not is_final(page(12, 300, 95), recording)
+    assert not is_final(page(11, 200, 95), recording)  # no next page known: fetch again
+    # the next page starts right after the copy's last frame: the page was closed there
+    assert is_final(page(11, 200, 100), recording, page(12, 300, 5))
+    # an older commit (fewer frames than the page closed with) is not final
+    assert not is_final(page(11, 200, 60), recording, page(12, 300, 5))
+    assert is_final(page(12, 300, 100), ended)
+    assert not is_final(page(12, 300, 60), ended)
+    assert is_final(page(11, 0, 60, enc=f.Encoding.PLAIN), recording)  # a full plain page

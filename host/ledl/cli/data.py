@@ -3,8 +3,8 @@ from pathlib import Path
 
 import click
 
-from .common import (_Failure, _calibration, _client, baud_option, calibration_option,
-                     cli)
+from .common import (_Failure, _annotate, _calibration, _client, baud_option,
+                     calibration_option, cli)
 
 
 @cli.command()
@@ -24,7 +24,8 @@ def convert(dump, out, force, calibration):
     from ..store.convert import convert as run_convert
 
     exit_if_lost(_print_convert(run_convert(dump, out, force=force,
-                                            calibration=_calibration(calibration))))
+                                            calibration=_calibration(calibration),
+                                            annotate=_annotate())))
 
 
 def exit_if_lost(check):

@@ -3,7 +3,7 @@ import sys
 
 import click
 
-from .common import (_Failure, _calibration, _client, baud_max_option, baud_option,
+from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
 from .data import _print_convert, exit_if_lost
 
@@ -55,7 +55,11 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
         from ..store.convert import UPDATE, convert
 
         check = _print_convert(convert(report.dump_path, force=force, existing=UPDATE,
-                                       calibration=cal))
+                                       calibration=cal, annotate=_annotate()))
+        if not no_report:
+            from ..analysis.report import build_report
+
+            click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
     if not no_convert:

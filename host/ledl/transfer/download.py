@@ -128,26 +128,32 @@ def seq_ranges(seqs):
 # --- what to fetch -----------------------------------------------------------------------
 
 
-def is_final(info, flight):
+def is_final(info, flight, following=None):
     """Whether a verified copy of a page can no longer change on the logger.
 
     `flight` is the logger's LIST_FLIGHTS entry of the page's flight (None: not there any
-    more). Header pages are written once; a data page is final once it is closed: an END
-    or GAP event, a later page of its flight, a full event table, a full plain payload, or
-    it is the last page of a flight that is not recording and the copy holds all the
-    flight's frames (a cut flight). The last page of a flight being recorded may grow."""
+    more); `following` the dump's copy of the next page (seq + 1), if any. Header pages
+    are written once; a data page is final once the copy holds all it ever will: an END
+    or GAP event, a full event table, a full plain payload, the next page of the flight
+    starting at the frame after the copy's last (a compressed page's capacity varies, so
+    only the next page says it was closed there), or the last page of a flight that is
+    not recording whose copy holds all the flight's frames (a cut flight). A copy taken
+    while its page was being recorded, or an older commit salvaged from a damaged dump,
+    is not final: it is fetched again."""
     if flight is None or info.kind == f.PageKind.HEADER:
         return True
     if info.has_event(f.EventKind.END) or info.has_event(f.EventKind.GAP):
         return True
-    if info.seq != flight.last_seq:
-        return True  # a later page of the flight exists: the recorder has closed this one
     if len(info.events) >= f.N_EVENT_SLOTS:
         return True
-    plain = info.encoding == f.Encoding.PLAIN  # a compressed page's capacity varies
+    plain = info.encoding == f.Encoding.PLAIN
     if plain and info.n_channels and info.n_frames >= f.PAYLOAD_SIZE // (2 * info.n_channels):
         return True
-    if not flight.flags.recording:
+    if (following is not None and following.valid and following.flight == info.flight
+            and following.kind == f.PageKind.DATA
+            and following.first_frame == info.first_frame + info.n_frames):
+        return True
+    if info.seq == flight.last_seq and not flight.flags.recording:
         return info.first_frame + info.n_frames >= flight.frames
     return False
 
@@ -159,8 +165,9 @@ def final_seqs(dump, flights):
     by_seq = {}
     for fl in flights:
         by_seq.update((s, fl) for s in range(fl.first_seq, fl.last_seq + 1))
-    return {info.seq for info, _rec in dump.best_pages()
-            if info.valid and is_final(info, by_seq.get(info.seq))}
+    best = {info.seq: info for info, _rec in dump.best_pages() if info.valid}
+    return {seq for seq, info in best.items()
+            if is_final(info, by_seq.get(seq), best.get(seq + 1))}
 
 
 def plan(flights, have=(), everything=False):
