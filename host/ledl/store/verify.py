@@ -40,7 +40,7 @@ class Stretch:
 
     def line(self):
         where = f"bytes {self.start}-{self.end - 1} ({self.end - self.start} B)"
-        held = f"page(s) seq {_ranges(self.pages)}" if self.pages else ""
+        held = f"page(s) seq {seq_ranges(self.pages)}" if self.pages else ""
         if self.salvaged:
             held += f"{', ' if held else ''}{self.salvaged} salvaged"
         if self.garbage:
@@ -52,7 +52,7 @@ class Stretch:
                    f"unaccounted for (LOST)"
         if not self.lost:
             return f"damaged: {where}: {held or 'a record'}; nothing lost (intact copies)"
-        cost = [f"seq {_ranges(self.lost_pages)}"] if self.lost_pages else []
+        cost = [f"seq {seq_ranges(self.lost_pages)}"] if self.lost_pages else []
         if self.config_lost:
             cost.append("the configuration area")
         if self.unknown:
@@ -104,12 +104,13 @@ class DumpCheck:
                     f", {self.salvaged} page(s) salvaged")
         return (f"dump damaged, DATA LOST: {len(lost)} stretch(es), "
                 f"{sum(s.end - s.start for s in lost)} bytes; {len(pages)} page(s)"
-                f" ({self.frames_lost} frames of flight(s) {_ranges(flights) or '-'}) with "
+                f" ({self.frames_lost} frames of flight(s) {seq_ranges(flights) or '-'}) with "
                 f"no intact copy" + ("; some content unknown" if any(s.unknown for s in lost)
                                      else ""))
 
 
-def _ranges(numbers):
+def seq_ranges(numbers):
+    """'3-7, 9, 12-13' for page seqs, flight numbers or any whole numbers."""
     out, xs, i = [], sorted(set(numbers)), 0
     while i < len(xs):
         j = i

@@ -18,6 +18,7 @@ from ..store.lock import FolderLock
 from ..errors import LedlError, LinkError
 from ..link.fetch import CONFIG, Fetcher, Target
 from ..store.pages import check_page
+from ..store.verify import seq_ranges
 from ..link.session import NoLogger, Session
 
 PATIENCE_S = 60.0  # how long a download waits for a silent or vanished line
@@ -111,18 +112,6 @@ def report_lines(report):
     if r.gone:
         lines.append(f"no longer on the logger: seq {seq_ranges(r.gone)}")
     return lines
-
-
-def seq_ranges(seqs):
-    """'3-7, 9, 12-13' for a list of seqs."""
-    out, seqs, i = [], sorted(seqs), 0
-    while i < len(seqs):
-        j = i
-        while j + 1 < len(seqs) and seqs[j + 1] == seqs[j] + 1:
-            j += 1
-        out.append(f"{seqs[i]}" if i == j else f"{seqs[i]}-{seqs[j]}")
-        i = j + 1
-    return ", ".join(out)
 
 
 # --- what to fetch -----------------------------------------------------------------------
