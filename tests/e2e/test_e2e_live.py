@@ -110,9 +110,9 @@ def _preflight(tmp_path, source, *extra, battery_mv=None):
     return r, out
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_preflight_says_go_for_a_healthy_logger(tmp_path, seed):
-    r, out = _preflight(tmp_path, GroundSource(seed=seed, crew=True))
+def test_preflight_says_go_for_a_healthy_logger(tmp_path):
+    # other seeds and noise levels: tests/host/test_host_live_checks.py, over arrays
+    r, out = _preflight(tmp_path, GroundSource(seed=0, crew=True))
     assert r.exit_code == 0, r.output
     assert r.output.rstrip().splitlines()[-1] == "GO"
     record = __import__("json").loads(out.read_text())
@@ -124,26 +124,44 @@ def test_preflight_says_go_for_a_healthy_logger(tmp_path, seed):
         {"rudder", "elevator", "aileron"}
 
 
-FAULTS = [("gyro1:stuck", "flat_line"), ("accel1:floating", "noise"),
-          ("tail_up:saturated", "saturated"), ("rwing:noisy", "noise"),
-          ("rudder:reversed", "sign"), ("vref:drift", "drift"),
-          ("aileron:stuck", "moves"), ("elevator:drift", "drift"), ("vref:stuck", "flat_line")]
+def _failing(output):
+    """{channel: its NO-GO lines} after the verdict."""
+    lines = output.splitlines()
+    out = {}
+    for line in lines[lines.index("NO-GO") + 1:]:
+        out.setdefault(line.split(":")[0], []).append(line)
+    return out
 
 
-@pytest.mark.parametrize("fault,check", FAULTS)
+# Rest-window faults, one logger each (the guided control checks skipped: they are
+# what the next test is for); a stuck control that never moves is the crew-less test's.
+REST_FAULTS = [("gyro1:stuck", "flat_line"), ("accel1:floating", "noise"),
+               ("tail_up:saturated", "saturated"), ("rwing:noisy", "noise"),
+               ("vref:drift", "drift"), ("vref:stuck", "flat_line")]
+
+
+@pytest.mark.parametrize("fault,check", REST_FAULTS)
 def test_preflight_catches_each_sensor_fault(tmp_path, fault, check):
     channel = fault.split(":")[0]
     src = FaultySource(GroundSource(seed=4, crew=True), [parse(fault, CHANNEL_NAMES)], seed=4)
-    r, out = _preflight(tmp_path, src)
+    r, _out = _preflight(tmp_path, src, "--skip-controls")
     assert r.exit_code == 9, r.output
-    lines = r.output.splitlines()
-    tail = lines[lines.index("NO-GO") + 1:]
-    assert any(line.startswith(f"{channel}: ") and f"{check}:" in line for line in tail), \
-        r.output
-    # only the faulty channel fails (a floating input also "moves with" the controls)
-    failing = {line.split(":")[0] for line in tail}
-    allowed = {channel, "rudder", "elevator", "aileron"} if "floating" in fault else {channel}
-    assert failing <= allowed, r.output
+    failing = _failing(r.output)
+    assert any(f"{check}:" in line for line in failing.get(channel, ())), r.output
+    assert set(failing) == {channel}, r.output  # only the faulty channel fails
+
+
+def test_preflight_catches_faults_on_the_controls_in_one_run(tmp_path):
+    # two faulty controls on one logger, with the crew moving all three: the reversed
+    # rudder fails its guided check, the drifting elevator its rest check, nothing else
+    faults = [parse(t, CHANNEL_NAMES) for t in ("rudder:reversed", "elevator:drift")]
+    src = FaultySource(GroundSource(seed=4, crew=True), faults, seed=4)
+    r, _out = _preflight(tmp_path, src)
+    assert r.exit_code == 9, r.output
+    failing = _failing(r.output)
+    assert set(failing) == {"rudder", "elevator"}, r.output
+    assert any(line.startswith("rudder: sign:") for line in failing["rudder"]), r.output
+    assert any("drift:" in line for line in failing["elevator"]), r.output
 
 
 def test_preflight_without_the_crew_fails_the_controls_by_name(tmp_path):
@@ -153,8 +171,7 @@ def test_preflight_without_the_crew_fails_the_controls_by_name(tmp_path):
     tail = lines[lines.index("NO-GO") + 1:]
     for control in ("rudder", "elevator", "aileron"):
         assert any(line.startswith(f"{control}: moves:") for line in tail), r.output
-    r2, _ = _preflight(tmp_path, GroundSource(seed=5, crew=False), "--skip-controls")
-    assert r2.exit_code == 0, r2.output
+    # and GO with --skip-controls: test_preflight_reads_the_battery[3950-0]
 
 
 def _screen_text(data):
