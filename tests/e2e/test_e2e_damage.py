@@ -37,6 +37,8 @@ def downloaded(tmp_path_factory):
 class Downloaded:
     def __init__(self, path, blob):
         self.path, self.blob = path, blob
+        self.clean_pages = frames_by_page(path)[0]  # once: every example compares to it
+        self.logger_id = read_dump(path).logger_id
 
     def __iter__(self):
         return iter((self.path, self.blob))
@@ -60,9 +62,8 @@ def frames_by_page(path):
     return pages, flights
 
 
-def frames_lost_beyond_damage(clean_pages, damaged_path, touched):
-    """Frames of untouched records that do not decode bit-identically."""
-    _dump, flights = None, load(damaged_path)[1]
+def frames_lost_beyond_damage(clean_pages, flights, touched):
+    """Frames of untouched records that do not decode bit-identically in `flights`."""
     by_number = {fl.number: fl for fl in flights}
     lost = 0
     for (start, end), (number, first, samples) in clean_pages.items():
@@ -115,25 +116,25 @@ KINDS = ("bit", "span", "block", "truncate", "append", "header")
 @given(data=st.data())
 def test_damage_costs_only_the_records_it_touches(downloaded, tmp_path, kind, data):
     path, blob = downloaded
-    clean_pages, _flights = frames_by_page(path)
+    clean_pages = downloaded.clean_pages
     bad, touched = damage(blob, kind, data)
     target = tmp_path / path.parent.name / path.name  # same folder and file names
     target.parent.mkdir(exist_ok=True)
     target.write_bytes(bad)
     if len(bad) < 16 + 2068 and kind == "truncate":
         return  # not even one record left: nothing to check but that reading fails cleanly
-    assert frames_lost_beyond_damage(clean_pages, target, touched) == 0
-    dump = read_dump(target)
-    assert dump.logger_id == read_dump(path).logger_id
+    dump, flights, _damaged = load(target)
+    assert frames_lost_beyond_damage(clean_pages, flights, touched) == 0
+    assert dump.logger_id == downloaded.logger_id
     if bad != blob and kind not in ("truncate",):
         assert dump.torn, "damage went unreported"
-    check = assess(dump, load(target)[1])
+    check = assess(dump, flights)
     lost_in_fact = any(touched(a, b) for a, b in clean_pages) and kind not in ("header",
                                                                              "append")
     boundary = kind == "truncate" and not dump.damage  # a shorter dump, intact: untellable
     if not check.lost and lost_in_fact and not boundary:
         # nothing reported lost: then every touched page decodes as before (salvaged)
-        assert frames_lost_beyond_damage(clean_pages, target, lambda a, b: False) == 0
+        assert frames_lost_beyond_damage(clean_pages, flights, lambda a, b: False) == 0
 
 
 @pytest.mark.parametrize("kind", ("span", "block", "truncate"))
