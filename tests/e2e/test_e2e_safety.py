@@ -34,7 +34,7 @@ def _spawn(port, out, *extra):
 def test_sigkill_mid_stream_then_resume_carries_little_more_than_the_payload(tmp_path):
     # speed 2: each reply would wait behind a 2 KiB stream packet (1 s of real time),
     # longer than the reply timeout, if the new session did not end the old stream
-    with SimLogger(encoding="plain", flights=[90], speed=2, start_time=START, seed=31) as sim:
+    with SimLogger(encoding="plain", flights=[50], speed=2, start_time=START, seed=31) as sim:
         with Client.open(sim.port) as client:
             lid = client.identify().logger_id
         pages = len(ring_pages(sim.memory_path.read_bytes()))
@@ -149,7 +149,7 @@ def test_a_port_with_no_logger_fails_fast_naming_it(tmp_path, mode, command):
 
 
 def test_a_second_download_on_the_same_port_or_folder_is_refused(tmp_path):
-    with SimLogger(encoding="plain", flights=[60], speed=5, start_time=START, seed=33) as sim:
+    with SimLogger(encoding="plain", flights=[20], speed=10, start_time=START, seed=33) as sim:
         with Client.open(sim.port) as client:
             lid = client.identify().logger_id
             r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
