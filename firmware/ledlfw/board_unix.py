@@ -327,8 +327,11 @@ class UnixBoard:
                 return
             until = min(deadline, self._next_us) if self._timer else deadline
             # never negative: poll(-1) would sleep until UART input, not until a tick
-            # that fell due while this process was descheduled (or waiting for its ADC)
-            real_ms = max(0, int((until - now) / clock.speed / 1000))
+            # that fell due while this process was descheduled (or waiting for its ADC);
+            # rounded up: at x25 a tick is 0.2 ms real apart, and poll(0) would spin a
+            # core; a wait of 1 ms runs the ticks due meanwhile together, as a busy
+            # machine does anyway (UART input still wakes it at once)
+            real_ms = max(0, int((until - now) / clock.speed / 1000 + 0.999))
             if self.uart.poller.poll(real_ms):
                 self.run_due_ticks()
                 return
