@@ -3,8 +3,9 @@
 - recording with LIVE on loses no frame: the downloaded flight equals the counts the
   simulator fed the ADC through the documented filter (tests/e2e/reference.py), and
   every LIVE frame taken while recording is the recorded frame;
-- `ledl preflight` says GO for healthy simulated loggers (several seeds) and NO-GO,
-  naming the channel and the check, for each injected sensor fault;
+- `ledl preflight` says GO for a healthy simulated logger and NO-GO, naming the channel
+  and the check, for each injected sensor fault (the checks over many seeds and noise
+  levels are tests/host/test_host_live_checks.py, on arrays);
 - `ledl monitor` in a pseudo-terminal shows every channel with its units and quits on q.
 """
 import os
