@@ -14,9 +14,9 @@ SPEED = 10
 START = 1765600000.0
 
 
-def _sim(**kw):
+def _sim(speed=SPEED, **kw):
     extra = kw.pop("extra_args", ())
-    return SimLogger(firmware=RP2_FIRMWARE, speed=SPEED, start_time=START,
+    return SimLogger(firmware=RP2_FIRMWARE, speed=speed, start_time=START,
                      micropython_args=["-X", "heapsize=8M"], extra_args=extra, **kw)
 
 
@@ -39,7 +39,10 @@ def test_a_flight_recorded_on_the_rp2_board_downloads_bit_for_bit(tmp_path):
 
 
 def test_recording_live_over_the_link(tmp_path):
-    with _sim(flights=[], logger_id=78) as sim:
+    # x2: the simulated parts are Python on MicroPython, ~2000 timer ticks a second of
+    # real time at x10, and a loaded machine could not also answer the UART in time
+    # (IDENTIFY unanswered); what is tested is the board answering while it records
+    with _sim(flights=[], logger_id=78, speed=2) as sim:
         runner = CliRunner()
         assert runner.invoke(cli, ["start", "--port", sim.port]).exit_code == 0
         r = runner.invoke(cli, ["info", sim.port])
