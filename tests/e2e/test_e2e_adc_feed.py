@@ -6,6 +6,7 @@ hold. A feed that really ends still gives an honest GAP."""
 import os
 import signal
 import threading
+import time
 
 from faulthelpers import sim_time, wait_until
 from ledl.link.client import Client
@@ -57,12 +58,20 @@ def _record(sim, disturb):
         client.start()
         wait_until(lambda: client.status().frames >= 20, 30, "the first frames")
         lag0 = _lag(client.status())
+        t_disturbed = sim_time(sim)
         disturb()
-        t0 = sim_time(sim)
-        wait_until(lambda: sim_time(sim) > t0 + 6.0, 30, "6 s of simulated time")
-        # commits every 10 frames, and a request is answered between catch-up bursts
-        # of 10 frames: a logger that slept through the 120 frames would trail by them
-        assert _lag(client.status()) - lag0 < 40
+        t0, real0 = sim_time(sim), time.monotonic()
+        # 6 s simulated, and 1 s real at least: time for a loaded machine to run it
+        wait_until(lambda: sim_time(sim) > t0 + 6.0 and time.monotonic() > real0 + 1.0,
+                   30, "6 s of simulated time")
+        # a logger that slept from the disturbance until this request woke it would
+        # trail by every frame since (20 a second); one that went on by itself trails
+        # by its commit interval (10 frames) and what the machine's scheduling delays
+        # (59 frames seen with 0.6 s real to catch up, under a CPU hog). The poll(-1)
+        # sleeper of issue 17 trailed by 60 % of `slept` (153 of 262), so a third
+        slept = (sim_time(sim) - t_disturbed) * 20
+        assert slept >= 9 * 20  # the shortest disturbance (3 s) and the 6 s after it
+        assert _lag(client.status()) - lag0 < slept / 3
         client.stop()
         return client.status()
 
