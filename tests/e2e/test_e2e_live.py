@@ -106,8 +106,11 @@ def _preflight(tmp_path, source, *extra, battery_mv=None):
     fw = ("--battery-mv", str(battery_mv)) if battery_mv else ()
     with SimLogger(speed=SPEED, source=source, extra_args=fw) as sim:
         out = tmp_path / "pf.json"
+        # the guided checks end when the crew's movement is seen (a 27 s cycle at x4,
+        # under 7 s real); the timeout is real time, and a loaded machine feeds the
+        # simulated crew slower than x4 (an aileron not seen in 30 s under a CPU hog)
         r = CliRunner().invoke(cli, ["preflight", "--port", sim.port, "--json", str(out),
-                                     "--control-timeout", "30", *extra])
+                                     "--control-timeout", "120", *extra])
     return r, out
 
 
