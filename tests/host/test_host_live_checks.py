@@ -140,6 +140,21 @@ def test_a_movement_in_progress_waits_for_the_return():
     assert ck.find_movement(x, 1000.0, FS) is None
 
 
+def test_a_check_that_starts_during_a_movement_finds_the_next_whole_one():
+    # the prompt came late (a slow machine, or a crew that started early): the window
+    # opens with the control held at its first end, then back to centre, then a whole
+    # movement; the half movement's end level is not a rest it must come back to
+    rng = np.random.default_rng(9)
+    x = np.concatenate([_control(rng, n=400, at=20), _control(rng, n=400, at=60)])
+    start = int((20 / FS + 1.5) * FS)  # inside the hold at the first end
+    x = x[start:]
+    move = ck.find_movement(x, 1000.0, FS)
+    assert move is not None and move.first_sign == +1
+    assert move.start >= 400 - start  # the second, whole movement
+    res = {r.test: r for r in ck.control_check(x, {}, move, 1000.0, +1)}
+    assert all(r.flag == Flag.GOOD for r in res.values()), res
+
+
 def test_worst_flag():
     r = [ck.Result("a", Flag.GOOD, 0, ""), ck.Result("b", Flag.SUSPECT, 0, ""),
          ck.Result("c", Flag.NOT_EVALUATED, 0, "")]

@@ -216,7 +216,11 @@ def rolling_range(x, width):
 def find_movement(x, min_span, fs=20.0, still_s=0.5, still_tol=None):
     """The first complete movement of a control in `x`: still at a rest level, out to
     both sides by at least 30 % of `min_span` each (holds at the ends allowed), and
-    still again near the rest level. None if there is none (yet)."""
+    still again near the rest level. None if there is none (yet).
+
+    A still stretch that is not a rest (the window opened with the control held at an
+    end, the prompt having come late) is passed over: the search goes on from where the
+    control left it, so a whole movement later in `x` is still found."""
     x = _as_float(x)
     width = max(3, int(round(still_s * fs)))
     if len(x) < 3 * width:
@@ -240,17 +244,17 @@ def find_movement(x, min_span, fs=20.0, still_s=0.5, still_tol=None):
         before = np.flatnonzero(still[:max(0, j - width + 1)])
         i = int(before[-1]) if len(before) else i  # the last still moment before it left
         rest = level[i]
-        k = next((k for k in range(j, n) if still[k] and abs(level[k] - rest) <= back_tol),
-                 None)
-        if k is None:
-            return None  # not back yet: wait for more frames
-        seg = x[i:k + width]
-        hi, lo = float(seg.max()), float(seg.min())
-        if hi - rest >= 0.6 * half and rest - lo >= 0.6 * half:
-            first = int(np.sign(x[j] - rest))
-            return Movement(i + width, k, float(rest), float(level[k]), lo, hi, first)
-        i = k + 1  # a one-sided move: look on
-    return None
+        back = np.flatnonzero(still[j:] & (np.abs(level[j:] - rest) <= back_tol))
+        if len(back):
+            k = j + int(back[0])
+            seg = x[i:k + width]
+            hi, lo = float(seg.max()), float(seg.min())
+            if hi - rest >= 0.6 * half and rest - lo >= 0.6 * half:
+                first = int(np.sign(x[j] - rest))
+                return Movement(i + width, k, float(rest), float(level[k]), lo, hi, first)
+        # not back (yet), or a one-sided move: the next still stretch after it left
+        i = j + 1
+    return None  # none complete (yet): wait for more frames
 
 
 def still_drift(x, fs=20.0, still_s=0.5, still_tol=None, suspect=0.5, fail=1.0,
