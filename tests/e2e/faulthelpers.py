@@ -50,12 +50,12 @@ def check_against_memory(report, memory):
     return have
 
 
-def wait_until(condition, timeout=60.0, what="condition"):
+def wait_until(condition, timeout=60.0, what="condition", every=0.002):
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.002)  # polling a condition, not timing the test
+        time.sleep(every)  # polling a condition, not timing the test
 
 
 class When(threading.Thread):

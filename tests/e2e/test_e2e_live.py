@@ -30,6 +30,7 @@ from ledl.live.stream import open_stream
 from ledlsim.ground import CHANNEL_NAMES, GroundSource
 from ledlsim.sensorfaults import FaultySource, parse
 from ledlsim.server import SimLogger
+from faulthelpers import wait_until
 from reference import reference_samples
 
 SPEED = 4
@@ -54,12 +55,8 @@ class Recording:
 
 
 def _wait(cond, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
+    # a LIVE snapshot copies the whole buffer: poll it at 20 Hz, not 500
+    wait_until(cond, timeout, what, every=0.05)
 
 
 def test_recording_with_live_on_loses_no_frame(tmp_path):
@@ -171,10 +168,10 @@ def test_preflight_catches_faults_on_the_controls_in_one_run(tmp_path):
 def test_preflight_without_the_crew_fails_the_controls_by_name(tmp_path):
     r, _out = _preflight(tmp_path, GroundSource(seed=5, crew=False), "--control-timeout", "3")
     assert r.exit_code == 9, r.output
-    lines = r.output.splitlines()
-    tail = lines[lines.index("NO-GO") + 1:]
+    failing = _failing(r.output)
     for control in ("rudder", "elevator", "aileron"):
-        assert any(line.startswith(f"{control}: moves:") for line in tail), r.output
+        assert any(line.startswith(f"{control}: moves:") for line in failing.get(control, ())), \
+            r.output
     # and GO with --skip-controls: test_preflight_reads_the_battery[3950-0]
 
 

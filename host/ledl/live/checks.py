@@ -228,7 +228,7 @@ def find_movement(x, min_span, fs=20.0, still_s=0.5, still_tol=None):
     tol = still_tol if still_tol is not None else max(15.0, 6 * robust_noise(x))
     still = rolling_range(x, width) <= tol  # window i covers x[i : i + width]
     n = len(still)
-    level = np.array([np.median(x[i:i + width]) for i in range(n)]) if n else np.zeros(0)
+    level = np.median(np.lib.stride_tricks.sliding_window_view(x, width), axis=1)
     half = min_span / 2
     back_tol = max(0.25 * half, 4 * tol)
     i = 0
