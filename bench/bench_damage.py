@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ledl.link.client import Client
-from ledl.store.convert import load
+from ledl.store.verify import load
 from ledl.store.verify import assess
 from ledl.transfer.download import download
 from ledlsim.server import SimLogger

@@ -23,6 +23,7 @@ FORMAT_VERSION = 1
 PAGE_MAGIC = b"LEDP"
 CONFIG_MAGIC = b"LECF"
 FILL_VALUE = -32768  # int16 sample value for frames that are not there
+ADC_MIN, ADC_MAX = 0, 4095  # the 12-bit ADC's rails, in counts (MCP3208)
 
 # --- packets (PROTOCOL.md "Packets") -------------------------------------------------
 SYNC = b"\xeb\x90"

@@ -7,8 +7,8 @@ import pytest
 
 import dayflights as flightgen
 from ledl.analysis.flightdata import load_flight
-from ledl.analysis.manoeuvres import find_manoeuvres, running_median, noise_level
-from ledl.analysis.table import analyse, annotate
+from ledl.analysis.manoeuvres.find import find_manoeuvres, running_median, noise_level
+from ledl.analysis.manoeuvres.table import analyse, annotate
 
 TOLERANCE_S = 0.5
 
@@ -77,7 +77,7 @@ def test_a_flight_cut_short_by_the_landing(tmp_path, seconds):
 def test_types_come_from_the_input_shapes_in_engineering_units_and_counts(day_file):
     path, truth = day_file
     found = _find(load_flight(path))
-    judged = find_manoeuvres(path)  # the whole flight at once: found and judged
+    judged = analyse(path)  # the whole flight at once: found and judged
     assert [(m.type, m.start) for m in judged] == [(m.type, m.start) for m in found]
     assert all(m.verdict in ("estimation", "qualitative", "refly") for m in judged)
     by_type = {m.type: m for m in found}

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import dayflights as flightgen
-from ledl.analysis import quality as q
+from ledl.analysis.manoeuvres import verdicts as q
 from ledl.analysis.flightdata import load_flight
-from ledl.analysis.table import analyse
+from ledl.analysis.manoeuvres.table import analyse
 
 RUDDER = [n for n, _ in flightgen.CHANNELS].index("rudder")
 GYRO1 = [n for n, _ in flightgen.CHANNELS].index("gyro1")

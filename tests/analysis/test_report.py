@@ -9,10 +9,12 @@ import pytest
 from click.testing import CliRunner
 
 import dayflights as flightgen
-from ledl.analysis import plots, spectra
+from ledl.analysis import figures
+from ledl.analysis.debrief import plots
+from ledl.analysis.frequency import spectra
 from ledl.analysis.flightdata import load_flight
-from ledl.analysis.report import build_report
-from ledl.analysis.table import analyse
+from ledl.analysis.debrief.report import build_report
+from ledl.analysis.manoeuvres.table import analyse
 from ledl.cli import cli
 
 
@@ -140,8 +142,8 @@ def test_spectrum_finds_a_known_peak():
 
 def test_same_flight_same_png_bytes(flights, tmp_path):
     fl, found, *_ = flights
-    a = plots.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "a.png")
-    b = plots.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "b.png")
+    a = figures.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "a.png")
+    b = figures.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "b.png")
     assert a.read_bytes() == b.read_bytes()
 
 

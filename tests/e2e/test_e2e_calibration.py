@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 from click.testing import CliRunner
 
-from ledl.analysis import calfile
+from ledl.analysis.calibration import file as calfile
 from ledl.cli import cli
 from ledlmodel import calibration as true_calibration
 from ledlmodel import rig

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from faulthelpers import fetch
 from ledl import formats as f
 from ledl.cli import cli
-from ledl.store.convert import load
+from ledl.store.verify import load
 from ledl.store.dump import DumpWriter, read_dump
 from ledl.store.verify import EXIT_LOST, assess
 from ledlsim.server import SimLogger

@@ -5,7 +5,7 @@ import datetime as dt
 import numpy as np
 import pytest
 
-from ledl.analysis import calfile, calfit, calsheet
+from ledl.analysis.calibration import file as calfile, fit as calfit, sheet as calsheet
 from ledl.errors import FitRefused
 
 RATE = 20.0

@@ -10,8 +10,8 @@ import xarray as xr
 from click.testing import CliRunner
 
 import pagebuilder as pb
-from ledl.analysis import calfile
-from ledl.analysis import calibration as cal
+from ledl.analysis.calibration import file as calfile
+from ledl.analysis.calibration import convert as cal
 from ledl.cli import cli
 from ledl.errors import CalibrationError
 
@@ -207,8 +207,8 @@ def test_the_units_ledl_writes_are_udunits():
 def test_csv_per_manoeuvre(dump_file):
     assert _convert(dump_file).exit_code == 0
     h5 = dump_file.parent / "flight-001.h5"
-    from ledl.analysis.manoeuvres import Manoeuvre
-    from ledl.analysis.table import write_manoeuvre_table
+    from ledl.analysis.manoeuvres.find import Manoeuvre
+    from ledl.analysis.manoeuvres.table import write_manoeuvre_table
 
     # a manoeuvre table (issue 13's), in place of the one convert found (none here)
     write_manoeuvre_table(h5, [Manoeuvre(1.0, 2.0, "rudder_doublet", verdict="estimation"),

@@ -4,7 +4,7 @@ import pytest
 import pagebuilder as pb
 from ledl import formats as f
 from ledl.link.client import Client
-from ledl.store.convert import load
+from ledl.store.verify import load
 from ledl.transfer.download import download, plan, runs
 from ledl.store.dump import dump_path, read_dump
 from ledl.errors import DeviceError

@@ -3,7 +3,7 @@ import pytest
 
 import pagebuilder as pb
 from ledl import formats as f
-from ledl.store.convert import load
+from ledl.store.verify import load
 from ledl.store.dump import DumpWriter, read_dump
 from ledl.store.verify import assess
 from ledl.errors import DumpError

@@ -8,7 +8,8 @@ import pytest
 import xarray as xr
 
 import pagebuilder as pb
-from ledl.store.convert import convert, load
+from ledl.store.convert import convert
+from ledl.store.verify import load
 from ledl.errors import OutputExistsError
 from ledl.store.hdf5 import write_flight
 from ledl.store.ihex import memory_hex, write_hex

@@ -3,8 +3,8 @@ calibration file, and ratiometric correction of a drifting ADC reference."""
 import numpy as np
 import pytest
 
-from ledl.analysis import calfile, calsheet
-from ledl.analysis import calibration as hostcal
+from ledl.analysis.calibration import file as calfile, sheet as calsheet
+from ledl.analysis.calibration import convert as hostcal
 from ledlmodel import FlightSource, calibration, nominal, rig, sensors
 from ledlmodel.tune import calm
 

@@ -70,14 +70,14 @@ calibration_option = click.option(
 
 def _calibration(path):
     """The look-up store.convert uses for each flight's calibration."""
-    from ..analysis.calibration import finder
+    from ..analysis.calibration.convert import finder
 
     return finder(path)
 
 
 def _annotate():
     """What store.convert calls on each flight file it writes: the manoeuvre table."""
-    from ..analysis.table import annotate
+    from ..analysis.manoeuvres.table import annotate
 
     return annotate
 

@@ -1,4 +1,4 @@
-"""Commands on files the PC holds: convert, info, verify, codec."""
+"""Commands on files the PC holds: convert, info, verify, codec, export (CSV)."""
 from pathlib import Path
 
 import click
@@ -111,3 +111,35 @@ def codec_cmd(npy, block, encoding):
 
     for line in codec.report(codec.measure_file(npy, block, encoding)):
         click.echo(line)
+
+
+@cli.command()
+@click.argument("flight", type=click.Path(exists=True, dir_okay=False))
+@click.option("--csv", "as_csv", is_flag=True, required=True,
+              help="Comma-separated values, `name [unit]` headers, ISO 8601 UTC times.")
+@click.option("--out", "-o", type=click.Path(dir_okay=False),
+              help="Output file (default: FLIGHT with .csv).")
+@click.option("--per-manoeuvre", is_flag=True,
+              help="Also one file per manoeuvre of the flight's manoeuvre table.")
+@click.option("--force", is_flag=True, help="Overwrite existing files.")
+def export(flight, as_csv, out, per_manoeuvre, force):
+    """Export a flight file to CSV for a spreadsheet (one file per flight).
+
+    Example: ledl export flights/1279590401/flight-002.h5 --csv
+    """
+    from ..store import export as ex
+    from ..store.atomic import atomic_path
+
+    names, time, cols, start, man = ex.read_table(flight)
+    target = Path(out) if out else Path(flight).with_suffix(".csv")
+    jobs = [(target, None)]
+    if per_manoeuvre:
+        if not man:
+            raise _Failure(f"{flight} has no manoeuvre table", 2)
+        for i, kind, rows in ex.rows_per_manoeuvre(time, man):
+            jobs.append((target.with_name(f"{target.stem}-m{i + 1:02d}-{kind}.csv"), rows))
+    for path, rows in jobs:
+        with atomic_path(path, force) as tmp:
+            tmp.write_text(ex.csv_text(names, time, cols, start, rows))
+        click.echo(f"{path}: {int(len(time) if rows is None else rows.sum())} rows, "
+                   f"{len(names)} channels")

@@ -57,7 +57,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
         check = _print_convert(convert(report.dump_path, force=force, existing=UPDATE,
                                        calibration=cal, annotate=_annotate()))
         if not no_report:
-            from ..analysis.report import build_report
+            from ..analysis.debrief.report import build_report
 
             click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
     if report.unread or (report.planned and not report.config_read):

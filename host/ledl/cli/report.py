@@ -18,7 +18,7 @@ def report(path, out):
 
     Example: ledl report flights/305419896
     """
-    from ..analysis.report import build_report
+    from ..analysis.debrief.report import build_report
 
     index = build_report(path, out)
     click.echo(f"debrief report: {index}")

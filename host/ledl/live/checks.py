@@ -7,19 +7,12 @@ flag is the worst of its tests. Inputs are 20 Hz frames of one channel in ADC co
 are arguments with defaults that suit the logger's sensors at rest; docs/HOST.md lists
 them. Nothing here reads a port or a clock.
 """
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
-ADC_MAX = 4095
-
-
-class Flag(enum.IntEnum):
-    GOOD = 1
-    NOT_EVALUATED = 2
-    SUSPECT = 3
-    FAIL = 4
+from ..formats import ADC_MAX
+from ..vocab import Flag
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
 `load(folder, logger_id, names)` returns a converter with `convert(name, counts, vref)
 -> values` and `units[name]`. It reads `<folder>/calibration.toml` through the
-calibration package (ledl.analysis.calfile / calibration, issue 12) when both are
+calibration package (ledl.analysis.calibration, issue 12) when both are
 there; otherwise, and for every channel the file does not cover, values stay counts
 (units "count"). Nothing else in live/ knows how a calibration is stored.
 """
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.calfile import FILE_NAME
+from ..analysis.calibration.file import FILE_NAME
 
 
 
@@ -61,7 +61,7 @@ def load(path, logger_id, names, when=None):
     if not path.exists():
         return Counts(names)
     try:
-        from ..analysis import calfile, calibration
+        from ..analysis.calibration import convert as calibration, file as calfile
     except ImportError:  # the calibration package is not in this installation
         return Counts(names, f"{path} (not read: no calibration support installed)")
     cal = calfile.read(path)

@@ -11,9 +11,8 @@ import shutil
 from pathlib import Path
 
 from .atomic import check_writable
-from .decode import decode_pages
-from .dump import dump_path, logger_dir, read_dump
-from .verify import assess
+from .dump import dump_path, logger_dir
+from .verify import assess, load
 from ..errors import DumpError
 
 # What to do with outputs already there (without force): ERROR refuses before writing
@@ -56,14 +55,6 @@ class ConvertReport:
     check: object = None  # verify.DumpCheck: what damage in the dump cost
 
 
-def load(path):
-    """(Dump, flights, damaged pages) of a dump file: everything `info` and convert need."""
-    dump = read_dump(path)
-    pages = [info for info, _rec in dump.best_pages()]
-    flights, damaged = decode_pages(pages)
-    return dump, flights, damaged
-
-
 def flight_report(flight, path, action):
     return FlightReport(
         number=flight.number, path=path, written=action in (WRITTEN, UPDATED), action=action,
@@ -91,11 +82,11 @@ def convert(path, out_dir=None, force=False, existing=ERROR, calibration=None, a
     OutputExistsError before writing anything), KEEP (leave those files, report them) or
     UPDATE (rewrite what ledl made from less of this dump; see above).
     calibration: None (counts only), or a look-up (folder, logger id, flight, dataset
-    names) -> FlightCalibration or None (ledl.analysis.calibration.finder): calibrated
+    names) -> FlightCalibration or None (ledl.analysis.calibration.convert.finder): calibrated
     channels are written in engineering units. What a flight was calibrated with is part
     of its digest, so a download after a new calibration rewrites the flight.
     annotate: None, or a function called with each flight file written
-    (ledl.analysis.table.annotate adds the manoeuvre table).
+    (ledl.analysis.manoeuvres.table.annotate adds the manoeuvre table).
     """
     from .hdf5 import channel_names, write_flight  # h5py and bincopy only when converting
     from .ihex import write_hex

@@ -88,7 +88,7 @@ def _write_channels(h5, flight, time_scale, calibration):
     """calibration: None, or an object with `channels` (name -> Applied: .entry,
     .text()), `reference_channel`, `convert(name, counts, vref)` and
     `needs_reference(name)`, `reference(counts, rate_hz)` (the reference channel as
-    the ratiometric correction uses it) (ledl.analysis.calibration.FlightCalibration)."""
+    the ratiometric correction uses it) (ledl.analysis.calibration.convert.FlightCalibration)."""
     names = channel_names(flight.channels)
     cal = calibration.channels if calibration is not None else {}
     vref = None
@@ -241,7 +241,7 @@ def write_flight(path, flight, logger_id, force=False, calibration=None, source_
     """Write one flight to `path` atomically; refuses to overwrite unless force=True.
 
     calibration: None (every channel stays in counts) or a FlightCalibration
-    (ledl.analysis.calibration.for_flight): its channels are written in engineering
+    (ledl.analysis.calibration.convert.for_flight): its channels are written in engineering
     units, their raw counts kept as <channel>_counts.
     source_digest: what the file was made from (convert.flight_digest), kept as an
     attribute so that an incremental download knows whether the file is up to date.

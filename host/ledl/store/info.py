@@ -17,8 +17,8 @@ COLUMNS = ("flight", "start (UTC)", "duration s", "frames", "gaps", "marks", "pa
 
 def dump_table(path):
     """(text, verify.DumpCheck) for a dump file."""
-    from .convert import flight_report, load
-    from .verify import assess
+    from .convert import flight_report
+    from .verify import assess, load
 
     dump, flights, damaged = load(path)
     check = assess(dump, flights)

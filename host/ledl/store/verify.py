@@ -13,7 +13,8 @@ A file cut exactly at a record boundary cannot be told from a shorter download.
 import dataclasses
 
 from .. import formats as f
-from .decode import LOST
+from .decode import LOST, decode_pages
+from .dump import read_dump
 
 EXIT_LOST = 8  # docs/HOST.md: the dump is damaged and data was lost (6 is calibrate's)
 
@@ -179,9 +180,15 @@ def assess(dump, flights):
                      stretches, sum(n for _fl, _a, n in lost_gaps))
 
 
+def load(path):
+    """(Dump, flights, damaged pages) of a dump file: everything `info` and convert need."""
+    dump = read_dump(path)
+    pages = [info for info, _rec in dump.best_pages()]
+    flights, damaged = decode_pages(pages)
+    return dump, flights, damaged
+
+
 def check(path):
     """Read the dump at `path` end to end and assess its damage; writes nothing."""
-    from .convert import load
-
     dump, flights, _damaged = load(path)
     return assess(dump, flights)

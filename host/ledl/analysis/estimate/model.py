@@ -29,8 +29,9 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
+from ...vocab import G0
+
 R = 180.0 / math.pi
-G0 = 9.80665
 STATES = ("beta", "p", "r", "phi")
 INPUTS = ("rudder", "aileron")
 OUTPUTS = ("beta", "p", "r", "ay", "tail_side")
@@ -170,8 +171,8 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS):
     B[ib] = ky * cy[1]
     A[ib, ip] += math.sin(cond.alpha0)
     A[ib, ir] -= math.cos(cond.alpha0)
-    A[ib, iphi] += 9.81 / V * math.cos(cond.theta0)
-    A[ib, ib] += 9.81 / V * math.sin(cond.gamma0)
+    A[ib, iphi] += G0 / V * math.cos(cond.theta0)
+    A[ib, ib] += G0 / V * math.sin(cond.gamma0)
     A[ip], B[ip] = kl * cl[0], kl * cl[1]
     A[ir], B[ir] = kn * cn[0], kn * cn[1]
     A[iphi, ip] = 1.0

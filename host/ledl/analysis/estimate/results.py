@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 
+from ..figures import new_figure, save
 from . import model as m
 
 SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
@@ -222,16 +223,12 @@ def read_hdf5(path):
 def plot_fit(path, ests, title=""):
     """Measured vs model per output and the rudder on top, one column per manoeuvre
     (the seed's Figs. 8-9); ests: {model: Estimate} sharing segments."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     first = next(iter(ests.values()))
     outs, segs = first.outputs, first.segments[:MAX_COLUMNS]
     ns = len(segs)
     if len(first.segments) > ns:
         title = f"{title} (first {ns} of {len(first.segments)} manoeuvres)".strip()
-    fig = Figure(figsize=(4.2 * ns + 1.5, 1.7 * (len(outs) + 1) + 0.8))
-    FigureCanvasAgg(fig)
+    fig = new_figure(4.2 * ns + 1.5, 1.7 * (len(outs) + 1) + 0.8)
     axes = fig.subplots(len(outs) + 1, ns, sharex="col", squeeze=False)
     styles = {"rigid": dict(color="tab:red", ls="--"), "lag": dict(color="tab:blue")}
     for i, seg in enumerate(segs):
@@ -256,5 +253,4 @@ def plot_fit(path, ests, title=""):
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    return path
+    return save(fig, path, dpi=90)

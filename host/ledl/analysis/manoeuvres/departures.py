@@ -217,7 +217,7 @@ def departures(time, x, control, units, rate_hz, trim_window_s=120.0, merge_s=1.
 
 def bridge(x):
     """Missing frames joined by straight lines, so a gap does not cut an input's lobe
-    (quality.py judges the gap itself)."""
+    (verdicts.py judges the gap itself)."""
     ok = np.isfinite(x)
     if ok.all() or not ok.any():
         return x

@@ -14,11 +14,12 @@ import html
 import tempfile
 from pathlib import Path
 
-from ..errors import LedlError
-from .flightdata import load_flight
-from .plots import VERDICT_COLOURS, manoeuvre_figure, save, spectra_figure, strip_chart, style
-from .spectra import TABLE4_MODES, flight_spectra, mode_table, unmatched_peaks
-from .table import analyse
+from ...errors import LedlError
+from ..flightdata import load_flight
+from ..figures import save, style
+from .plots import VERDICT_COLOURS, manoeuvre_figure, spectra_figure, strip_chart
+from ..frequency.spectra import TABLE4_MODES, flight_spectra, mode_table, unmatched_peaks
+from ..manoeuvres.table import analyse
 
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em;
@@ -60,9 +61,9 @@ def _flight_files(path, tmp):
     if not path.exists():
         raise LedlError(f"{path}: no such file or folder")
     if path.suffix == ".dump":
-        from ..store.convert import convert
-        from .calfile import FILE_NAME
-        from .calibration import finder
+        from ...store.convert import convert
+        from ..calibration.file import FILE_NAME
+        from ..calibration.convert import finder
 
         cal = path.parent / FILE_NAME  # the logger folder's calibration, as download uses
         rep = convert(path, out_dir=Path(tmp), force=True,
@@ -179,7 +180,7 @@ def _estimate_section(h5_path, img_dir, name, images):
     and its fit plot like the seed's Figs. 8-9), when there are any."""
     import shutil
 
-    from .estimate.results import read_hdf5, table
+    from ..estimate.results import read_hdf5, table
 
     saved = read_hdf5(h5_path)
     if not saved:

@@ -28,7 +28,7 @@ import math
 import re
 import tomllib
 
-from ..errors import CalibrationError
+from ...errors import CalibrationError
 
 CONVERSIONS = ("linear", "polynomial", "table")
 MAX_ORDER = 3
@@ -330,7 +330,7 @@ def add_entries(path, entries, logger_id=None, reference_channel="vref"):
 
 
 def _write_text(path, text):
-    from ..store.atomic import atomic_path
+    from ...store.atomic import atomic_path
 
     with atomic_path(path, True) as tmp:
         tmp.write_text(text)

@@ -22,12 +22,9 @@ import dataclasses
 
 import numpy as np
 
+from ...vocab import ACCEL_AXIS_NAMES, AXIS_ORDER, CONTROLS, RATE_AXIS_NAMES
 from .departures import bridge, departures, noise_level, running_median, typical_activity
 
-CONTROLS = ("elevator", "rudder", "aileron")
-AXIS_NAMES = {"x": "roll", "y": "pitch", "z": "yaw"}
-ACCEL_NAMES = {"x": "longitudinal", "y": "lateral", "z": "normal"}
-AXIS_ORDER = ("roll", "pitch", "yaw", "longitudinal", "lateral", "normal")
 MIN_CLARITY = 2.5         # a manoeuvre's input peaks at >= this many thresholds
 SHARP_S = 0.5             # s: a doublet's or step's input reaches its amplitude this fast
 
@@ -42,7 +39,7 @@ class Manoeuvre:
     mark: float = None            # the pilot mark it starts at, if any
     amplitude: dict = dataclasses.field(default_factory=dict)  # control -> peak departure
     clarity: float = 0.0          # the input's peak in detection thresholds
-    verdict: str = ""             # filled in by quality.judge
+    verdict: str = ""             # filled in by verdicts.judge
     reasons: tuple = ()
 
     @property
@@ -103,8 +100,8 @@ def _name(shapes):
 
 
 def _sensor_kind(name):
-    return AXIS_NAMES if name.startswith("gyro") else \
-        ACCEL_NAMES if name.startswith("accel") else None
+    return RATE_AXIS_NAMES if name.startswith("gyro") else \
+        ACCEL_AXIS_NAMES if name.startswith("accel") else None
 
 
 def _axes_excited(time, channels, axes, i0, i1, rate_hz, noise):
@@ -133,17 +130,8 @@ def find_manoeuvres(time, channels=None, units=None, marks=(), axes=None, rate_h
     time: s; channels: name -> array (controls and, for the axes excited, gyros);
     units: name -> unit string; marks: pilot-mark times (s); axes: name -> body axis.
     mark_window_s: (before, after) the onset within which a mark is the start.
-    Or find_manoeuvres(flight): a FlightData (or the path of a flight file), and the
-    manoeuvres come back judged too (verdict, reasons).
+    Found, not judged: table.analyse(flight) finds and judges a whole flight.
     """
-    if channels is None:
-        from .flightdata import FlightData, load_flight
-        from .quality import judge_all
-
-        fl = time if isinstance(time, FlightData) else load_flight(time)
-        found = find_manoeuvres(fl.time, fl.channels, fl.units, fl.marks, fl.axes, fl.rate_hz,
-                                controls, mark_window_s, mark_length_s)
-        return judge_all(fl, found)
     time = np.asarray(time, float)
     units, axes = units or {}, axes or {}
     if rate_hz is None:

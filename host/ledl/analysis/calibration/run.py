@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import CalibrationError, FitRefused
-from . import calfile, calfit
+from ...errors import CalibrationError, FitRefused
+from . import file as calfile
+from . import fit as calfit
 
 # units for --channel/--points without --units, when no earlier calibration says
 DEFAULT_UNITS = {"rwing": "N m", "lwing": "N m", "tail_up": "N m", "tail_side": "N m",

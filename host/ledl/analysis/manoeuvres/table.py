@@ -17,16 +17,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .flightdata import load_flight
-from .manoeuvres import find_manoeuvres
+from ..flightdata import FlightData, load_flight
+from .find import find_manoeuvres
+from .verdicts import judge_all
 
 COLUMNS = ("manoeuvre", "manoeuvre_start_time", "manoeuvre_end_time", "manoeuvre_type",
            "manoeuvre_verdict", "manoeuvre_inputs", "manoeuvre_reasons")
 
 
 def analyse(fl):
-    """Found and judged manoeuvres of a FlightData."""
-    return find_manoeuvres(fl)
+    """Found and judged manoeuvres of a FlightData (or of the flight file at that path)."""
+    if not isinstance(fl, FlightData):
+        fl = load_flight(fl)
+    found = find_manoeuvres(fl.time, fl.channels, fl.units, fl.marks, fl.axes, fl.rate_hz)
+    return judge_all(fl, found)
 
 
 def _strings(h5, name, values, attrs):

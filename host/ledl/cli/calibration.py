@@ -1,6 +1,5 @@
-"""Commands on downloaded flights: calibrate (fit engineering units from a calibration
-recording), export (CSV)."""
-from pathlib import Path
+"""`ledl calibrate`: fit engineering units from a calibration recording (the
+calibration room, analysis/calibration/)."""
 
 import click
 
@@ -62,7 +61,7 @@ def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tol
 
     Example: ledl calibrate flights/1279590401/flight-001.h5 --sheet card.toml
     """
-    from ..analysis import calfile, calrun, calsheet
+    from ..analysis.calibration import file as calfile, run as calrun, sheet as calsheet
 
     if sheet and channel:
         raise _Failure("give --sheet or --channel/--points, not both", 2)
@@ -97,35 +96,3 @@ def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tol
     if outcome.refused:
         raise _Failure(f"{len(outcome.refused)} channel(s) refused; nothing written for "
                        "them", REFUSED_EXIT)
-
-
-@cli.command()
-@click.argument("flight", type=click.Path(exists=True, dir_okay=False))
-@click.option("--csv", "as_csv", is_flag=True, required=True,
-              help="Comma-separated values, `name [unit]` headers, ISO 8601 UTC times.")
-@click.option("--out", "-o", type=click.Path(dir_okay=False),
-              help="Output file (default: FLIGHT with .csv).")
-@click.option("--per-manoeuvre", is_flag=True,
-              help="Also one file per manoeuvre of the flight's manoeuvre table.")
-@click.option("--force", is_flag=True, help="Overwrite existing files.")
-def export(flight, as_csv, out, per_manoeuvre, force):
-    """Export a flight file to CSV for a spreadsheet (one file per flight).
-
-    Example: ledl export flights/1279590401/flight-002.h5 --csv
-    """
-    from ..analysis import export as ex
-    from ..store.atomic import atomic_path
-
-    names, time, cols, start, man = ex.read_table(flight)
-    target = Path(out) if out else Path(flight).with_suffix(".csv")
-    jobs = [(target, None)]
-    if per_manoeuvre:
-        if not man:
-            raise _Failure(f"{flight} has no manoeuvre table", 2)
-        for i, kind, rows in ex.rows_per_manoeuvre(time, man):
-            jobs.append((target.with_name(f"{target.stem}-m{i + 1:02d}-{kind}.csv"), rows))
-    for path, rows in jobs:
-        with atomic_path(path, force) as tmp:
-            tmp.write_text(ex.csv_text(names, time, cols, start, rows))
-        click.echo(f"{path}: {int(len(time) if rows is None else rows.sum())} rows, "
-                   f"{len(names)} channels")

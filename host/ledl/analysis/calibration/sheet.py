@@ -21,8 +21,8 @@ import dataclasses
 import math
 import tomllib
 
-from ..errors import CalibrationError
-from .calfile import MAX_ORDER, crew_units
+from ...errors import CalibrationError
+from .file import MAX_ORDER, crew_units
 
 FITS = ("linear", "polynomial", "scale")
 _KEYS = {"units", "marks", "values", "sensor", "serial", "method", "ratiometric", "fit",

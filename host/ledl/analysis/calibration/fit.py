@@ -22,9 +22,9 @@ import dataclasses
 
 import numpy as np
 
-from ..errors import CalibrationError, FitRefused
-from . import calibration
-from .calfile import Entry
+from ...errors import CalibrationError, FitRefused
+from . import convert as calibration
+from .file import Entry
 
 STEADY_AFTER_MARK_S = 0.5       # after the mark, before the stretch
 HOLD_S = 2.0         # the stretch

@@ -8,12 +8,12 @@ import fnmatch
 
 import numpy as np
 
+from ..figures import new_figure, style, unit_label
+
 VERDICT_COLOURS = {"estimation": "#2ca02c", "qualitative": "#f0a020", "refly": "#d62728",
                    "": "#7f7f7f"}
 GAP_COLOUR = "#b0b0b0"
 MARK_COLOUR = "#5050a0"
-UNIT_LABELS = {"degree": "deg", "degree/s": "deg/s", "m s-2": "m/s²", "count": "counts",
-               "N m": "N m", "m/s": "m/s", "V": "V"}
 AXIS_WORDS = {("gyro", "x"): "roll rate p", ("gyro", "y"): "pitch rate q",
               ("gyro", "z"): "yaw rate r", ("accel", "x"): "longitudinal accel",
               ("accel", "y"): "lateral accel", ("accel", "z"): "normal accel"}
@@ -49,11 +49,6 @@ SPECTRUM_PANELS = (
     ("Strain gauges", ("rwing", "lwing", "tail_up", "tail_side")),
     ("Rate gyros", ("gyro*",)),
 )
-FONT = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8}
-
-
-def unit_label(units):
-    return UNIT_LABELS.get(units, units or "")
 
 
 def channel_label(fl, name):
@@ -80,37 +75,6 @@ def layout(fl, panels):
     """[(title, [channels])] of the panels that have any channel in this flight."""
     rows = [(title, select(fl, sels)) for title, sels in panels]
     return [(t, names) for t, names in rows if names]
-
-
-def new_figure(width, height):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height))
-    FigureCanvasAgg(fig)
-    # fixed margins in inches (constrained layout costs a third of the report's time)
-    fig.subplots_adjust(left=0.95 / width, right=1 - 0.15 / width, top=1 - 0.75 / height,
-                        bottom=0.5 / height, hspace=0.15)
-    return fig
-
-
-def save(fig, path, dpi=100):
-    """PNG without a timestamp or version (deterministic bytes); zlib level 3 (level 6
-    took a quarter of the report's time for 10 % smaller files)."""
-    fig.savefig(path, dpi=dpi, metadata={"Software": None}, pil_kwargs={"compress_level": 3})
-    return path
-
-
-def style():
-    """The figures' font sizes (readable printed and on a laptop). Entering it once
-    around many figures saves rc_context's copy of every parameter per figure."""
-    import contextlib
-
-    import matplotlib
-
-    if all(matplotlib.rcParams[k] == v for k, v in FONT.items()):
-        return contextlib.nullcontext()
-    return matplotlib.rc_context(FONT)
 
 
 def _few_ticks(ax):

@@ -14,12 +14,12 @@ import dataclasses
 
 import numpy as np
 
+from ...formats import ADC_MAX, ADC_MIN, FILL_VALUE
+from ...vocab import ACCEL_AXIS_NAMES, RATE_AXIS_NAMES
 from .departures import noise_level, threshold_for, trim_values
 
-GOOD, SUSPECT, FAIL, MISSING = 1, 3, 4, 9
 ESTIMATION, QUALITATIVE, REFLY = "estimation", "qualitative", "refly"
 RANK = {ESTIMATION: 0, QUALITATIVE: 1, REFLY: 2}
-ADC_LOW, ADC_HIGH = 0, 4095
 LEAD_S, TAIL_S = 5.0, 5.0
 # Smallest input peak (degrees) that estimation needs [seed Table 5 inputs: 2-5 deg]
 MIN_INPUT_DEG = {"elevator": 1.0, "rudder": 2.0, "aileron": 2.0}
@@ -34,10 +34,10 @@ ESSENTIAL = ("gyro", "accel", "elevator", "rudder", "aileron", "alpha", "beta", 
 
 
 # --- tests on arrays ------------------------------------------------------------------
-def saturation_test(counts, low=ADC_LOW, high=ADC_HIGH):
+def saturation_test(counts, low=ADC_MIN, high=ADC_MAX):
     """True where the ADC sat on a rail (the logger's filter settles exactly on it)."""
     c = np.asarray(counts)
-    return (c >= high) | ((c <= low) & (c != -32768))
+    return (c >= high) | ((c <= low) & (c != FILL_VALUE))
 
 
 def missing_test(x):
@@ -108,11 +108,9 @@ def _window(time, t0, t1):
 def _primary_response(fl, control):
     """(channel, axis name) that measures the axis a control input should move most,
     the first of RESPONSES[control] the flight has a sensor for."""
-    from .manoeuvres import ACCEL_NAMES, AXIS_NAMES
-
     for want in RESPONSES.get(control, ()):
         for name in sorted(fl.axes, key=lambda n: (not n.startswith("gyro"), n)):
-            kind = AXIS_NAMES if name.startswith("gyro") else ACCEL_NAMES \
+            kind = RATE_AXIS_NAMES if name.startswith("gyro") else ACCEL_AXIS_NAMES \
                 if name.startswith("accel") else {}
             if kind.get(fl.axes[name]) == want and name in fl.channels:
                 return name, want
@@ -120,13 +118,11 @@ def _primary_response(fl, control):
 
 
 def _label(fl, name):
-    from .manoeuvres import ACCEL_NAMES, AXIS_NAMES
-
     axis = fl.axes.get(name, "none")
-    if name.startswith("gyro") and axis in AXIS_NAMES:
-        return f"{AXIS_NAMES[axis]} rate ({name})"
-    if name.startswith("accel") and axis in ACCEL_NAMES:
-        return f"{ACCEL_NAMES[axis]} acceleration ({name})"
+    if name.startswith("gyro") and axis in RATE_AXIS_NAMES:
+        return f"{RATE_AXIS_NAMES[axis]} rate ({name})"
+    if name.startswith("accel") and axis in ACCEL_AXIS_NAMES:
+        return f"{ACCEL_AXIS_NAMES[axis]} acceleration ({name})"
     return name
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import calfile
+from . import file as calfile
 
 SMOOTH_S = 1.0      # the reference channel is averaged over this (its drift is slow)
 
