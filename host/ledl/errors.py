@@ -1,18 +1,39 @@
-"""The ledl exception family; the CLI turns these into one-line messages."""
+"""The ledl exception family and the exit status each one means; the CLI turns them into
+one-line messages and `Exit` codes (docs/HOST.md "Exit codes"), nowhere else."""
+import enum
+
+
+class Exit(enum.IntEnum):
+    """Every exit status of `ledl`, the one table (docs/HOST.md)."""
+    OK = 0
+    ERROR = 1               # bad input: a dump, a flight file, a format, an output exists
+    USAGE = 2               # the command line itself (click's own code)
+    LINK = 3                # port, timeouts, no logger on the port, pages left unread
+    DEVICE = 4              # the logger refused, or is one this ledl cannot read
+    ERASE_REFUSED = 5       # pages not verified on disk
+    CALIBRATE_REFUSED = 6   # a channel's fit refused (the others are written)
+    BUSY = 7                # the port, the logger's folder or a file held by another program
+    DATA_LOST = 8           # damage cost data (everything recoverable is written)
+    NO_GO = 9               # ledl preflight said NO-GO
+    INTERRUPTED = 130       # Ctrl-C
 
 
 class LedlError(Exception):
     """Base of every error ledl raises on purpose."""
+    exit = Exit.ERROR
 
 
 class LinkError(LedlError):
     """The serial line failed: no reply in time, port cannot be opened, lost stream."""
+    exit = Exit.LINK
 
 
 class DeviceError(LedlError):
-    """The logger answered ERROR (PROTOCOL.md error codes)."""
+    """The logger answered ERROR (PROTOCOL.md error codes), or is one this ledl cannot
+    read (code None: the message says why)."""
+    exit = Exit.DEVICE
 
-    def __init__(self, code, message="", command=None):
+    def __init__(self, code=None, message="", command=None):
         self.code = code
         self.message = message
         self.command = command
@@ -21,6 +42,8 @@ class DeviceError(LedlError):
     def _text(self):
         from .formats import ErrorCode, type_name
 
+        if self.code is None:
+            return self.message
         try:
             name = ErrorCode(self.code).name
         except ValueError:
@@ -48,7 +71,14 @@ class CalibrationError(LedlError):
 
 class FitRefused(CalibrationError):
     """`ledl calibrate` refuses a fit (non-monotone, off the line, not steady, ...)."""
+    exit = Exit.CALIBRATE_REFUSED
 
 
 class BusyError(LedlError):
     """A port or a logger's folder is held by another program (one download at a time)."""
+    exit = Exit.BUSY
+
+
+class DataLost(LedlError):
+    """Damage cost data; raised after everything recoverable is written."""
+    exit = Exit.DATA_LOST

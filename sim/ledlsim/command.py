@@ -7,7 +7,9 @@ import click
                                      help_option_names=[]))
 @click.pass_context
 def sim(ctx):
-    """Run the simulated logger (options are those of ledlsim.server; try: ledl sim --help).
+    """Run the simulated logger (see: ledl sim --help).
+
+    Run the simulated logger (options are those of ledlsim.server; try: ledl sim --help).
 
     Example: ledl sim --baud 9600
     """

@@ -16,7 +16,8 @@ from ledl import formats as f
 from ledl.cli import cli
 from ledl.store.verify import load
 from ledl.store.dump import DumpWriter, read_dump
-from ledl.store.verify import EXIT_LOST, assess
+from ledl.errors import Exit
+from ledl.store.verify import assess
 from ledlsim.server import SimLogger
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True,
@@ -170,13 +171,13 @@ def test_convert_info_and_verify_report_the_loss_and_exit_8(downloaded, tmp_path
     target.write_bytes(bytes(bad))
     runner = CliRunner()
     v = runner.invoke(cli, ["verify", str(target)])
-    assert v.exit_code == EXIT_LOST, v.output
+    assert v.exit_code == Exit.DATA_LOST, v.output
     assert "bytes 4" in v.output and "LOST" in v.output and "flight" in v.output
     assert target.read_bytes() == bytes(bad) and not list(folder.glob("*.h5"))  # wrote nothing
     i = runner.invoke(cli, ["info", str(target)])
-    assert i.exit_code == EXIT_LOST and "LOST" in i.output, i.output
+    assert i.exit_code == Exit.DATA_LOST and "LOST" in i.output, i.output
     c = runner.invoke(cli, ["convert", str(target)])
-    assert c.exit_code == EXIT_LOST, c.output
+    assert c.exit_code == Exit.DATA_LOST, c.output
     assert "Traceback" not in c.output
     assert len(list(folder.glob("flight-*.h5"))) == 2  # every flight still written
     shutil.copyfile(path, target)

@@ -19,7 +19,7 @@ from ledl.cli import cli
 from ledl.link.client import Client
 from ledl.store.dump import read_dump
 from ledl.store.lock import FolderLock
-from ledl.store.verify import EXIT_LOST
+from ledl.errors import Exit
 from ledlsim.server import SimLogger
 
 LEDL = [sys.executable, "-m", "ledl.cli"]
@@ -85,7 +85,7 @@ def test_damaged_dump_is_topped_up_from_the_logger_and_reports_what_is_gone(tmp_
         with Client.open(sim.port) as client:
             client.erase()
         r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
-    assert r.exit_code == EXIT_LOST, r.output
+    assert r.exit_code == Exit.DATA_LOST, r.output
     assert "LOST" in r.output and f"bytes {victim.offset}-" in r.output, r.output
     assert path.read_bytes()[:len(blob)] == bytes(blob)  # nothing cut or rewritten
     assert len(list(path.parent.glob("flight-*.h5"))) == 2  # both flights still written

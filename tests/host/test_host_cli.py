@@ -104,3 +104,13 @@ def test_a_logger_of_another_geometry_is_refused_with_what_differs(fake_logger):
     result = run("info", fake_logger.port)
     message = one_line_error(result, code=4)
     assert "page size 4096" in message and "2048" in message
+    assert "refused with" not in message  # not a logger ERROR reply: what differs, said plainly
+
+
+def test_every_command_summary_in_ledl_help_reads_whole():
+    # click cuts a summary past the terminal's width with "..."; the first sentence of
+    # each command's help must be short enough to read whole (as sqlite-utils keeps them)
+    result = run("--help")
+    commands = result.output.split("Commands:")[1]
+    cut = [line.split()[0] for line in commands.splitlines() if line.rstrip().endswith("...")]
+    assert result.exit_code == 0 and not cut, cut

@@ -3,9 +3,9 @@ calibration room, analysis/calibration/)."""
 
 import click
 
+from ..errors import Exit
 from .common import _Failure, cli
 
-REFUSED_EXIT = 6
 
 
 def _numbers(ctx, param, value):
@@ -52,19 +52,20 @@ def _ints(ctx, param, value):
 @click.option("--quiet", "-q", is_flag=True, help="One line per channel, not every point.")
 def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tolerance,
               ratiometric, out, quiet):
-    """Fit calibrations from a calibration recording and add them to the calibration file.
+    """Fit calibrations from a calibration recording.
 
-    After each event mark the steady stretch is averaged; a least-squares fit through
-    the points is printed with its residuals and refused (exit 6, the reason on stderr)
-    when non-monotone, reversed, a point off the line, not steady, or too few points.
-    Then `ledl convert --force` (or the next download) applies it.
+    The fits are added to the calibration file. After each event mark the steady
+    stretch is averaged; a least-squares fit through the points is printed with its
+    residuals and refused (exit 6, the reason on stderr) when non-monotone, reversed, a
+    point off the line, not steady, or too few points. Then `ledl convert --force` (or
+    the next download) applies it.
 
     Example: ledl calibrate flights/1279590401/flight-001.h5 --sheet card.toml
     """
     from ..analysis.calibration import file as calfile, run as calrun, sheet as calsheet
 
     if sheet and channel:
-        raise _Failure("give --sheet or --channel/--points, not both", 2)
+        raise _Failure("give --sheet or --channel/--points, not both", Exit.USAGE)
     if sheet:
         card = calsheet.read(sheet)
     elif channel and points:
@@ -74,14 +75,15 @@ def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tol
             units = prev[-1].units if prev else calrun.DEFAULT_UNITS.get(channel)
         if units is None:
             raise _Failure(f"say the units of the points with --units (no earlier "
-                           f"calibration of {channel})", 2)
+                           f"calibration of {channel})", Exit.USAGE)
         raw = {"units": units, "values": points, "fit": fit_kind, "ratiometric": ratiometric}
         for key, v in (("marks", marks), ("order", order), ("tolerance", tolerance)):
             if v is not None:
                 raw[key] = v
         card = calsheet.Sheet({channel: calsheet.channel(channel, raw, "--points")})
     else:
-        raise _Failure("say what was held: --sheet FILE, or --channel NAME --points a,b,c", 2)
+        raise _Failure("say what was held: --sheet FILE, or --channel NAME --points a,b,c",
+                       Exit.USAGE)
     outcome = calrun.calibrate(flight, card, out)
     for fit in outcome.fits:
         for line in fit.lines()[:1 if quiet else None]:
@@ -95,4 +97,4 @@ def calibrate(flight, sheet, channel, points, marks, units, fit_kind, order, tol
                    f"written to {outcome.path}; `ledl convert --force` applies them")
     if outcome.refused:
         raise _Failure(f"{len(outcome.refused)} channel(s) refused; nothing written for "
-                       "them", REFUSED_EXIT)
+                       "them", Exit.CALIBRATE_REFUSED)

@@ -2,14 +2,13 @@
 opening a logger."""
 import click
 
-from ..errors import BusyError, DeviceError, LedlError, LinkError
-
-# docs/HOST.md "Exit status"; the first matching class wins
-EXIT_CODES = {BusyError: 7, LinkError: 3, DeviceError: 4}
+from ..errors import Exit, LedlError
 
 
 class _Failure(click.ClickException):
-    def __init__(self, message, exit_code=1):
+    """A one-line message and an `Exit` status, raised by the commands themselves."""
+
+    def __init__(self, message, exit_code=Exit.ERROR):
         super().__init__(message)
         self.exit_code = exit_code
 
@@ -42,13 +41,12 @@ class _Group(click.Group):
         try:
             return super().invoke(ctx)
         except LedlError as exc:
-            code = next((v for k, v in EXIT_CODES.items() if isinstance(exc, k)), 1)
-            raise _Failure(str(exc), code) from None
+            raise _Failure(str(exc), exc.exit) from None
         except OSError as exc:
             where = f"{exc.filename}: " if exc.filename else ""
             raise _Failure(f"{where}{exc.strerror or exc}") from None
         except KeyboardInterrupt:
-            raise _Failure("interrupted", 130) from None
+            raise _Failure("interrupted", Exit.INTERRUPTED) from None
 
 
 port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",

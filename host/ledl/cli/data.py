@@ -3,6 +3,7 @@ from pathlib import Path
 
 import click
 
+from ..errors import Exit
 from .common import (_Failure, _annotate, _calibration, _client, baud_option,
                      calibration_option, cli)
 
@@ -15,7 +16,9 @@ from .common import (_Failure, _annotate, _calibration, _client, baud_option,
               help="Overwrite existing outputs (and so apply the calibration again).")
 @calibration_option
 def convert(dump, out, force, calibration):
-    """Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
+    """Convert a dump into HDF5 flights and an Intel HEX image.
+
+    Convert a dump into one HDF5 file per flight and an Intel HEX memory image.
 
     Calibrated channels are written in engineering units, their raw counts kept beside.
 
@@ -29,12 +32,11 @@ def convert(dump, out, force, calibration):
 
 
 def exit_if_lost(check):
-    """Exit EXIT_LOST (8) once everything recoverable is written, when damage in the
+    """Exit DATA_LOST (8) once everything recoverable is written, when damage in the
     dump cost data (docs/HOST.md "Exit status")."""
     if check is not None and check.lost:
-        from ..store.verify import EXIT_LOST
 
-        raise _Failure(check.summary(), EXIT_LOST)
+        raise _Failure(check.summary(), Exit.DATA_LOST)
 
 
 def _print_convert(report):
@@ -58,7 +60,9 @@ def _print_convert(report):
 @click.argument("source")
 @baud_option
 def info(source, baud):
-    """Show the flights in a dump file or on a logger (SOURCE: a dump path or a port).
+    """Show the flights in a dump or on a logger.
+
+    Show the flights in a dump file or on a logger (SOURCE: a dump path or a port).
 
     Example: ledl info flights/305419896/logger-305419896.dump
     """
@@ -76,7 +80,9 @@ def info(source, baud):
 @cli.command()
 @click.argument("dump", type=click.Path(dir_okay=False))
 def verify(dump):
-    """Read a dump end to end and say what is damaged and what that cost (byte
+    """Say what damage in a dump cost, writing nothing.
+
+    Read a dump end to end and say what is damaged and what that cost (byte
     ranges, pages, flights, frames), writing nothing. Exit 0 when nothing was lost
     (damage that intact copies cover is listed), 8 when data was lost.
 
@@ -102,7 +108,9 @@ def verify(dump):
               type=click.Choice(["arice", "rice"]),
               help="The compressed encoding: arice (the logger's default) or rice.")
 def codec_cmd(npy, block, encoding):
-    """Compress an int16 array (channels x samples, .npy) as the logger would; prints
+    """Bits per sample of an array coded as the logger would.
+
+    Compress an int16 array (channels x samples, .npy) as the logger would; prints
     the bits per sample, every overhead included, as the last line.
 
     Example: ledl codec flight.npy
@@ -123,7 +131,9 @@ def codec_cmd(npy, block, encoding):
               help="Also one file per manoeuvre of the flight's manoeuvre table.")
 @click.option("--force", is_flag=True, help="Overwrite existing files.")
 def export(flight, as_csv, out, per_manoeuvre, force):
-    """Export a flight file to CSV for a spreadsheet (one file per flight).
+    """Export a flight file to CSV for a spreadsheet.
+
+    Export a flight file to CSV for a spreadsheet (one file per flight).
 
     Example: ledl export flights/1279590401/flight-002.h5 --csv
     """
@@ -135,7 +145,7 @@ def export(flight, as_csv, out, per_manoeuvre, force):
     jobs = [(target, None)]
     if per_manoeuvre:
         if not man:
-            raise _Failure(f"{flight} has no manoeuvre table", 2)
+            raise _Failure(f"{flight} has no manoeuvre table", Exit.USAGE)
         for i, kind, rows in ex.rows_per_manoeuvre(time, man):
             jobs.append((target.with_name(f"{target.stem}-m{i + 1:02d}-{kind}.csv"), rows))
     for path, rows in jobs:

@@ -88,7 +88,9 @@ def _flights(paths):
 def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_items,
              priors_file, aircraft_file, outputs, output_filter, json_path, plot_path,
              save):
-    """Estimate lateral stability derivatives by output error, with corrected bounds.
+    """Estimate stability derivatives, with corrected bounds.
+
+    Estimate lateral stability derivatives by output error, with corrected bounds.
 
     Example: ledl estimate OUT/7/flight-003.h5 --model lag --compare
     """

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import click
 
+from ..errors import Exit
 from .common import baud_option, cli, port_option
 
-EXIT_NO_GO = 9  # docs/HOST.md exit codes: preflight found at least one FAIL
 
 
 def _open(port, baud, rate):
@@ -32,7 +32,9 @@ def _open(port, baud, rate):
               help="Calibration file, or a logger folder (OUT/<logger-id>/) holding "
                    "calibration.toml. Default: ./<logger-id>/calibration.toml if there.")
 def monitor(port, baud, rate, calibration):
-    """Live view of every channel: value, min/max, the last seconds, health.
+    """Live view of every channel and its health.
+
+    Live view of every channel: value, min/max, the last seconds, health.
 
     Keys: m mark, s start/stop recording, q quit.
 
@@ -103,7 +105,9 @@ def _write_record(record, json_path, out_dir):
               help="Put the record's id into the logger's notes (the next flight's header).")
 def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_span,
               control_timeout, skip_controls, set_clock, notes):
-    """Pre-flight checklist with GO / NO-GO: logger, every channel at rest, controls.
+    """Pre-flight checklist with GO / NO-GO.
+
+    Pre-flight checklist with GO / NO-GO: logger, every channel at rest, controls.
 
     Exit status 0 on GO, 9 on NO-GO (each failing channel on its own line), 3/4 when the
     logger cannot be reached or refuses.
@@ -145,4 +149,4 @@ def preflight(port, baud, json_path, out_dir, flight_minutes, rest_seconds, min_
         fails = "; ".join(f"{r.test}: {r.text}" for r in item.results
                           if r.flag == pf.Flag.FAIL)
         click.echo(f"{item.name}: {fails}")
-    click.get_current_context().exit(EXIT_NO_GO)
+    click.get_current_context().exit(Exit.NO_GO)

@@ -3,6 +3,7 @@ import sys
 
 import click
 
+from ..errors import Exit
 from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
 from .data import _print_convert, exit_if_lost
@@ -29,7 +30,9 @@ from .data import _print_convert, exit_if_lost
               help="Do not write the debrief report (OUT/<logger-id>/report/).")
 def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_max,
              patience, calibration, no_report):
-    """Download new pages into the dump, convert it, and write the debrief report
+    """Download new pages, convert them, write the debrief.
+
+    Download new pages into the dump, convert it, and write the debrief report
     (OUT/<logger-id>/report/index.html).
 
     Only pages not yet verified on this PC are fetched; an interrupted download (cable,
@@ -50,7 +53,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
         click.echo(line)
     if report.interrupted:
         raise _Failure(f"interrupted: {report.fetched} pages verified are in "
-                       f"{report.dump_path}; run the same command to continue", 130)
+                       f"{report.dump_path}; run the same command to continue", Exit.INTERRUPTED)
     if not no_convert:
         from ..store.convert import UPDATE, convert
 
@@ -61,7 +64,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
 
             click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
     if report.unread or (report.planned and not report.config_read):
-        raise _Failure(f"{len(report.unread)} pages not read; run download again", 3)
+        raise _Failure(f"{len(report.unread)} pages not read; run download again", Exit.LINK)
     if not no_convert:
         exit_if_lost(check)
 
@@ -95,7 +98,9 @@ class _ProgressBar:
                    "recorded).")
 @click.option("--force", is_flag=True, help="Erase even pages not verified on disk.")
 def erase(port, baud, out, through, force):
-    """Free the logger's memory, only if every page it frees is verified in the dump.
+    """Free the logger's memory, only what the dump holds verified.
+
+    Free the logger's memory, only if every page it frees is verified in the dump.
 
     Otherwise the pages that are not are listed and nothing is erased (exit 5);
     --force erases anyway. Uses the logger's guarded two-step erase.
@@ -103,13 +108,10 @@ def erase(port, baud, out, through, force):
     Example: ledl erase --port /dev/ttyUSB0 --out flights/
     """
     from .. import formats as f
-    from ..transfer.erase import NotVerifiedError, verified_erase
+    from ..transfer.erase import verified_erase
 
     with _client(port, baud) as client:
-        try:
-            r = verified_erase(client, out, force, f.ERASE_ALL if through is None else through)
-        except NotVerifiedError as exc:
-            raise _Failure(str(exc), 5) from None
+        r = verified_erase(client, out, force, f.ERASE_ALL if through is None else through)
     unverified = f" ({len(r.not_verified)} not verified, --force)" if r.not_verified else ""
     click.echo(f"logger {r.logger_id}: {r.erased} pages erased{unverified}")
 
@@ -131,7 +133,9 @@ def _simple(name, doc, action):
 @click.option("--no-clock", is_flag=True,
               help="Do not set the logger's clock to this PC's time first.")
 def start(port, baud, no_clock):
-    """Start a new flight; sets the logger's clock first, so that the flight's header
+    """Start a new flight (sets the logger's clock first).
+
+    Start a new flight; sets the logger's clock first, so that the flight's header
     records its start time (UTC).
 
     Example: ledl start --port /dev/ttyUSB0
@@ -160,7 +164,9 @@ _simple("mark", "Put a pilot mark on the current frame.\n\nExample: ledl mark --
 @click.option("--bundle", type=click.Path(file_okay=False),
               help="Firmware bundle (default: build/firmware from `make firmware`).")
 def flash(port, logger_id, config_file, bundle):
-    """Copy the firmware bundle to a board with mpremote, configure it and reset it.
+    """Copy the firmware to a board, configure and reset it.
+
+    Copy the firmware bundle to a board with mpremote, configure it and reset it.
 
     Example: ledl flash --port /dev/ttyACM0 --logger-id 7
     """
@@ -200,7 +206,9 @@ def _axis(ctx, param, values):
 @click.option("--commit-frames", type=click.IntRange(1, 60),
               help="Frames between commits: at most this many are lost at a power cut.")
 def config(port, baud, axes, ring, encoding, notes, logger_id, commit_frames):
-    """Show the logger's configuration, or change it (not while recording).
+    """Show or change the logger's configuration.
+
+    Show the logger's configuration, or change it (not while recording).
 
     Example: ledl config --port /dev/ttyUSB0 --axis gyro1=y --axis accel1=z --notes "towed glide"
     """
@@ -216,7 +224,7 @@ def config(port, baud, axes, ring, encoding, notes, logger_id, commit_frames):
             unknown = sorted(set(axes) - set(names))
             if unknown:
                 raise _Failure(f"no channel named {', '.join(unknown)} "
-                               f"(channels: {', '.join(names)})", 2)
+                               f"(channels: {', '.join(names)})", Exit.USAGE)
             changes["channels"] = [{"axis": axes[n]} if n in axes else None for n in names]
         if changes:
             current = client.set_config(changes)

@@ -10,7 +10,9 @@ from .common import cli
 @click.option("--out", "-o", type=click.Path(file_okay=False),
               help="Folder for index.html and its figures (default: PATH's folder/report).")
 def report(path, out):
-    """Debrief pack: a page per flight (summary, manoeuvres with verdicts, strip chart,
+    """Write the debrief pack: HTML pages and their figures.
+
+    Debrief pack: a page per flight (summary, manoeuvres with verdicts, strip chart,
     a figure per manoeuvre, spectra against the seed's Table 4 modes) and a day page,
     as HTML with its figures beside it; opens offline in any browser.
 

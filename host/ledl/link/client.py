@@ -226,10 +226,11 @@ def check_identity(ident):
     """`ident` if this host can read that logger, else DeviceError saying what differs."""
     for field, known, what in _GEOMETRY:
         if ident[field] != known:
-            raise DeviceError(f"logger {ident.logger_id} reports {what} {ident[field]}; this "
-                              f"ledl reads {what} {known} only (docs/FORMAT.md): update ledl "
-                              f"or the logger's firmware")
+            raise DeviceError(message=f"logger {ident.logger_id} reports {what} "
+                                      f"{ident[field]}; this ledl reads {what} {known} only "
+                                      "(docs/FORMAT.md): update ledl or the logger's firmware")
     if ident.max_payload < f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD:
-        raise DeviceError(f"logger {ident.logger_id} sends at most {ident.max_payload} bytes "
-                          f"a packet; a page needs {f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
+        raise DeviceError(message=f"logger {ident.logger_id} sends at most "
+                                  f"{ident.max_payload} bytes a packet; a page needs "
+                                  f"{f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
     return ident

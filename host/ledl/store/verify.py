@@ -16,7 +16,6 @@ from .. import formats as f
 from .decode import LOST, decode_pages
 from .dump import read_dump
 
-EXIT_LOST = 8  # docs/HOST.md: the dump is damaged and data was lost (6 is calibrate's)
 
 
 @dataclasses.dataclass

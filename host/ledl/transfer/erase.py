@@ -11,11 +11,12 @@ import dataclasses
 from .. import formats as f
 from .download import final_seqs, seq_ranges
 from ..store.dump import dump_path, read_dump
-from ..errors import LedlError
+from ..errors import Exit, LedlError
 
 
 class NotVerifiedError(LedlError):
     """Pages the erase would free are not verified on disk."""
+    exit = Exit.ERASE_REFUSED
 
 
 @dataclasses.dataclass
