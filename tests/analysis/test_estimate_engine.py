@@ -86,10 +86,9 @@ def test_output_filter_applied_only_where_the_input_lacks_it():
     assert pb._lag(F, "p", "auto") == pytest.approx(0.0204)
     assert pb._lag(F, "beta", "on") == 0.0296 and pb._lag(F, "beta", "off") == 0.0
     # the appended lag is a first-order filter of the output
-    A, B, e, C, D, k = m.matrices("rigid", {n: v[0] for n, v in m.AERO.items()},
-                                  m.Aircraft(), m.condition(m.Aircraft()), ("r",))
-    A2, B2, e2, C2, D2, k2 = m.with_output_filter(A, B, e, C, D, k, [0.1])
-    ev = np.sort(np.linalg.eigvals(A2).real)
+    ss = m.matrices("rigid", {n: v[0] for n, v in m.AERO.items()},
+                    m.Aircraft(), m.condition(m.Aircraft()), ("r",))
+    ev = np.sort(np.linalg.eigvals(m.with_output_filter(ss, [0.1]).A).real)
     assert np.any(np.isclose(ev, -10.0))
 
 

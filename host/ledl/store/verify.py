@@ -174,9 +174,10 @@ def assess(dump, flights):
             stretch.unknown = True  # room for records that left no trace
         stretches.append(stretch)
     lost_gaps = {x for s in stretches for x in s.frames}
-    return DumpCheck(dump.path, dump.logger_id, len(dump.records),
-                     sum(r.salvaged for r in dump.records), dump.size, dump.header_problem,
-                     stretches, sum(n for _fl, _a, n in lost_gaps))
+    return DumpCheck(path=dump.path, logger_id=dump.logger_id, records=len(dump.records),
+                     salvaged=sum(r.salvaged for r in dump.records), size=dump.size,
+                     header_problem=dump.header_problem, stretches=stretches,
+                     frames_lost=sum(n for _fl, _a, n in lost_gaps))
 
 
 def load(path):

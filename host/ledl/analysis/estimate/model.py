@@ -135,12 +135,35 @@ def condition(aircraft, speed=None, alpha0_deg=None):
     return Condition(V, a0 / R, gamma0)
 
 
+@dataclass(frozen=True)
+class StateSpace:
+    """x' = A x + B u + e,  y = C x + D u + k (continuous time; e, k the constant terms)."""
+    A: np.ndarray
+    B: np.ndarray
+    e: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    k: np.ndarray
+
+
+@dataclass(frozen=True)
+class Discrete:
+    """x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + ed,  y = C x + D u + k (first-order hold)."""
+    Ad: np.ndarray
+    B0: np.ndarray
+    B1: np.ndarray
+    ed: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    k: np.ndarray
+
+
 def n_states(kind):
     return len(STATES) + (1 if kind == "lag" else 0)
 
 
 def matrices(kind, theta, ac, cond, outputs=OUTPUTS):
-    """Continuous-time A, B, C, D (states rad, inputs rad, outputs in recorded units).
+    """The continuous StateSpace (states rad, inputs rad, outputs in recorded units).
 
     theta: mapping of every AERO name to its value (seed units). Biases are not here.
     """
@@ -211,18 +234,18 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS):
         rows_C.append(c)
         rows_D.append(d)
         const.append(k)
-    return A, B, e, np.array(rows_C), np.array(rows_D), np.array(const)
+    return StateSpace(A=A, B=B, e=e, C=np.array(rows_C), D=np.array(rows_D), k=np.array(const))
 
 
-def with_output_filter(A, B, e, C, D, k, lags):
-    """Append a first-order lag y_f' = (y - y_f)/T per output (T = lags[i]; 0: none).
-
-    For outputs whose recording filter is not already in the input (see ESTIMATION.md).
-    """
+def with_output_filter(ss, lags):
+    """ss with a first-order lag y_f' = (y - y_f)/T appended per output (T = lags[i];
+    0: none), for outputs whose recording filter is not already in the input
+    (see ESTIMATION.md)."""
+    A, B, e, C, D, k = ss.A, ss.B, ss.e, ss.C, ss.D, ss.k
     lags = np.asarray(lags, float)
     sel = np.flatnonzero(lags > 0)
     if sel.size == 0:
-        return A, B, e, C, D, k
+        return ss
     n, m = A.shape[0], len(sel)
     A2 = np.zeros((n + m, n + m))
     A2[:n, :n] = A
@@ -238,16 +261,15 @@ def with_output_filter(A, B, e, C, D, k, lags):
         C2[i, n + j] = 1.0
         D2[i] = 0.0
         k2[i] = 0.0
-    return A2, B2, e2, C2, D2, k2
+    return StateSpace(A=A2, B=B2, e=e2, C=C2, D=D2, k=k2)
 
 
-def discretize(A, B, e, dt):
-    """Exact discretisation for inputs linear between samples (first-order hold).
-
-    x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + ed, with the constant e held.
-    """
-    n, m = A.shape[0], B.shape[1] + 1
-    Bx = np.hstack([B, e[:, None]])
+def discretize(ss, dt):
+    """The Discrete model of ss: exact for inputs linear between samples (first-order
+    hold), the constant e held."""
+    A = ss.A
+    n, m = A.shape[0], ss.B.shape[1] + 1
+    Bx = np.hstack([ss.B, ss.e[:, None]])
     M = np.zeros((n + 2 * m, n + 2 * m))
     M[:n, :n] = A * dt
     M[:n, n:n + m] = Bx * dt
@@ -259,14 +281,16 @@ def discretize(A, B, e, dt):
     B1 = G2[:, :-1]
     B0 = G1[:, :-1] - B1
     ed = G1[:, -1]
-    return Ad, B0, B1, ed
+    return Discrete(Ad=Ad, B0=B0, B1=B1, ed=ed, C=ss.C, D=ss.D, k=ss.k)
 
 
-def simulate(Ad, B0, B1, ed, C, D, k, x0, u):
-    """Outputs (n, ny) for inputs u (n, nu) from state x0 at the first sample."""
+def simulate(dm, x0, u):
+    """Outputs (n, ny) of the Discrete model dm for inputs u (n, nu) from state x0 at the
+    first sample."""
     n = len(u)
+    Ad = dm.Ad
     x = np.asarray(x0, float)
-    drive = u[:-1] @ B0.T + u[1:] @ B1.T + ed
+    drive = u[:-1] @ dm.B0.T + u[1:] @ dm.B1.T + dm.ed
     X = _modal_run(Ad, x, drive)
     if X is None:                         # (nearly) defective: the plain recursion
         X = np.empty((n, len(x0)))
@@ -275,7 +299,7 @@ def simulate(Ad, B0, B1, ed, C, D, k, x0, u):
         for i in range(n - 1):
             x = x @ AdT + drive[i]
             X[i + 1] = x
-    return X @ C.T + u @ D.T + k
+    return X @ dm.C.T + u @ dm.D.T + dm.k
 
 
 def _modal_run(Ad, x0, drive):
@@ -292,13 +316,3 @@ def _modal_run(Ad, x0, drive):
     for i, li in enumerate(lam):
         Z[1:, i] = lfilter([1.0], [1.0, -li], d[:, i], zi=[li * z0[i]])[0]
     return (Z @ V.T).real
-
-
-def free_response(Ad, C, n):
-    """(n, ny, nx): the outputs' response to a unit initial state (no input)."""
-    out = np.empty((n, C.shape[0], Ad.shape[0]))
-    P = np.eye(Ad.shape[0])
-    for i in range(n):
-        out[i] = C @ P
-        P = Ad @ P
-    return out

@@ -215,7 +215,9 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     unidentified = [p.names[i] for i in order
                     if not np.isfinite(ratio[i]) or ratio[i] > unidentified_ratio]
     allr = np.vstack(res)
-    return Fit(list(p.names), theta, cr, crc, corr, R, np.sqrt(np.mean(allr ** 2, axis=0)),
-               float(cost_prev), k, evaluations, converged,
-               f"{reason}; R settled after {k} relaxation(s)" if converged else
-               f"{reason}; stopped after {k} relaxation(s)", unidentified, res)
+    settled = "R settled after" if converged else "stopped after"
+    return Fit(names=list(p.names), theta=theta, cr=cr, cr_corrected=crc, correlation=corr,
+               R=R, rms=np.sqrt(np.mean(allr ** 2, axis=0)), cost=float(cost_prev),
+               relaxations=k, evaluations=evaluations, converged=converged,
+               reason=f"{reason}; {settled} {k} relaxation(s)", unidentified=unidentified,
+               residuals=res)

@@ -145,19 +145,19 @@ def _bias_vector(outputs, bias, values):
 
 
 def _simulate(kind, th, ac, seg, outputs, x0, bias_vec):
-    A, B, e, C, D, k = m.matrices(kind, th, ac, seg.cond, outputs)
-    xs = np.zeros(A.shape[0])
+    ss = m.matrices(kind, th, ac, seg.cond, outputs)
+    xs = np.zeros(ss.A.shape[0])
     xs[:4] = x0
     if kind == "lag":
         xs[4] = seg.u[0, 0]
-    y0 = C @ xs + D @ seg.u[0] + k
+    y0 = ss.C @ xs + ss.D @ seg.u[0] + ss.k
     lags = seg.lags.copy()
     if "tail_side" in outputs and th.get("tail_lag", 0.0) > 0:
         lags[outputs.index("tail_side")] += th["tail_lag"]
-    A2, B2, e2, C2, D2, k2 = m.with_output_filter(A, B, e, C, D, k, lags)
+    filtered = m.with_output_filter(ss, lags)
     x_full = np.concatenate([xs, y0[lags > 0]])
-    Ad, B0, B1, ed = m.discretize(A2, B2, e2, float(np.median(np.diff(seg.time))))
-    return m.simulate(Ad, B0, B1, ed, C2, D2, k2, x_full, seg.u) + bias_vec
+    dm = m.discretize(filtered, float(np.median(np.diff(seg.time))))
+    return m.simulate(dm, x_full, seg.u) + bias_vec
 
 
 def build(kind, segs, outputs, ac, free, values):
@@ -259,6 +259,8 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
             shared[name] = entry
     if not fit.converged:
         notes.append(f"did not converge: {fit.reason}")
-    return Estimate(kind, list(outputs), segs, used, sorted(free), unidentified, values,
-                    fit, per_segment, shared, outputs_of(fit.theta), output_filter, ac,
-                    notes)
+    return Estimate(kind=kind, outputs=list(outputs), segments=segs, values=used,
+                    free=sorted(free), unidentified=unidentified, priors=values, fit=fit,
+                    per_segment=per_segment, shared=shared,
+                    model_outputs=outputs_of(fit.theta), output_filter=output_filter,
+                    aircraft=ac, notes=notes)

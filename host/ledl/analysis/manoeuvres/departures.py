@@ -7,6 +7,7 @@ its noise); a departure is a run beyond a third of the threshold that reaches it
 closer than 1.5 s joined; its lobes are the runs of one sign beyond a fifth of its peak.
 """
 import dataclasses
+import typing
 import warnings
 
 import numpy as np
@@ -16,12 +17,20 @@ COUNT_FLOOR = 41          # counts (1 % of the 12-bit range) when a control is u
 ACTIVITY_FACTOR = 6.0
 
 
+class Lobe(typing.NamedTuple):
+    """A run of one sign of a departure."""
+    sign: int
+    i0: int
+    i1: int
+    peak: float
+
+
 @dataclasses.dataclass
 class Departure:
     control: str
     i0: int                       # first sample past the low threshold
     i1: int                       # one past the last
-    lobes: list                   # (sign, i0, i1, peak) runs of one sign
+    lobes: list                   # Lobe: runs of one sign
     onset: int                    # the walked-back start sample
     peak: float                   # largest |departure|, control units
     threshold: float
@@ -42,8 +51,8 @@ class Departure:
             if peak <= self.threshold:
                 continue
             lobes = _lobes(self.d, a, b, max(self.low, 0.2 * peak))
-            parts.append(Departure(self.control, a, b, lobes, onset, peak, self.threshold,
-                                   seg, self.x, self.tol, self.d, self.low))
+            parts.append(dataclasses.replace(self, i0=a, i1=b, lobes=lobes, onset=onset,
+                                             peak=peak, values=seg))
         return parts
 
     def onset_of(self, lobe, rate_hz):
@@ -154,9 +163,9 @@ def _lobes(d, i0, i1, low):
         peak = float(np.max(np.abs(seg[a:b])))
         if lobes and lobes[-1][0] == s:
             _, la, _, lp = lobes[-1]
-            lobes[-1] = (s, la, i0 + b, max(lp, peak))
+            lobes[-1] = Lobe(s, la, i0 + b, max(lp, peak))
         else:
-            lobes.append((s, i0 + a, i0 + b, peak))
+            lobes.append(Lobe(s, i0 + a, i0 + b, peak))
     return lobes
 
 
@@ -210,8 +219,9 @@ def departures(time, x, control, units, rate_hz, trim_window_s=120.0, merge_s=1.
         # lobes at a fifth of the peak: the pilot's own small corrections just before
         # an input are not part of its first lobe
         lobes = _lobes(d, a, b, max(low, 0.2 * peak))
-        out.append(Departure(control, a, b, lobes, onset, peak, thr, d[a:b], x, tol, d,
-                             low))
+        out.append(Departure(control=control, i0=a, i1=b, lobes=lobes, onset=onset,
+                             peak=peak, threshold=thr, values=d[a:b], x=x, tol=tol, d=d,
+                             low=low))
     return out
 
 
