@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test demo bench firmware flash clean
+.PHONY: venv lint test demo bench firmware flash clean
 
 venv: $(STAMP)
 
@@ -16,7 +16,12 @@ $(STAMP): pyproject.toml
 	$(BIN)/mpy-cross --version
 	touch $(STAMP)
 
-test: venv
+# ruff (pyflakes, pycodestyle, bugbear) and the dead-code check; `make test` runs it first
+lint: venv
+	$(BIN)/ruff check -q host sim model tests bench tools firmware
+	$(BIN)/python tools/deadcode.py
+
+test: venv lint
 	$(BIN)/python -m pytest
 
 demo: venv

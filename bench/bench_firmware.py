@@ -31,7 +31,7 @@ def plain_capacity_minutes(n_channels=16, rate_hz=20):
 
 def main():
     cost = frame_cost()
-    print(f"firmware frame cost (unix port, 16 ch, 10x oversampling, filter, page write):")
+    print("firmware frame cost (unix port, 16 ch, 10x oversampling, filter, page write):")
     for enc in ("plain", "rice", "arice"):
         print(f"  {enc:5s}: {float(cost['us_per_frame_ram_' + enc]):.2f} us/frame with RAM "
               f"memory, best of 15 (median {float(cost['us_per_frame_ram_median_' + enc]):.2f};"

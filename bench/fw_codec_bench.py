@@ -23,7 +23,6 @@ def encoder_us():
     out = bytearray(2048 + 128)
     best = None
     for _ in range(5):
-        done = 0
         t0 = time.ticks_us()
         start = 0
         while start < n_frames - BLOCK:

@@ -2,7 +2,6 @@
 # filter, decimation, frame queue, page write and commits), on RAM and on the file memory.
 import sys
 import time
-import array
 import micropython
 from ledlfw.logger import Logger
 from ledlfw.board_unix import FileMemory

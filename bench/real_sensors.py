@@ -17,7 +17,6 @@ minimum..maximum to 0..4095 and rounded, as a 12-bit ADC spanning the signal wou
 record it. `recordings()` yields (name, channels, rate_hz, int16 array (frames, ch)) and
 yields nothing when the wheels cannot be fetched.
 """
-import io
 import subprocess
 import sys
 import zipfile
@@ -87,7 +86,8 @@ def recordings():
         yield "BasicMotions acc+gyro", 10, _ts_cases(sk, d + "BasicMotions/BasicMotions_TRAIN.ts")
         yield "PLAID current", 30000, _ts_cases(sk, d + "PLAID/PLAID_TRAIN.ts")
         yield "ACSF1 power", 0.1, _ts_cases(sk, d + "ACSF1/ACSF1_TRAIN.ts")
-        yield "ElectricDevices", 1 / 120, _csv_column(sk, d + "segmentation/ElectricDevices.csv", None)
+        yield "ElectricDevices", 1 / 120, _csv_column(
+            sk, d + "segmentation/ElectricDevices.csv", None)
 
 
 def quantised():

@@ -77,8 +77,3 @@ class FitRefused(CalibrationError):
 class BusyError(LedlError):
     """A port or a logger's folder is held by another program (one download at a time)."""
     exit = Exit.BUSY
-
-
-class DataLost(LedlError):
-    """Damage cost data; raised after everything recoverable is written."""
-    exit = Exit.DATA_LOST

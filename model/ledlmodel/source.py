@@ -133,12 +133,3 @@ def scenario_source(name, seed=0, seconds=None, axes=None, **kw):
         return calibration_source(seed=seed, seconds=seconds, **kw)
     return FlightSource(name, seed=seed, seconds=seconds, axes=axes, **kw)
 
-
-def seconds_per_flight(name, seconds=300.0, seed=0):
-    """Wall-clock seconds to generate a flight of the given length (for the benchmark)."""
-    import time
-    t0 = time.perf_counter()
-    src = scenario_source(name, seed=seed)
-    src.next_ticks(int(seconds * TICK_HZ))
-    return time.perf_counter() - t0
-

@@ -153,7 +153,8 @@ class LoggerProcess:
     # --- life cycle -----------------------------------------------------------------
 
     def command(self, first_boot=True):
-        cmd = [str(self.micropython), *self.micropython_args, str(self.firmware), "--memory", str(self.memory),
+        cmd = [str(self.micropython), *self.micropython_args, str(self.firmware),
+               "--memory", str(self.memory),
                "--uart", self.uart_path, "--adc", str(self.adc_path),
                "--baud", str(self.baud), "--speed", repr(float(self.speed))]
         if first_boot:  # a power cycle neither re-records flights nor keeps the clock

@@ -14,7 +14,6 @@ import re
 import select
 import signal
 import struct
-import subprocess
 import sys
 import time
 

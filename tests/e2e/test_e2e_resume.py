@@ -1,7 +1,6 @@
 """Resume: `ledl download` killed (SIGKILL) or interrupted (Ctrl-C) mid-stream, run
 again, continues where it stopped and ends with the logger's bytes; incremental
 collection after more recording; --all fetches everything again."""
-import os
 import signal
 import subprocess
 import sys

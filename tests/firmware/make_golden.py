@@ -15,7 +15,7 @@ import sys
 from ledlfw import pages
 from ledlfw.logger import Logger
 from ledlfw.ring import page_address
-from fakeboard import FakeBoard, run_ticks, packet, parse_packets, plain
+from fakeboard import FakeBoard, packet, parse_packets, plain
 
 
 def _levels(board, tick):

@@ -169,7 +169,8 @@ def test_power_cut_at_random_points_keeps_everything_committed():
         lg2.start()
         run_ticks(lg2, board2, 100)
         lg2.stop()
-        assert [f[0] for f in lg2.flight_list()] == ([1, 2] if flights else [1]), (cut, lg2.flight_list(), flights)
+        assert [f[0] for f in lg2.flight_list()] == ([1, 2] if flights else [1]), \
+            (cut, lg2.flight_list(), flights)
         if flights:
             assert _expected_ch0(memory) == got, cut
 

@@ -34,7 +34,8 @@ def _kinds():
     yield from kinds()
     yield "noise12", rng.integers(0, 4096, (400, NCH))
     t = np.arange(400)[:, None]
-    yield "spikes", np.where((t * 7 + np.arange(NCH)) % 5 == 0, 4095, rng.integers(0, 40, (400, NCH)))
+    yield "spikes", np.where((t * 7 + np.arange(NCH)) % 5 == 0, 4095,
+                             rng.integers(0, 40, (400, NCH)))
 
 
 # --- numpy decoder vs reference encoder ----------------------------------------------

@@ -200,7 +200,7 @@ def test_the_units_ledl_writes_are_udunits():
         system.unit(units)                                  # raises if not UDUNITS
     for units in ("deg", "deg/s", "furl", "m/ss"):
         assert calfile.udunits_problem(units) is not None
-        with pytest.raises(Exception):
+        with pytest.raises(Exception):  # noqa: B017 (pyudunits2 raises its own kinds)
             system.unit(units)
 
 

@@ -90,7 +90,8 @@ def test_inconsistent_payload_len_is_damaged():
     bad = pb.build_page(3, 1, samples=pb.ramp(5, 8), n_channels=8)
     assert check_page(page).valid and check_page(bad).valid
     # Claim 16 channels but commit 8-channel sized payload: CRC valid, content not.
-    import struct, zlib
+    import struct
+    import zlib
     raw = bytearray(bad)
     raw[7] = 16
     slot = bytes(raw[24:32])

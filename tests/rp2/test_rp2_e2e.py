@@ -34,7 +34,8 @@ def test_a_flight_recorded_on_the_rp2_board_downloads_bit_for_bit(tmp_path):
     for info, rec in pages:
         assert info.valid and rec.data == memory[rec.address:rec.address + 2048]
     # 20 Hz frames; the FRAM writes' bus time adds a tick now and then in fast-forward
-    frames = {int(n): int(f) for n, f in re.findall(r"flight (\d+): (\d+) frames, 0 gaps", r.output)}
+    frames = {int(n): int(f)
+              for n, f in re.findall(r"flight (\d+): (\d+) frames, 0 gaps", r.output)}
     assert 500 <= frames[1] <= 502 and 300 <= frames[2] <= 302, r.output
 
 

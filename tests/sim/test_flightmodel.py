@@ -88,7 +88,7 @@ def test_rigid_body_modes_against_textbook_approximations():
     P = Params()
     model = Model(P)
     rm = model.rigid_modes()
-    af, la, lo = P.airframe, P.lateral, P.longitudinal
+    af, la, _lo = P.airframe, P.lateral, P.longitudinal
     Lp = af.qbar * af.area * af.span ** 2 / (2 * af.speed) * la.Clp / af.Ix
     assert rm["roll"]["time_constant_s"] == pytest.approx(-1 / Lp, rel=0.10)
     st = model.sys.states

@@ -70,11 +70,6 @@ def page_image(stream, n_events=0):
 
 
 # --- decoding ----------------------------------------------------------------------
-def stream_bits(payload, tail_bits):
-    """The page's bit string length: whole payload bytes, then tail_bits of the last."""
-    return 8 * len(payload) - ((8 - tail_bits) % 8 if tail_bits else 0)
-
-
 def decode_many(pages, n_channels):
     """Frames of several encoding-3 pages with `n_channels` channels each.
 

@@ -2,7 +2,6 @@
 from rp2sim import world
 import wiring
 from ledlfw.board_rp2 import Rp2Board
-from ledlfw.logger import Logger
 
 
 def board(**kw):

@@ -2,7 +2,7 @@
 from mpytest import run, raises
 from rp2sim import world
 import wiring
-from mb85rs4mt import Mb85rs4mt, SR_BP, SR_WEL
+from mb85rs4mt import Mb85rs4mt, SR_BP
 from ledlfw.board_rp2 import Rp2Board, BoardFault
 from rp2harness import board, record
 from ledlfw.logger import Logger

@@ -31,7 +31,7 @@ def _clean():
 
 def test_a_pending_configuration_is_applied_once():
     _clean()
-    parts = wiring.wire()
+    wiring.wire()
     chans = [{"name": "a%d" % i, "input": 15 - i} for i in range(4)]
     with open("ledl-config.json", "w") as f:
         json.dump({"logger_id": 4242, "channels": chans}, f)

@@ -41,7 +41,6 @@ def test_an_allocating_callback_is_caught():
 
 def test_ticks_that_land_in_a_fram_transaction_wait_and_run_in_order():
     b, parts = board()
-    order = []
     seen = array.array("i", [0])
 
     def tick():

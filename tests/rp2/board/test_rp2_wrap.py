@@ -1,9 +1,9 @@
 # Board time across the 2**30 tick wrap (forced: the counters start just before it).
 import struct
 from mpytest import run
-from rp2sim import world, TICKS_MASK
+from rp2sim import world
 from fakeboard import packet, parse_packets
-from rp2harness import board, exchange, run_ms
+from rp2harness import board, exchange
 from ledlfw.logger import Logger
 import time
 

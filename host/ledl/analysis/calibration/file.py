@@ -101,11 +101,6 @@ class Entry:
     def date_text(self):
         return _date_text(self.date)
 
-    def describe(self):
-        return f"{self.channel} entry of {self.date_text}" + (
-            f" ({self.method})" if self.method else "")
-
-
 @dataclasses.dataclass
 class CalFile:
     entries: dict                     # channel -> [Entry], oldest first

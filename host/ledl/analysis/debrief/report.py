@@ -161,8 +161,9 @@ def render_flight(h5_path, out_dir, name):
     for k, m in enumerate(found, 1):
         png = save(manoeuvre_figure(fl, m, k, reuse=reuse), img_dir / f"manoeuvre-{k:02d}.png")
         images.append(png)
+        reasons = "; ".join(m.reasons) or "all checks passed"
         parts.append(f'<h2 id="m{k}">{k}. {_e(m.type.replace("_", " "))} '
-                     f'{_verdict(m.verdict)}</h2><p>{_e("; ".join(m.reasons) or "all checks passed")}'
+                     f'{_verdict(m.verdict)}</h2><p>{_e(reasons)}'
                      f'</p><img src="{name}/{png.name}" alt="manoeuvre {k}">')
     parts += _estimate_section(h5_path, img_dir, name, images)
     spectra = flight_spectra(fl)

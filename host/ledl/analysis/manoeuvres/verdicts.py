@@ -40,10 +40,6 @@ def saturation_test(counts, low=ADC_MIN, high=ADC_MAX):
     return (c >= high) | ((c <= low) & (c != FILL_VALUE))
 
 
-def missing_test(x):
-    return ~np.isfinite(np.asarray(x, float))
-
-
 def flat_line_test(x, tolerance, n):
     """True for samples in a run of >= n whose values stay within tolerance (a stuck or
     disconnected sensor; Campbell: a floating input stays near its last value)."""
