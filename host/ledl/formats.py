@@ -164,6 +164,8 @@ RecordHeader = c.Struct(
     "reserved" / c.Default(c.Bytes(3), b"\0\0\0"),
 )
 RECORD_HEADER_SIZE = RecordHeader.sizeof()  # 16
+RECORD_CRC_SIZE = 4
+RECORD_OVERHEAD = RECORD_HEADER_SIZE + RECORD_CRC_SIZE  # a record's bytes beyond its data
 
 # --- protocol (PROTOCOL.md) ----------------------------------------------------------
 PacketHeader = c.Struct(

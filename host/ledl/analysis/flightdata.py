@@ -25,9 +25,9 @@ import numpy as np
 
 from ..errors import FormatError
 from ..formats import FILL_VALUE
+from ..vocab import BODY_AXES
 
 TABLE_PREFIXES = ("gap", "mark", "manoeuvre")
-_BODY_AXES = ("x", "y", "z")
 
 
 @dataclasses.dataclass
@@ -114,7 +114,7 @@ def _attrs(obj):
 def _axis(attrs):
     for key in ("sensor_axis", "axis"):
         value = str(attrs.get(key) or "").lower()
-        if value in _BODY_AXES:
+        if value in BODY_AXES:
             return value
     return "none"
 

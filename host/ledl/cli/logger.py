@@ -4,6 +4,7 @@ import sys
 import click
 
 from ..errors import Exit
+from ..vocab import BODY_AXES
 from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
 from .data import _print_convert, exit_if_lost
@@ -184,7 +185,7 @@ def _axis(ctx, param, values):
     out = {}
     for item in values:
         name, sep, axis = item.partition("=")
-        if not sep or axis not in ("x", "y", "z", "none"):
+        if not sep or axis not in (*BODY_AXES, "none"):
             raise click.BadParameter(f"{item!r}: use CHANNEL=x|y|z|none")
         out[name] = None if axis == "none" else axis
     return out

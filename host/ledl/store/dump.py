@@ -21,7 +21,7 @@ from ..errors import DumpError
 from .pages import PageStatus, check_config_area, check_page, slots_intact
 
 _record_header = f.RecordHeader.compile()
-_CRC_SIZE = 4
+_CRC_SIZE = f.RECORD_CRC_SIZE
 MAX_RECORD = f.MEMORY_SIZE  # no record holds more than the logger's memory
 _NAME = re.compile(r"logger-(\d+)\.dump$")
 
@@ -214,11 +214,11 @@ def _examine(blob, start, end):
     for pos in _positions(blob, f.RECORD_MAGIC, start, end):
         head = blob[pos : pos + f.RECORD_HEADER_SIZE]
         if len(head) == f.RECORD_HEADER_SIZE:
-            address = int.from_bytes(head[4:8], "little")
-            length = int.from_bytes(head[8:12], "little")
+            fields = _record_header.parse(head)  # a damaged one too: only the magic is checked
+            address, length = fields.address, fields.length
             if address < f.MEMORY_SIZE and address % f.PAGE_SIZE == 0:
                 claims.setdefault(pos + f.RECORD_HEADER_SIZE, Claim(address))
-                size = length + 20 if length <= MAX_RECORD else _PAGE_RECORD
+                size = length + f.RECORD_OVERHEAD if length <= MAX_RECORD else _PAGE_RECORD
                 extents.append((pos, pos + size))
     for pos in _positions(blob, f.PAGE_MAGIC, start, end):
         raw = blob[pos : pos + f.PAGE_SIZE]

@@ -47,7 +47,7 @@ class Stretch:
             return f"damaged: {where}: no record in it (garbage after the last record); " \
                    f"nothing lost"
         if self.unknown and not self.pages:
-            pages = -(-(self.end - self.start) // (f.PAGE_SIZE + 20))
+            pages = -(-(self.end - self.start) // (f.PAGE_SIZE + f.RECORD_OVERHEAD))
             return f"damaged: {where}: no recognisable record; up to {pages} page(s) " \
                    f"unaccounted for (LOST)"
         if not self.lost:

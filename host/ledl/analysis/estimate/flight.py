@@ -13,6 +13,7 @@ import math
 import h5py
 import numpy as np
 
+from ...vocab import BODY_AXES
 from . import EstimateError
 from .model import G0, R
 
@@ -49,7 +50,7 @@ def _text(v):
 def _axis(attrs):
     for key in ("sensor_axis", "axis"):
         v = str(_text(attrs.get(key)) or "").lower()
-        if v in ("x", "y", "z"):
+        if v in BODY_AXES:
             return v
     return "none"
 
