@@ -7,6 +7,7 @@ class Exit(enum.IntEnum):
     """Every exit status of `ledl`, the one table (docs/HOST.md)."""
     OK = 0
     ERROR = 1               # bad input: a dump, a flight file, a format, an output exists
+                            # or would overwrite an input, a dump, a flight file, ...
     USAGE = 2               # the command line itself (click's own code)
     LINK = 3                # port, timeouts, no logger on the port, pages left unread
     DEVICE = 4              # the logger refused, or is one this ledl cannot read
@@ -15,6 +16,7 @@ class Exit(enum.IntEnum):
     BUSY = 7                # the port, the logger's folder or a file held by another program
     DATA_LOST = 8           # damage cost data (everything recoverable is written)
     NO_GO = 9               # ledl preflight said NO-GO
+    DISK_FULL = 10          # no space left (or the file size limit): nothing half-written
     INTERRUPTED = 130       # Ctrl-C
 
 
@@ -65,6 +67,12 @@ class OutputExistsError(LedlError):
     """An output file is already there and overwriting was not asked for (force)."""
 
 
+class OverwriteRefused(OutputExistsError):
+    """An output would replace one of the command's inputs, a dump, a flight file, a
+    calibration, an estimate or something that is not a regular file (store/guard.py):
+    refused whatever --force says."""
+
+
 class CalibrationError(LedlError):
     """A calibration file, sheet or fit that cannot be used (docs/CALIBRATION.md)."""
 
@@ -75,5 +83,12 @@ class FitRefused(CalibrationError):
 
 
 class BusyError(LedlError):
-    """A port or a logger's folder is held by another program (one download at a time)."""
+    """A port, a logger's folder or a file is held by another program (one writer at a
+    time)."""
     exit = Exit.BUSY
+
+
+class DiskFullError(LedlError):
+    """No space left on the device (or the file size limit) while writing a file: the
+    file is left as it was before (the old one kept, no partial output)."""
+    exit = Exit.DISK_FULL

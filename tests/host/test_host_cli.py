@@ -66,8 +66,14 @@ def test_missing_file(tmp_path):
 def test_bad_port_is_a_link_error(tmp_path):
     port = str(tmp_path / "ttyNONE")
     one_line_error(run("start", "--port", port), code=3)
-    one_line_error(run("info", port), code=3)
+    one_line_error(run("info", "/dev/ttyNONE-ledl-test"), code=3)
     one_line_error(run("download", "--port", port, "--out", str(tmp_path)), code=3)
+
+
+def test_info_of_a_missing_file_or_a_folder_is_no_port(tmp_path):
+    # was: both taken for serial ports (a link error after the port timeout)
+    assert "no such file" in one_line_error(run("info", str(tmp_path / "nothing.dump")))
+    assert "is a folder" in one_line_error(run("info", str(tmp_path)))
 
 
 def test_usage_error_exit_code():

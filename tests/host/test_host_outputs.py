@@ -118,7 +118,7 @@ def test_convert_writes_everything(dump_file, tmp_path):
     out = tmp_path / "out"
     report = convert(dump_file, out)
     folder = out / str(pb.LOGGER_ID)
-    names = sorted(p.name for p in folder.iterdir())
+    names = sorted(p.name for p in folder.iterdir() if p.name != ".ledl.lock")
     assert names == ["flight-001.h5", "flight-002.h5", f"logger-{pb.LOGGER_ID}.dump",
                      f"logger-{pb.LOGGER_ID}.hex"]
     assert [(r.number, r.frames, r.gaps, r.marks) for r in report.flights] == [

@@ -32,16 +32,26 @@ def new_figure(width, height):
     return fig
 
 
+def check_format(path):
+    """The format `save` writes `path` in (from its extension, png without one);
+    FormatError when matplotlib cannot write it. Cheap: commands ask before the work."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    if fmt not in FigureCanvasAgg.get_supported_filetypes():
+        raise FormatError(f"{path}: matplotlib cannot write .{fmt} files (use .png, .svg "
+                          "or .pdf)")
+    return fmt
+
+
 def save(fig, path, dpi=100):
     """PNG without a timestamp or version (deterministic bytes); zlib level 3 (level 6
     took a quarter of the report's time for 10 % smaller files). Written to a temporary
-    file and renamed: the figure replaces an older one only whole."""
+    file and renamed: the figure replaces an older one only whole, never an input or a
+    dump, flight file, calibration or estimate (store/guard.py)."""
     from ..store.atomic import atomic_path
 
-    fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    if fmt not in fig.canvas.get_supported_filetypes():
-        raise FormatError(f"{path}: matplotlib cannot write .{fmt} files (use .png, .svg "
-                          "or .pdf)")
+    fmt = check_format(path)
     extra = dict(metadata={"Software": None}, pil_kwargs={"compress_level": 3}) \
         if fmt == "png" else {}
     with atomic_path(path, force=True) as tmp:

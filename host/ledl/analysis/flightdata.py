@@ -18,16 +18,20 @@ UDUNITS, `calibration` naming the entry used). Nothing here assumes a unit: cons
 read `units`.
 """
 import dataclasses
+import errno
 import json
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import BusyError, FormatError
 from ..formats import FILL_VALUE
 from ..vocab import BODY_AXES
 
 TABLE_PREFIXES = ("gap", "mark", "manoeuvre")
+DEFAULT_RATE_HZ = 20.0  # the logger's frame rate, when neither attributes nor time say
 
 
 @dataclasses.dataclass
@@ -46,14 +50,21 @@ class FlightData:
     calibration_dates: dict = dataclasses.field(default_factory=dict)
     gap_causes: list = dataclasses.field(default_factory=list)
     manoeuvres: dict = dataclasses.field(default_factory=dict)  # the stored table, if any
+    groups: list = dataclasses.field(default_factory=list)  # what other commands added,
+    # e.g. "estimate/lag"
 
     @property
     def rate_hz(self):
-        rate = self.attrs.get("rate_hz")
-        if rate:
-            return float(rate)
+        """The `rate_hz` attribute when it is a positive number, else from the time axis
+        (which load_flight has checked: finite and increasing)."""
+        try:
+            rate = float(self.attrs.get("rate_hz"))
+        except (TypeError, ValueError):
+            rate = float("nan")
+        if np.isfinite(rate) and rate > 0:
+            return rate
         dt = np.diff(self.time)
-        return float(1.0 / np.median(dt)) if dt.size else 20.0
+        return float(1.0 / np.median(dt)) if dt.size else DEFAULT_RATE_HZ
 
     @property
     def duration_s(self):
@@ -123,7 +134,7 @@ def _column(h5, name, n):
     if name not in h5:
         return None
     d = h5[name]
-    if not hasattr(d, "shape") or d.shape != (n,):
+    if not hasattr(d, "shape") or d.shape != (n,) or d.dtype.kind not in "iuf":
         return None
     return d
 
@@ -136,10 +147,14 @@ def _is_channel(name, d, n):
     return d.dtype.kind in "if"
 
 
-def _values(d):
-    raw = d[...]
+def _values(path, d):
+    raw = _read(path, d)
     fill = d.attrs.get("_FillValue")
     x = raw.astype(np.float64)
+    try:
+        fill = None if fill is None else float(np.asarray(fill).ravel()[0])
+    except (TypeError, ValueError, IndexError):
+        fill = None  # a fill value that is no number marks nothing
     if raw.dtype.kind == "i":
         x[raw == (FILL_VALUE if fill is None else fill)] = np.nan
     elif fill is not None and np.isfinite(fill):
@@ -147,64 +162,194 @@ def _values(d):
     return raw, x
 
 
-def _table(h5, dim, names):
-    out = {}
+def _table(path, h5, names):
+    """The columns of an index table that are 1-D, numbers or strings, all of one
+    length (the first column's); others are left out."""
+    out, n = {}, None
     for name in names:
-        if name in h5 and hasattr(h5[name], "shape"):
-            values = h5[name][...]
-            out[name] = [_text(v) for v in values] if values.dtype.kind in "OSU" else values
+        d = h5.get(name)
+        if d is None or not hasattr(d, "shape") or d.ndim != 1:
+            continue
+        values = _read(path, d)
+        if values.dtype.kind in "OSU":
+            values = [str(_text(v)) for v in values]
+        elif values.dtype.kind in "iuf":
+            values = values.astype(np.float64)
+        else:
+            continue
+        if n is None:
+            n = len(values)
+        if len(values) == n:
+            out[name] = values
     return out
 
 
-def _gaps(h5, rate):
-    table = _table(h5, "gap", ("gap_start_time", "gap_frames", "gap_cause", "gap_start_frame"))
-    if "gap_frames" not in table:
+def _gaps(path, h5, rate, duration):
+    table = _table(path, h5, ("gap_frames", "gap_start_time", "gap_cause", "gap_start_frame"))
+    frames = table.get("gap_frames")
+    if frames is None or isinstance(frames, list):
         return np.zeros((0, 2)), []
-    frames = np.asarray(table["gap_frames"], float)
-    if "gap_start_time" in table:
-        start = np.asarray(table["gap_start_time"], float)
+    if isinstance(table.get("gap_start_time"), np.ndarray):
+        start = table["gap_start_time"]
+    elif isinstance(table.get("gap_start_frame"), np.ndarray):
+        start = table["gap_start_frame"] / rate
     else:
-        start = np.asarray(table.get("gap_start_frame", np.zeros_like(frames)), float) / rate
+        return np.zeros((0, 2)), []
+    ok = np.isfinite(start) & np.isfinite(frames) & (frames >= 0) & (start <= duration)
     meanings = {1: "lost", 2: "not sampled"}
-    causes = [meanings.get(int(c), "unknown") for c in table.get("gap_cause", [0] * len(frames))]
-    return np.column_stack([start, start + frames / rate]), causes
+    cause = table.get("gap_cause")
+    cause = cause if isinstance(cause, np.ndarray) else np.zeros(len(frames))
+    causes = [meanings.get(int(c), "unknown") if np.isfinite(c) else "unknown"
+              for c in cause[ok]]
+    return np.column_stack([start[ok], start[ok] + frames[ok] / rate]), causes
+
+
+def _marks(path, h5, time):
+    marks = _table(path, h5, ("mark_time",)).get("mark_time")
+    if not isinstance(marks, np.ndarray):
+        return np.zeros(0)
+    return marks[np.isfinite(marks) & (marks >= time[0]) & (marks <= time[-1])]
+
+
+def _manoeuvres(path, h5, time):
+    """The stored manoeuvre table, rows with a start and end on the flight only."""
+    table = _table(path, h5, ("manoeuvre_start_time", "manoeuvre_end_time",
+                              "manoeuvre_type", "manoeuvre_verdict"))
+    t0, t1 = table.get("manoeuvre_start_time"), table.get("manoeuvre_end_time")
+    if not isinstance(t0, np.ndarray) or not isinstance(t1, np.ndarray):
+        return {}
+    ok = np.isfinite(t0) & np.isfinite(t1) & (t0 <= t1) & (t1 >= time[0]) & (t0 <= time[-1])
+    return {k: (v[ok] if isinstance(v, np.ndarray) else [x for x, keep in zip(v, ok) if keep])
+            for k, v in table.items()}
+
+
+def _open(path):
+    """The open h5py File; FormatError (one line) for what is not a flight file's
+    container: missing, a folder, a FIFO or device (reading would hang), not HDF5;
+    BusyError when another program holds it open for writing (HDF5's file lock)."""
+    import h5py
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise FormatError(f"{path}: {exc.strerror or 'cannot be read'}") from None
+    if not stat.S_ISREG(mode):
+        what = "a folder" if stat.S_ISDIR(mode) else "not a regular file (a FIFO or device)"
+        raise FormatError(f"{path} is {what}, not a flight file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        if exc.errno == errno.EAGAIN or "unable to lock" in str(exc):
+            raise BusyError(f"{path} is open for writing in another program; close it "
+                            "there and run again") from None
+        raise FormatError(f"{path}: not an HDF5 file ({exc})") from None
+
+
+def _read(path, d):
+    """A dataset's values; FormatError naming it when HDF5 cannot (a damaged chunk)."""
+    try:
+        return d[...]
+    except (OSError, ValueError, TypeError) as exc:
+        raise FormatError(f"{path}: {d.name.lstrip('/')} cannot be read (damaged file: "
+                          f"{exc})") from None
+
+
+def _time(path, h5):
+    """The time axis, checked: 1-D numbers, at least one frame, finite, increasing."""
+    d = h5.get("time")
+    if d is None or not hasattr(d, "shape"):
+        raise FormatError(f"{path}: no `time` variable: not a ledl flight file")
+    if d.ndim != 1 or d.dtype.kind not in "iuf":
+        raise FormatError(f"{path}: `time` is not a 1-D numeric axis: not a ledl flight file")
+    time = np.asarray(_read(path, d), np.float64)
+    if not len(time):
+        raise FormatError(f"{path}: no samples (0 frames): nothing to analyse")
+    bad = np.flatnonzero(~np.isfinite(time))
+    if bad.size:
+        raise FormatError(f"{path}: time is {time[bad[0]]} at frame {bad[0]}: damaged "
+                          "flight file")
+    back = np.flatnonzero(np.diff(time) <= 0)
+    if back.size:
+        raise FormatError(f"{path}: time does not increase at frame {back[0] + 1} "
+                          f"({time[back[0]]} then {time[back[0] + 1]} s): damaged flight file")
+    return time
+
+
+def check_flight(path):
+    """Refuse (FormatError, BusyError: one line) what load_flight would refuse, reading
+    only the time axis: for commands that read the file their own way."""
+    with _open(path) as h5:
+        _time(path, h5)
 
 
 def load_flight(path):
-    """Read a ledl flight HDF5 file; FormatError when it is not one."""
-    import h5py
-
+    """Read a ledl flight HDF5 file; FormatError when it is not one (a damaged one:
+    time not finite or not increasing, no frames, a dataset HDF5 cannot read)."""
     path = Path(path)
-    try:
-        h5 = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{path}: not an HDF5 file ({exc})") from None
-    with h5:
-        if "time" not in h5:
-            raise FormatError(f"{path}: no `time` variable: not a ledl flight file")
-        time = np.asarray(h5["time"][...], np.float64)
-        n = len(time)
-        attrs = _attrs(h5)
-        fl = FlightData(path, time, {}, {}, {}, np.zeros(0), np.zeros((0, 2)), attrs)
-        for name, d in h5.items():
-            if not hasattr(d, "shape") or not _is_channel(name, d, n):
-                continue
-            a = _attrs(d)
-            raw, fl.channels[name] = _values(d)
-            fl.units[name] = str(a.get("units") or "count")
-            fl.axes[name] = _axis(a)
-            fl.long_names[name] = str(a.get("long_name") or name)
-            fl.calibrations[name] = str(a.get("calibration") or "")
-            fl.calibration_dates[name] = str(a.get("calibration_date") or "")
-            twin = _column(h5, name + "_counts", n)
-            if twin is not None:
-                fl.counts[name] = twin[...]
-            elif fl.units[name] in ("count", "counts", "1") and raw.dtype.kind == "i":
-                fl.counts[name] = raw
-        rate = fl.rate_hz
-        marks = _table(h5, "mark", ("mark_time",)).get("mark_time")
-        fl.marks = np.asarray(marks if marks is not None else [], np.float64)
-        fl.gaps, fl.gap_causes = _gaps(h5, rate)
-        fl.manoeuvres = _table(h5, "manoeuvre", ("manoeuvre_start_time", "manoeuvre_end_time",
-                                                 "manoeuvre_type", "manoeuvre_verdict"))
+    with _open(path) as h5:
+        try:
+            return _load(path, h5)
+        except (KeyError, OSError, RuntimeError) as exc:  # broken links, damaged headers
+            raise FormatError(f"{path}: damaged flight file ({exc})") from None
+
+
+def _load(path, h5):
+    """The FlightData of an open, time-checked file."""
+    time = _time(path, h5)
+    n = len(time)
+    attrs = _attrs(h5)
+    fl = FlightData(path, time, {}, {}, {}, np.zeros(0), np.zeros((0, 2)), attrs)
+    for name, d in h5.items():
+        if not hasattr(d, "shape"):
+            fl.groups += [f"{name}/{k}" for k in d] if hasattr(d, "keys") else []
+            continue
+        if not _is_channel(name, d, n):
+            continue
+        a = _attrs(d)
+        raw, fl.channels[name] = _values(path, d)
+        # no units: counts when integer (files from before calibration), else unknown
+        fl.units[name] = str(a.get("units") or ("count" if raw.dtype.kind == "i"
+                                                else "unknown"))
+        fl.axes[name] = _axis(a)
+        fl.long_names[name] = str(a.get("long_name") or name)
+        fl.calibrations[name] = str(a.get("calibration") or "")
+        fl.calibration_dates[name] = str(a.get("calibration_date") or "")
+        twin = _column(h5, name + "_counts", n)
+        if twin is not None:
+            fl.counts[name] = _read(path, twin)
+        elif fl.units[name] in ("count", "counts", "1") and raw.dtype.kind == "i":
+            fl.counts[name] = raw
+    fl.marks = _marks(path, h5, time)
+    fl.gaps, fl.gap_causes = _gaps(path, h5, fl.rate_hz, time[-1] - time[0])
+    fl.manoeuvres = _manoeuvres(path, h5, time)
     return fl
+
+
+def describe(fl):
+    """What `ledl info FLIGHT.h5` prints: the flight, its channels, what was added."""
+    a = fl.attrs
+    try:
+        lost = int(a.get("lost_frames") or 0)
+    except (TypeError, ValueError):
+        lost = 0
+    lines = [f"flight file {fl.path}: logger {a.get('logger_id', '?')}, flight "
+             f"{a.get('flight', '?')}, start {a.get('start_time', 'unknown')}",
+             f"{fl.duration_s:.1f} s, {len(fl.time)} frames at {fl.rate_hz:g} Hz, "
+             f"{len(fl.gaps)} gap(s) ({lost} frames lost), {len(fl.marks)} mark(s)",
+             f"calibration: {fl.calibration_summary()}"]
+    rows = [("channel", "units", "axis", "min", "max", "missing")]
+    for name, x in fl.channels.items():
+        ok = x[np.isfinite(x)]
+        rows.append((name, fl.units[name], fl.axes[name],
+                     f"{ok.min():.4g}" if ok.size else "-", f"{ok.max():.4g}" if ok.size else "-",
+                     str(int(len(x) - ok.size))))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    verdicts = fl.manoeuvres.get("manoeuvre_verdict", [])
+    if verdicts:
+        tally = ", ".join(f"{sum(v == k for v in verdicts)} {k}" for k in sorted(set(verdicts)))
+        lines.append(f"manoeuvres: {len(verdicts)} in the file's table ({tally})")
+    else:
+        lines.append("manoeuvres: no table in the file")
+    lines.append(f"added by other commands: {', '.join(fl.groups) or 'nothing'}")
+    return "\n".join(lines)

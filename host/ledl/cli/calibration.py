@@ -4,7 +4,7 @@ calibration room, analysis/calibration/)."""
 import click
 
 from ..errors import Exit
-from .common import _Failure, cli
+from .common import InputPath, _Failure, cli
 
 
 
@@ -27,8 +27,8 @@ def _ints(ctx, param, value):
 
 
 @cli.command()
-@click.argument("flight", type=click.Path(exists=True, dir_okay=False))
-@click.option("--sheet", type=click.Path(exists=True, dir_okay=False),
+@click.argument("flight", type=InputPath(exists=True, dir_okay=False))
+@click.option("--sheet", type=InputPath(exists=True, dir_okay=False),
               help="The crew's calibration sheet (TOML): the value held after each mark, "
                    "per channel. Every channel on it is fitted.")
 @click.option("--channel", help="Fit this one channel instead (with --points).")

@@ -1,5 +1,12 @@
 """What every command shares: the group with its error edge, the common options, and
 opening a logger."""
+import contextlib
+import logging
+import os
+import stat
+import sys
+import warnings
+
 import click
 
 from ..errors import Exit, LedlError
@@ -38,15 +45,72 @@ class _Group(click.Group):
         return command
 
     def invoke(self, ctx):
+        with _quiet():
+            try:
+                return super().invoke(ctx)
+            except LedlError as exc:
+                raise _Failure(str(exc), exc.exit) from None
+            except OSError as exc:
+                raise _os_failure(exc) from None
+            except KeyboardInterrupt:
+                raise _Failure("interrupted", Exit.INTERRUPTED) from None
+            except MemoryError:
+                raise _Failure("out of memory (is an input far larger than a flight?)") \
+                    from None
+            except (click.ClickException, click.exceptions.Exit, click.Abort):
+                raise
+            except Exception as exc:  # a bug: still one line, the traceback on demand
+                if os.environ.get("LEDL_DEBUG"):
+                    raise
+                raise _Failure(f"internal error: {type(exc).__name__}: {exc} (a ledl bug; "
+                               "LEDL_DEBUG=1 shows the traceback)", Exit.ERROR) from None
+
+
+def _os_failure(exc):
+    from ..store import guard
+
+    where = f"{exc.filename}: " if exc.filename else ""
+    if guard.disk_full(exc):
+        return _Failure(f"{where}no space left on the device (or over the file size "
+                        "limit)", Exit.DISK_FULL)
+    return _Failure(f"{where}{exc.strerror or exc}")
+
+
+@contextlib.contextmanager
+def _quiet():
+    """numpy's and matplotlib's warnings are for developers, not for the terminal of
+    someone converting a flight: hidden unless Python was asked for them (-W or
+    PYTHONWARNINGS)."""
+    if sys.warnoptions or os.environ.get("PYTHONWARNINGS"):
+        yield
+        return
+    mpl = logging.getLogger("matplotlib")
+    level = mpl.level
+    mpl.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        mpl.setLevel(level)
+
+
+class InputPath(click.Path):
+    """click.Path that also refuses FIFOs, devices and sockets: reading one would hang
+    (a FIFO) or fill the memory (/dev/zero)."""
+
+    def convert(self, value, param, ctx):
+        from ..store.guard import what_is
+
+        value = super().convert(value, param, ctx)
         try:
-            return super().invoke(ctx)
-        except LedlError as exc:
-            raise _Failure(str(exc), exc.exit) from None
-        except OSError as exc:
-            where = f"{exc.filename}: " if exc.filename else ""
-            raise _Failure(f"{where}{exc.strerror or exc}") from None
-        except KeyboardInterrupt:
-            raise _Failure("interrupted", Exit.INTERRUPTED) from None
+            mode = os.stat(value).st_mode
+        except OSError:
+            return value  # not there: click.Path(exists=...) has had its say
+        if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+            self.fail(f"{value!r} is {what_is(mode)}, not a file: ledl reads regular "
+                      "files only", param, ctx)
+        return value
 
 
 port_option = click.option("--port", "-p", required=True, envvar="LEDL_PORT",
@@ -61,7 +125,7 @@ baud_max_option = click.option(
 
 
 calibration_option = click.option(
-    "--calibration", type=click.Path(dir_okay=False), metavar="FILE",
+    "--calibration", type=InputPath(dir_okay=False), metavar="FILE",
     help="Calibration file to convert with (default: calibration.toml in the logger's "
          "folder, when there is one). See docs/CALIBRATION.md.")
 

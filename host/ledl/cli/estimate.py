@@ -1,9 +1,10 @@
 """`ledl estimate`: stability derivatives from calibrated flights (docs/ESTIMATION.md)."""
+import contextlib
 from pathlib import Path
 
 import click
 
-from .common import cli
+from .common import InputPath, cli
 
 
 def _names(text):
@@ -50,7 +51,7 @@ def _flights(paths):
 
 
 @cli.command()
-@click.argument("flights", nargs=-1, required=True, type=click.Path(exists=True))
+@click.argument("flights", nargs=-1, required=True, type=InputPath(exists=True))
 @click.option("--model", "kind", type=click.Choice(["lag", "rigid"]), default="lag",
               show_default=True, help="rigid: the seed's rigid-body equations; lag: with a "
               "first-order lag tau between rudder and its forces.")
@@ -68,9 +69,9 @@ def _flights(paths):
 @click.option("--fix", metavar="NAMES", help="Hold these at their priors.")
 @click.option("--prior", "prior_items", multiple=True, metavar="NAME=VALUE",
               help="A prior (starting or fixed value), seed units (repeatable).")
-@click.option("--priors", "priors_file", type=click.Path(exists=True, dir_okay=False),
+@click.option("--priors", "priors_file", type=InputPath(exists=True, dir_okay=False),
               help="TOML file of priors (NAME = VALUE), and optionally free = [...].")
-@click.option("--aircraft", "aircraft_file", type=click.Path(exists=True, dir_okay=False),
+@click.option("--aircraft", "aircraft_file", type=InputPath(exists=True, dir_okay=False),
               help="TOML file overriding the aircraft constants (mass, inertias, rho, "
                    "sensor positions; docs/ESTIMATION.md).")
 @click.option("--outputs", metavar="NAMES",
@@ -97,6 +98,7 @@ def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_ite
     from ..analysis.estimate import run
 
     paths = _flights(flights)
+    _check_io(paths, (priors_file, aircraft_file), json_path, plot_path)
     request = run.Request(
         kind=kind, compare=compare, numbers=tuple(numbers), window=_window(window),
         free=_names(free) or None, also=_names(also), fix=_names(fix),
@@ -104,6 +106,37 @@ def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_ite
         outputs=_names(outputs) or None, output_filter=output_filter)
     done = run.run(paths, request)
     click.echo(done.text)
-    written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save)
+    with _holding(paths[0]) if save and len(paths) == 1 else contextlib.nullcontext():
+        written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save)
     for what, path in written:
         click.echo(f"{what}: {path}")
+
+
+def _check_io(paths, files, json_path, plot_path):
+    """Before the fit: the flights pass the shared reader's checks (time finite and
+    increasing, frames there), and --json/--plot name no input, dump, flight file,
+    calibration or other precious file (store/guard.py) and a format matplotlib writes."""
+    from ..analysis.figures import check_format
+    from ..analysis.flightdata import check_flight
+    from ..store import guard
+
+    for path in paths:
+        check_flight(path)
+    inputs = [*paths, *(f for f in files if f)]
+    if json_path:
+        guard.check_target(json_path, True, inputs, replaces=(guard.ESTIMATE,))
+    if plot_path:
+        check_format(plot_path)
+        guard.check_target(plot_path, True, inputs)
+
+
+@contextlib.contextmanager
+def _holding(flight):
+    """While the estimate is added to the flight file: its folder's writer lock (so a
+    convert there waits its turn), and the file not held open by another program."""
+    from ..store import guard
+    from ..store.lock import FolderLock
+
+    with FolderLock(Path(flight).parent):
+        guard.check_not_busy(flight)
+        yield

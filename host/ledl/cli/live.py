@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import Exit
-from .common import baud_option, cli, port_option
+from .common import InputPath, baud_option, cli, port_option
 
 
 
@@ -28,7 +28,7 @@ def _open(port, baud, rate):
 @baud_option
 @click.option("--rate", default=20, show_default=True, type=click.Choice(["1", "2", "4", "5",
               "10", "20"]), help="Frames a second the logger streams.")
-@click.option("--calibration", type=click.Path(exists=True),
+@click.option("--calibration", type=InputPath(exists=True),
               help="Calibration file, or a logger folder (OUT/<logger-id>/) holding "
                    "calibration.toml. Default: ./<logger-id>/calibration.toml if there.")
 def monitor(port, baud, rate, calibration):

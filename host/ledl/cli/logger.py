@@ -60,14 +60,21 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
 
         check = _print_convert(convert(report.dump_path, force=force, existing=UPDATE,
                                        calibration=cal, annotate=_annotate()))
+        incomplete = None
         if not no_report:
-            from ..analysis.debrief.report import build_report
+            from ..analysis.debrief.report import ReportIncomplete
+            from .report import write_report
 
-            click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
+            try:
+                click.echo(f"debrief report: {write_report(report.dump_path.parent)}")
+            except ReportIncomplete as exc:  # said; the unread pages come first
+                incomplete = exc
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", Exit.LINK)
     if not no_convert:
         exit_if_lost(check)
+        if incomplete is not None:
+            raise incomplete
 
 
 class _ProgressBar:

@@ -2,11 +2,11 @@
 (registered by importing this module in cli/__init__.py)."""
 import click
 
-from .common import cli
+from .common import InputPath, cli
 
 
 @cli.command("report")
-@click.argument("path", type=click.Path(exists=True))
+@click.argument("path", type=InputPath(exists=True))
 @click.option("--out", "-o", type=click.Path(file_okay=False),
               help="Folder for index.html and its figures (default: PATH's folder/report).")
 def report(path, out):
@@ -20,7 +20,18 @@ def report(path, out):
 
     Example: ledl report flights/305419896
     """
-    from ..analysis.debrief.report import build_report
+    click.echo(f"debrief report: {write_report(path, out)}")
 
-    index = build_report(path, out)
-    click.echo(f"debrief report: {index}")
+
+def write_report(path, out=None):
+    """build_report, with the flights it skipped (damaged) each said on stderr; then
+    exit DATA_LOST (8) after the pack is written. Returns the index page."""
+    from ..analysis.debrief.report import ReportIncomplete, build_report
+
+    try:
+        return build_report(path, out)
+    except ReportIncomplete as exc:
+        for line in exc.skipped:
+            click.echo(f"warning: flight skipped: {line}", err=True)
+        click.echo(f"debrief report: {exc.index}")
+        raise

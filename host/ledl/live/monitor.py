@@ -50,11 +50,21 @@ def sparkline(x, width):
     return "".join(BARS[i] for i in idx).rjust(width)
 
 
-def health(x, name, spec, fs):
-    """The channel's flag over its last frames (counts)."""
+# what the health column judges: at rest (on the ground, not recording) the preflight's
+# rest checks; while recording the aircraft may fly, and a flying aircraft's sensors move
+# (turbulence, manoeuvres), so the rest noise check would call most channels FAIL
+REST, FLIGHT = "rest", "flight"
+CHECKS_TEXT = {REST: "health: rest checks (noise, flat, sat.)",
+               FLIGHT: "health: in flight (saturation, flat)"}
+
+
+def health(x, name, spec, fs, mode=REST):
+    """The channel's flag over its last frames (counts), by the checks of `mode`."""
     if len(x) < fs:
         return ck.Flag.NOT_EVALUATED
-    res = [ck.saturated(x, fs), ck.noise(x, spec.noise_overrides.get(name, spec.noise_counts))]
+    res = [ck.saturated(x, fs)]
+    if mode == REST:
+        res.append(ck.noise(x, spec.noise_overrides.get(name, spec.noise_counts)))
     if name == spec.vref_channel:
         res.append(ck.within_tolerance(x, spec.vref_nominal, spec.vref_tolerance))
     else:
@@ -97,7 +107,8 @@ class View:
                 self.hi = np.fmax(self.hi, np.nanmax(eng, axis=0))
             self._seen_t = new.t_host[-1]
 
-    def render(self, snap, status_text, message, width=80):
+    def render(self, snap, status_text, message, width=80, mode=REST):
+        """The screen; mode: REST or FLIGHT, which checks the health column shows."""
         self.update(snap)
         recent = snap.tail(SPARK_S)
         eng = self._eng(recent)
@@ -110,12 +121,12 @@ class View:
                         ("min", dict(width=7, justify="right")),
                         ("max", dict(width=7, justify="right")),
                         (f"last {SPARK_S:.0f} s", dict(width=spark_w, no_wrap=True)),
-                        ("ok", dict(width=4))):
+                        ("rest" if mode == REST else "air", dict(width=4))):
             table.add_column(col, **kw)
         counts_recent = snap.tail(HEALTH_S).values
         for i, name in enumerate(self.names):
             cal = self.units.calibrated(name)
-            flag = health(counts_recent[:, i].astype(float), name, self.spec, self.fs) \
+            flag = health(counts_recent[:, i].astype(float), name, self.spec, self.fs, mode) \
                 if len(counts_recent) else ck.Flag.NOT_EVALUATED
             colour = COLOURS[flag]
             value = eng[-1, i] if len(eng) else np.nan
@@ -127,7 +138,8 @@ class View:
                                style=colour),
                           Text({ck.Flag.GOOD: "ok", ck.Flag.SUSPECT: "??",
                                 ck.Flag.FAIL: "FAIL"}.get(flag, "··"), style=colour))
-        keys = Text("m mark  s start/stop recording  q quit", style="dim")
+        keys = Text(f"m mark  s start/stop recording  q quit | {CHECKS_TEXT[mode]}"[:width],
+                    style="dim", no_wrap=True, overflow="crop")
         return Group(table, Text(status_text[:width], no_wrap=True, overflow="crop"),
                      Text(message[:width], style="bold", no_wrap=True, overflow="crop"),
                      keys)
@@ -262,7 +274,9 @@ def run(stream, identity, config, units, console, fps=10.0, keys_in=None):
                                    len(names), fps_now, stream.buffer.lost)
                 if poller.error:
                     line = f"status: {poller.error}"
-                live.update(view.render(snap, line, message, console.width), refresh=True)
+                flying = poller.status is not None and poller.status.recording
+                live.update(view.render(snap, line, message, console.width,
+                                        FLIGHT if flying else REST), refresh=True)
                 key = keys.read(period - (time.monotonic() - t0))
                 for k in key.lower():
                     if k == "q":

@@ -6,9 +6,10 @@ touches: a record whose CRC fails is skipped by searching for the next one whose
 and CRC hold (resynchronisation), and inside a damaged stretch any page whose own
 commit CRC still holds is salvaged. A damaged 16-byte file header is recovered from
 the file and folder names and from the pages. The writer never truncates, rewrites or
-drops anything: it appends after whatever the file ends with.
+drops anything there: it appends after whatever the file ends with.
 """
 import collections
+import contextlib
 import dataclasses
 import os
 import re
@@ -17,7 +18,8 @@ from pathlib import Path
 import construct as c
 
 from .. import formats as f
-from ..errors import DumpError
+from ..errors import DiskFullError, DumpError
+from . import guard
 from .pages import PageStatus, check_config_area, check_page, slots_intact
 
 _record_header = f.RecordHeader.compile()
@@ -288,7 +290,7 @@ def _logger_id(path, header_id, problem, records):
 def read_dump(path):
     """Read a dump file; damage is reported in `Dump.damage`/`header_problem`, not
     raised (DumpError only for a file that is not a dump or cannot be read)."""
-    path = Path(path)
+    path = guard.regular_input(path, "dump", DumpError)
     try:
         blob = path.read_bytes()
     except OSError as exc:
@@ -331,7 +333,8 @@ class DumpWriter:
 
     An existing file is never cut, rewritten or reordered: new records go after its
     last byte, damaged or not (readers resynchronise on the next record's magic).
-    `cut` says what damage the file had when it was opened ("" if none)."""
+    `cut` says what damage the file had when it was opened ("" if none). A full disk is
+    DiskFullError: the record that did not fit is taken back off, a new dump removed."""
 
     def __init__(self, path, logger_id):
         self.path = Path(path)
@@ -343,22 +346,38 @@ class DumpWriter:
                     f"{self.path}: dump of logger {dump.logger_id}, not {logger_id}"
                 )
             self.cut = dump.torn
-            self._file = open(self.path, "r+b")
-            self._file.seek(0, os.SEEK_END)
+            self._file = open(self.path, "r+b", buffering=0)
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.path, "r+b" if self.path.exists() else "xb")
+            created = not self.path.exists()
+            self._file = open(self.path, "r+b" if not created else "xb", buffering=0)
             header = dict(version=f.DUMP_VERSION, page_size=f.PAGE_SIZE, logger_id=logger_id)
-            self._write(f.DumpHeader.build(header))
+            try:
+                self._write(f.DumpHeader.build(header))
+            except BaseException:
+                self._file.close()
+                if created:
+                    self.path.unlink()  # ours, and empty: nothing to keep
+                raise
             _fsync_dir(self.path.parent)
 
     def append(self, address, data, status):
         self._write(encode_record(address, bytes(data), status))
 
     def _write(self, blob):
-        self._file.write(blob)
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        end, view = self._file.seek(0, os.SEEK_END), memoryview(blob)
+        try:
+            while view:  # unbuffered: a failed write leaves nothing to flush later
+                view = view[self._file.write(view):]
+            os.fsync(self._file.fileno())
+        except OSError as exc:
+            if not guard.disk_full(exc):
+                raise
+            with contextlib.suppress(OSError):  # only the bytes this write added
+                os.ftruncate(self._file.fileno(), end)
+            raise DiskFullError(f"{self.path}: no space left on the device (or over the file "
+                                f"size limit); the dump keeps its {end} bytes, the record "
+                                f"that did not fit was not added") from None
 
     def close(self):
         self._file.close()
@@ -372,13 +391,9 @@ class DumpWriter:
 
 def _fsync_dir(directory):
     # Makes the new file's directory entry durable too (POSIX); harmless elsewhere.
-    try:
+    with contextlib.suppress(OSError):
         fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)

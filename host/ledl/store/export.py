@@ -12,44 +12,27 @@ import io
 
 import numpy as np
 
-from ..errors import FormatError
+# start times a UTC column can show (1970 .. 9999)
+MIN_UNIX, MAX_UNIX = 0.0, 253402300799.0
 
 
-def _text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
-
-
-def read_table(path):
-    """(header, columns as arrays, start time Unix or None, manoeuvres) of a flight."""
-    import h5py
-
+def table(fl):
+    """(header names, time, columns, start time Unix or None, manoeuvres) of a flight
+    read by ledl.analysis.flightdata.load_flight (an object with time, channels, units,
+    attrs and manoeuvres): the one flight reader, so that a damaged file is refused the
+    same way by every command."""
+    names = [f"{name} [{fl.units[name]}]" for name in fl.channels]
     try:
-        h5 = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{path}: not an HDF5 flight file ({exc})") from None
-    with h5:
-        if "time" not in h5:
-            raise FormatError(f"{path}: not a ledl flight file (no time variable)")
-        time = h5["time"][:]
-        names, cols = [], []
-        for name, d in h5.items():
-            if name == "time" or name.endswith("_counts") \
-                    or getattr(d, "shape", None) != time.shape:
-                continue
-            x = d[:]
-            fill = d.attrs.get("_FillValue")
-            x = x.astype(float)
-            if fill is not None and np.isfinite(fill):
-                x[d[:] == fill] = np.nan
-            names.append(f"{name} [{_text(d.attrs.get('units', '1'))}]")
-            cols.append(x)
-        start = h5.attrs.get("start_time_unix")
-        man = []
-        if "manoeuvre_start_time" in h5:
-            for t0, t1, kind in zip(h5["manoeuvre_start_time"][:], h5["manoeuvre_end_time"][:],
-                                    h5["manoeuvre_type"][:]):
-                man.append((float(t0), float(t1), _text(kind)))
-    return names, time, cols, (None if start is None else float(start)), man
+        start = float(fl.attrs.get("start_time_unix"))
+    except (TypeError, ValueError):
+        start = None
+    if start is not None and not (np.isfinite(start) and MIN_UNIX <= start <= MAX_UNIX):
+        start = None  # not a time a calendar can show: the UTC column is left out
+    m = fl.manoeuvres
+    man = [(float(t0), float(t1), str(kind)) for t0, t1, kind in
+           zip(m.get("manoeuvre_start_time", ()), m.get("manoeuvre_end_time", ()),
+               m.get("manoeuvre_type", ()))]
+    return names, fl.time, list(fl.channels.values()), start, man
 
 
 def csv_text(names, time, cols, start, rows=None):
@@ -70,8 +53,11 @@ def csv_text(names, time, cols, start, rows=None):
 
 
 def _iso(t):
-    return dt.datetime.fromtimestamp(t, dt.timezone.utc).isoformat(
-        timespec="milliseconds").replace("+00:00", "Z")
+    try:
+        when = dt.datetime.fromtimestamp(t, dt.timezone.utc)
+    except (ValueError, OverflowError, OSError):
+        return ""  # beyond the calendar
+    return when.isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
 def rows_per_manoeuvre(time, manoeuvres):

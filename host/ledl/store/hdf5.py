@@ -10,6 +10,7 @@ Layout (all 1-D, fletcher32-checksummed so a corrupted chunk fails loudly):
                    gap_cause (CF flags) on it
   mark             index dimension scale; mark_frame, mark_time, mark_source, mark_number
 """
+import io
 import json
 import re
 
@@ -17,6 +18,7 @@ import h5py
 import numpy as np
 
 from .. import formats as f
+from . import guard
 from .atomic import atomic_path
 from .decode import LOST, NOT_SAMPLED, iso_time
 
@@ -237,7 +239,30 @@ def _calibration_attrs(h5, calibration):
            calibration_notes="; ".join(calibration.notes) or None)
 
 
-def write_flight(path, flight, logger_id, force=False, calibration=None, source_digest=None):
+def flight_image(flight, logger_id, calibration=None, source_digest=None, keep=None):
+    """The bytes of the flight's HDF5 file, made in memory: HDF5 that meets a full disk
+    half-way leaves errors at every object it frees (and has crashed the interpreter),
+    a plain write of finished bytes fails cleanly. keep: None, or a function called
+    with the new file (open) before it is closed, to add what an older file held."""
+    buf = io.BytesIO()
+    with h5py.File(buf, "w", track_order=True) as h5:
+        _root_attrs(h5, flight, logger_id, source_digest)
+        _calibration_attrs(h5, calibration)
+        scale = _write_time(h5, flight)
+        _write_channels(h5, flight, scale, calibration)
+        _write_gaps(h5, flight)
+        _write_marks(h5, flight)
+        if keep is not None:
+            keep(h5)
+    return buf.getvalue()
+
+
+# room for the image, the copy a later step (the manoeuvre table) makes of it, and more
+SPACE_FACTOR = 3
+
+
+def write_flight(path, flight, logger_id, force=False, calibration=None, source_digest=None,
+                 keep=None, finish=None):
     """Write one flight to `path` atomically; refuses to overwrite unless force=True.
 
     calibration: None (every channel stays in counts) or a FlightCalibration
@@ -245,13 +270,13 @@ def write_flight(path, flight, logger_id, force=False, calibration=None, source_
     units, their raw counts kept as <channel>_counts.
     source_digest: what the file was made from (convert.flight_digest), kept as an
     attribute so that an incremental download knows whether the file is up to date.
+    keep: see flight_image. finish: None, or a function called with the temporary
+    file's path once it is written, before it replaces `path` (the manoeuvre table).
     """
-    with atomic_path(path, force) as tmp:
-        with h5py.File(tmp, "w", track_order=True) as h5:
-            _root_attrs(h5, flight, logger_id, source_digest)
-            _calibration_attrs(h5, calibration)
-            scale = _write_time(h5, flight)
-            _write_channels(h5, flight, scale, calibration)
-            _write_gaps(h5, flight)
-            _write_marks(h5, flight)
+    image = flight_image(flight, logger_id, calibration, source_digest, keep)
+    with atomic_path(path, force, replaces=(guard.FLIGHT,),
+                     size=SPACE_FACTOR * len(image)) as tmp:
+        tmp.write_bytes(image)
+        if finish is not None:
+            finish(tmp)
     return path

@@ -3,7 +3,8 @@
 Addresses are logger memory addresses; above 64 KiB bincopy emits type-04 (extended
 linear address) records. The image may be sparse: only what was downloaded is there.
 """
-from .atomic import atomic_path
+from . import guard
+from .atomic import write_text
 from ..errors import FormatError
 
 
@@ -28,7 +29,5 @@ def memory_hex(image, bytes_per_record=16):
 
 def write_hex(path, image, force=False):
     """Write the image as Intel HEX to `path` atomically."""
-    text = memory_hex(image)
-    with atomic_path(path, force) as tmp:
-        tmp.write_text(text, encoding="ascii")
-    return path
+    return write_text(path, memory_hex(image), force, replaces=(guard.IMAGE,),
+                      encoding="ascii")

@@ -1,5 +1,32 @@
-"""Flight tables for `ledl info`, from a dump or from a logger."""
+"""Flight tables for `ledl info`, from a dump or from a logger; what SOURCE names."""
+import os
+import re
+import stat
+
+from . import guard
 from .decode import iso_time
+from ..errors import LedlError
+
+DUMP, FLIGHT, PORT = "dump", "flight", "port"
+# what a serial port looks like when it is not (yet) there: a device path, COM3, a URL
+_PORT_NAME = re.compile(r"^(/dev/|COM\d+$|[a-z][a-z0-9+]*://)", re.IGNORECASE)
+
+
+def source_kind(source):
+    """DUMP, FLIGHT (an HDF5 file) or PORT for `ledl info SOURCE`; LedlError for a
+    folder, a FIFO, or a missing file that names no port."""
+    try:
+        mode = os.stat(source).st_mode
+    except OSError:
+        if _PORT_NAME.match(source):
+            return PORT
+        raise LedlError(f"{source}: no such file (and not a serial port's name)") from None
+    if stat.S_ISCHR(mode):
+        return PORT
+    if not stat.S_ISREG(mode):
+        raise LedlError(f"{source} is {guard.what_is(mode)}: give a dump, a flight file "
+                        "or a serial port")
+    return FLIGHT if guard.kind(source) == guard.FLIGHT else DUMP
 
 
 def _table(header, rows):

@@ -33,6 +33,10 @@ class Stretch:
     cut_short: bool = False  # the file ends inside a record: records after it are gone
     frames: list = dataclasses.field(default_factory=list)  # (flight, first, count)
     flights: list = dataclasses.field(default_factory=list)  # flights it touched
+    cut_from: list = dataclasses.field(default_factory=list)  # cut short: (flight, first
+    # frame missing) of the flights that went on past the end of the file
+    cut_frames: list = dataclasses.field(default_factory=list)  # (flight, frames, file):
+    # frames a ledl flight file beside the dump holds that this dump no longer gives
 
     @property
     def lost(self):
@@ -58,9 +62,24 @@ class Stretch:
         if self.unknown:
             cost.append("records that left no trace")
         if self.cut_short:
-            cost.append("the file ends inside a record (cut short): any records after it")
-        cost += [f"flight {fl} frames {a}-{a + n - 1}" for fl, a, n in self.frames]
+            cost.append("the file ends inside a record (cut short): " + self._cut_text())
+        cost += [f"flight {fl} frames {a}-{a + n - 1}" for fl, a, n in self.frames
+                 if a is not None]  # (a None: counted in the cut text)
         return f"damaged: {where}: {held or 'a record'}; LOST {', '.join(cost)}"
+
+
+    def _cut_text(self):
+        """What a truncation cost: the flights from where the file ends, counted
+        against the flight files converted earlier when there are any."""
+        counted = {fl: (n, name) for fl, n, name in self.cut_frames}
+        parts = []
+        for fl, first in self.cut_from:
+            n, name = counted.pop(fl, (None, None))
+            held = f" ({n} frames: {name} beside the dump holds them)" if n else ""
+            parts.append(f"flight {fl} from frame {first} on{held}")
+        parts += [f"flight {fl}: {n} frames ({name} beside the dump holds them)"
+                  for fl, (n, name) in counted.items()]
+        return ", ".join(parts + ["any records after it"])
 
 
 @dataclasses.dataclass
@@ -104,7 +123,8 @@ class DumpCheck:
                     f", {self.salvaged} page(s) salvaged")
         return (f"dump damaged, DATA LOST: {len(lost)} stretch(es), "
                 f"{sum(s.end - s.start for s in lost)} bytes; {len(pages)} page(s)"
-                f" ({self.frames_lost} frames of flight(s) {seq_ranges(flights) or '-'}) with "
+                f" ({'at least ' if any(s.cut_short for s in lost) else ''}"
+                f"{self.frames_lost} frames of flight(s) {seq_ranges(flights) or '-'}) with "
                 f"no intact copy" + ("; some content unknown" if any(s.unknown for s in lost)
                                      else ""))
 
@@ -167,17 +187,42 @@ def assess(dump, flights):
         stretch.frames = sorted(frames)
         stretch.flights = sorted({c.flight for c in page_claims})
         stretch.cut_short = d.cut_short
+        if d.cut_short:
+            stretch.cut_from = sorted({(c.flight, c.first_frame) for c in page_claims
+                                       if not c.salvaged and c.flight is not None})
         if not d.claims:
             stretch.garbage = d.at_end and not d.has_magic
             stretch.unknown = not stretch.garbage
         elif d.unexplained:
             stretch.unknown = True  # room for records that left no trace
         stretches.append(stretch)
+    cut = next((s for s in stretches if s.cut_short), None)
+    if cut is not None:
+        cut.cut_frames = _held_beside(dump, by_number, min((fl for fl, _a in cut.cut_from),
+                                                           default=max(by_number, default=0)))
+        cut.frames = sorted(set(cut.frames) | {(fl, None, n) for fl, n, _f in cut.cut_frames})
     lost_gaps = {x for s in stretches for x in s.frames}
     return DumpCheck(path=dump.path, logger_id=dump.logger_id, records=len(dump.records),
                      salvaged=sum(r.salvaged for r in dump.records), size=dump.size,
                      header_problem=dump.header_problem, stretches=stretches,
                      frames_lost=sum(n for _fl, _a, n in lost_gaps))
+
+
+def _held_beside(dump, flights, first):
+    """[(flight, frames, file name)]: frames of data that ledl's flight files beside the
+    dump (flight `first` and later ones) hold and the dump's flights no longer give."""
+    from .carry import data_frames, read_old
+
+    out = []
+    for path in sorted(dump.path.parent.glob("flight-*.h5")):
+        old = read_old(path)
+        if old is None or not old.made_by_ledl or old.logger_id != dump.logger_id \
+                or old.flight is None or old.flight < first:
+            continue
+        now = data_frames(flights[old.flight]) if old.flight in flights else 0
+        if old.data_frames > now:
+            out.append((old.flight, old.data_frames - now, path.name))
+    return out
 
 
 def load(path):

@@ -158,6 +158,8 @@ def finder(explicit=None):
                 cal.logger_id != logger_id:
             raise calfile.CalibrationError(f"{path} is logger {cal.logger_id}'s calibration,"
                                            f" not logger {logger_id}'s")
+        if not flight.header_lost:  # without its header a flight's channels are chNN
+            calfile.check_channels(cal, channel_names, path, flight.number)
         return for_flight(cal, flight.start_time, path, channel_names)
 
     return find

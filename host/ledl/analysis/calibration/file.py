@@ -210,26 +210,52 @@ def parse(text, source="calibration file"):
     out = CalFile({}, lid, ref)
     for name, items in chans.items():
         items = items if isinstance(items, list) else [items]
+        dates = {}
         for i, item in enumerate(items):
             e = _entry(name, item, f"{source}: channels.{name}[{i}]")
             if e.ratiometric and name == ref:
                 raise CalibrationError(f"{source}: channels.{name}[{i}]: the reference "
                                        "channel cannot be ratiometric to itself")
+            if e.date in dates:  # which one would hold is anybody's guess: say so
+                raise CalibrationError(f"{source}: channels.{name}[{i}] has the date of "
+                                       f"channels.{name}[{dates[e.date]}] ({e.date_text}): "
+                                       "two calibrations in force at once; remove one")
+            dates[e.date] = i
             out.add(e)
     return out
 
 
 def read(path):
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except FileNotFoundError:
-        raise CalibrationError(f"{path}: no such calibration file") from None
+    """The CalFile in `path`; CalibrationError for a missing, empty, FIFO or device
+    path, text that is not UTF-8, or any entry parse refuses."""
+    from ...store.guard import regular_input
+
+    regular_input(path, "calibration file", CalibrationError)
+    with open(path, "rb") as fh:
+        data = fh.read()
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise CalibrationError(f"{path}: not a text file") from None
-    return parse(text, str(path))
+    cal = parse(text, str(path))
+    if not cal.entries:
+        raise CalibrationError(f"{path}: no calibration in it (empty, or no "
+                               "[[channels.NAME]] entry): fix it or remove it")
+    return cal
+
+
+def check_channels(cal, names, source, flight=None):
+    """CalibrationError when `cal` calibrates a channel that is not one of `names` (a
+    flight's channels): a misspelt name would leave the channel in counts unsaid."""
+    import difflib
+
+    unknown = sorted(set(cal.entries) - set(names))
+    if unknown:
+        near = difflib.get_close_matches(unknown[0], names, n=1)
+        hint = f" (misspelt {near[0]!r}?)" if near else ""
+        of = f"flight {flight}'s" if flight is not None else "the flight's"
+        raise CalibrationError(f"{source}: channels.{unknown[0]} is not one of {of} "
+                               f"channels{hint}: {', '.join(names)}")
 
 
 # -- writing -------------------------------------------------------------------------------
@@ -314,7 +340,7 @@ def add_entries(path, entries, logger_id=None, reference_channel="vref"):
     for e in entries:
         cal.add(e)
     if refit:
-        (path.parent / (path.name + ".bak")).write_text(old_text)
+        _write_text(path.parent / (path.name + ".bak"), old_text)
         write(path, cal)
         return cal
     text = old_text.rstrip("\n") + "\n\n" + "\n".join(entry_text(e) for e in entries)
@@ -325,10 +351,10 @@ def add_entries(path, entries, logger_id=None, reference_channel="vref"):
 
 
 def _write_text(path, text):
-    from ...store.atomic import atomic_path
+    from ...store import guard
+    from ...store.atomic import write_text
 
-    with atomic_path(path, True) as tmp:
-        tmp.write_text(text)
+    write_text(path, text, force=True, replaces=(guard.TOML,))
 
 
 def write(path, cal):

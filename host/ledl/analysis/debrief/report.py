@@ -14,7 +14,8 @@ import html
 import tempfile
 from pathlib import Path
 
-from ...errors import LedlError
+from ...errors import Exit, LedlError
+from ...store.atomic import copy_file, write_text
 from ..flightdata import load_flight
 from ..figures import save, style
 from .plots import VERDICT_COLOURS, manoeuvre_figure, spectra_figure, strip_chart
@@ -171,16 +172,13 @@ def render_flight(h5_path, out_dir, name):
         images.append(save(spectra_figure(fl, spectra, TABLE4_MODES), img_dir / "spectra.png"))
         parts += ["<h2>Spectra and structural modes</h2>",
                   f'<img src="{name}/spectra.png" alt="power spectra">', _modes_table(spectra)]
-    page = out_dir / f"{name}.html"
-    page.write_text(_page(title, "\n".join(parts)), encoding="utf-8")
+    page = write_text(out_dir / f"{name}.html", _page(title, "\n".join(parts)), force=True)
     return FlightPage(name, page, title, fl, found, images)
 
 
 def _estimate_section(h5_path, img_dir, name, images):
     """The stability derivatives `ledl estimate` saved with the flight (Table 6 layout,
     and its fit plot like the seed's Figs. 8-9), when there are any."""
-    import shutil
-
     from ..estimate.results import read_hdf5, table
 
     saved = read_hdf5(h5_path)
@@ -192,8 +190,7 @@ def _estimate_section(h5_path, img_dir, name, images):
              f"<pre>{_e(table({k: saved[k] for k in order}))}</pre>"]
     stem = Path(h5_path).with_suffix("")
     for plot in sorted(stem.parent.glob(f"{stem.name}-estimate-*.png")):
-        copy = img_dir / plot.name
-        shutil.copyfile(plot, copy)
+        copy = copy_file(plot, img_dir / plot.name, force=True)
         images.append(copy)
         parts.append(f'<img src="{name}/{copy.name}" alt="measured and fitted outputs">')
     return parts
@@ -243,9 +240,20 @@ def _day_page(pages, problems):
     return _page("ledl debrief", "\n".join(parts))
 
 
+class ReportIncomplete(LedlError):
+    """The pack is written without the flights that could not be read (`skipped`: one
+    line each); exit DATA_LOST, as damage that cost data."""
+    exit = Exit.DATA_LOST
+
+    def __init__(self, index, skipped):
+        self.index, self.skipped = index, skipped
+        super().__init__(f"{index} written without {len(skipped)} damaged flight(s)")
+
+
 def build_report(path, out=None):
     """Write the debrief pack for a flight file, a dump or a logger folder; returns the
-    path of OUT/index.html."""
+    path of OUT/index.html. ReportIncomplete (after writing) when flights of a folder
+    or dump were skipped because they could not be read."""
     out = Path(out) if out else default_out(path)
     with tempfile.TemporaryDirectory(prefix="ledl-report-") as tmp:
         files = _flight_files(path, tmp)
@@ -259,6 +267,7 @@ def build_report(path, out=None):
                 if len(files) == 1:
                     raise
                 problems.append(str(exc))
-    index = out / "index.html"
-    index.write_text(_day_page(pages, problems), encoding="utf-8")
+    index = write_text(out / "index.html", _day_page(pages, problems), force=True)
+    if problems:
+        raise ReportIncomplete(index, problems)
     return index
