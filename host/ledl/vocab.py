@@ -8,6 +8,8 @@
     ACCEL_AXIS_NAMES     what an accelerometer on each axis measures
     AXIS_ORDER           the order those names are listed in
     CONTROLS             the control surfaces a manoeuvre is flown with
+    MAX_UNIX             the last Unix time that is a calendar date (9999-12-31 23:59:59);
+                         a flight's start time beyond it (or NaN) is damage, not a date
 
 Binary facts (ADC rails, the fill value of missing frames, record layouts) are in
 formats.py; these are the words of the analysis and the checks.
@@ -15,6 +17,7 @@ formats.py; these are the words of the analysis and the checks.
 import enum
 
 G0 = 9.80665
+MAX_UNIX = 253402300799.0
 
 
 class Flag(enum.IntEnum):

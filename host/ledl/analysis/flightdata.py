@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import BusyError, FormatError
 from ..formats import FILL_VALUE
-from ..vocab import BODY_AXES
+from ..vocab import BODY_AXES, MAX_UNIX
 
 TABLE_PREFIXES = ("gap", "mark", "manoeuvre")
 DEFAULT_RATE_HZ = 20.0  # the logger's frame rate, when neither attributes nor time say
@@ -275,11 +275,61 @@ def _time(path, h5):
     return time
 
 
+def _rate(path, h5):
+    """Refuse a frame rate (root attribute, or the header's) that is no positive number:
+    every reader divides by it."""
+    rate = h5.attrs.get("rate_hz")
+    if rate is None:
+        try:
+            header = json.loads(_text(h5.attrs.get("header_json")) or "{}")
+        except (TypeError, ValueError):
+            header = {}
+        rate = header.get("rate_hz") if isinstance(header, dict) else None
+    if rate is None:
+        return
+    try:
+        ok = float(np.asarray(rate).ravel()[0]) > 0 and np.isfinite(float(rate))
+    except (TypeError, ValueError, IndexError):
+        ok = False
+    if not ok:
+        raise FormatError(f"{path}: rate_hz is {_text(rate)!r}, not a frame rate: damaged "
+                          "flight file")
+
+
+# root attributes the readers take as whole numbers, and the start time as a date
+_WHOLE = ("logger_id", "flight", "frames", "first_frame", "lost_frames")
+
+
+def _clean(attrs):
+    """The root attributes without values a reader would trip over (a damaged start
+    time, a frame count that is no number): those are left out, as if unknown."""
+    for key in _WHOLE:
+        try:
+            if key in attrs and float(attrs[key]) != int(attrs[key]):
+                del attrs[key]
+        except (TypeError, ValueError, OverflowError):
+            del attrs[key]
+    start = attrs.get("start_time_unix")
+    try:
+        if start is not None and not 0 <= float(start) <= MAX_UNIX:
+            del attrs["start_time_unix"]
+    except (TypeError, ValueError):
+        del attrs["start_time_unix"]
+    return attrs
+
+
 def check_flight(path):
-    """Refuse (FormatError, BusyError: one line) what load_flight would refuse, reading
-    only the time axis: for commands that read the file their own way."""
-    with _open(path) as h5:
+    """Refuse (FormatError, BusyError: one line) a flight file whose time axis
+    load_flight would refuse (NaN, backwards, no frames), reading only that: for
+    commands that read the file their own way (which then say what a file that is no
+    HDF5 at all is)."""
+    try:
+        h5 = _open(path)
+    except FormatError:
+        return
+    with h5:
         _time(path, h5)
+        _rate(path, h5)
 
 
 def load_flight(path):
@@ -296,8 +346,9 @@ def load_flight(path):
 def _load(path, h5):
     """The FlightData of an open, time-checked file."""
     time = _time(path, h5)
+    _rate(path, h5)
     n = len(time)
-    attrs = _attrs(h5)
+    attrs = _clean(_attrs(h5))
     fl = FlightData(path, time, {}, {}, {}, np.zeros(0), np.zeros((0, 2)), attrs)
     for name, d in h5.items():
         if not hasattr(d, "shape"):

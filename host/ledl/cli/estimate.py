@@ -122,12 +122,15 @@ def _check_io(paths, files, json_path, plot_path):
 
     for path in paths:
         check_flight(path)
+    for path in files:
+        if path:
+            guard.text_input(path, "TOML file")
     inputs = [*paths, *(f for f in files if f)]
     if json_path:
         guard.check_target(json_path, True, inputs, replaces=(guard.ESTIMATE,))
     if plot_path:
-        check_format(plot_path)
         guard.check_target(plot_path, True, inputs)
+        check_format(plot_path)
 
 
 @contextlib.contextmanager

@@ -314,7 +314,10 @@ def _decode(page, nch):
 
 def measure_file(path, block_frames=10, encoding="arice"):
     """`measure` of a .npy file holding int16 channels x samples."""
-    x = np.load(path, allow_pickle=False)
+    try:
+        x = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise FormatError(f"{path}: not a .npy array ({exc})") from None
     if x.dtype != np.int16:
         raise FormatError(f"{path}: expected int16 samples, got {x.dtype}")
     if x.ndim != 2 or not 0 < x.shape[0] <= 255:

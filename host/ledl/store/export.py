@@ -12,8 +12,7 @@ import io
 
 import numpy as np
 
-# start times a UTC column can show (1970 .. 9999)
-MIN_UNIX, MAX_UNIX = 0.0, 253402300799.0
+from ..vocab import MAX_UNIX
 
 
 def table(fl):
@@ -26,7 +25,7 @@ def table(fl):
         start = float(fl.attrs.get("start_time_unix"))
     except (TypeError, ValueError):
         start = None
-    if start is not None and not (np.isfinite(start) and MIN_UNIX <= start <= MAX_UNIX):
+    if start is not None and not (np.isfinite(start) and 0 <= start <= MAX_UNIX):
         start = None  # not a time a calendar can show: the UTC column is left out
     m = fl.manoeuvres
     man = [(float(t0), float(t1), str(kind)) for t0, t1, kind in

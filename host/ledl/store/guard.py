@@ -57,6 +57,17 @@ def regular_input(path, what="file", error=LedlError):
     return Path(path)
 
 
+def text_input(path, what="text file", error=LedlError):
+    """Refuse a path that is no regular UTF-8 text file (a flight file given as the
+    priors, say) before a parser meets its bytes."""
+    path = regular_input(path, what, error)
+    try:
+        path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{path} is not a {what} (not UTF-8 text)") from None
+    return path
+
+
 def _is_estimate(path, size):
     if size > ESTIMATE_JSON_MAX:
         return False
@@ -172,5 +183,5 @@ def space_for(target, nbytes):
     except OSError:
         return
     if free < nbytes + SPACE_MARGIN:
-        raise DiskFullError(f"{target}: {free} bytes free on the device, about "
-                            f"{nbytes + SPACE_MARGIN} needed; nothing written")
+        raise DiskFullError(f"{target}: {free} bytes free on the device, {nbytes} wanted "
+                            f"for it (and {SPACE_MARGIN} spare); nothing written")

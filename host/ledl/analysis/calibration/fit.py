@@ -23,6 +23,7 @@ import dataclasses
 import numpy as np
 
 from ...errors import CalibrationError, FitRefused
+from ...vocab import MAX_UNIX
 from . import convert as calibration
 from .file import Entry
 
@@ -248,9 +249,14 @@ def entry(fit, ch, rec, when, note=""):
 
 
 def read_recording(path):
-    """A Recording from a flight HDF5 (raw counts: <ch>_counts when calibrated)."""
+    """A Recording from a flight HDF5 (raw counts: <ch>_counts when calibrated). A
+    damaged time axis is refused as the shared reader refuses it; odd attributes (rate,
+    start time) and datasets that are no 1-D numbers are left out."""
     import h5py
 
+    from ..flightdata import check_flight
+
+    check_flight(path)
     try:
         h5 = h5py.File(path, "r")
     except OSError as exc:
@@ -261,7 +267,8 @@ def read_recording(path):
         time = h5["time"][:]
         counts = {}
         for name, d in h5.items():
-            if name.endswith("_counts") or getattr(d, "shape", None) != time.shape:
+            if name.endswith("_counts") or getattr(d, "shape", None) != time.shape \
+                    or d.dtype.kind not in "iuf":
                 continue
             raw = h5.get(name + "_counts")
             src = raw if raw is not None else d
@@ -269,20 +276,37 @@ def read_recording(path):
             units = units.decode() if isinstance(units, bytes) else units
             if units != "count":
                 continue
+            if src.dtype.kind not in "iuf" or src.shape != time.shape:
+                continue
             x = src[:].astype(float)
-            x[src[:] == src.attrs.get("_FillValue", -32768)] = np.nan
+            x[src[:] == _number(src.attrs.get("_FillValue"), -32768)] = np.nan
             counts[name] = x
         marks = {}
-        if "mark_time" in h5:
+        if "mark_time" in h5 and "mark_number" in h5:
             for n, t in zip(h5["mark_number"][:], h5["mark_time"][:]):
-                marks[int(n)] = float(t)
+                if np.isfinite(t) and np.isfinite(n):
+                    marks[int(n)] = float(t)
         a = h5.attrs
-        rate = float(a.get("rate_hz", 1 / np.median(np.diff(time)) if len(time) > 1 else 20))
-        start = a.get("start_time_unix")
+        rate = _number(a.get("rate_hz"), None)
+        if rate is None or not rate > 0:
+            rate = 1 / np.median(np.diff(time)) if len(time) > 1 else 20.0
+        start = _number(a.get("start_time_unix"), None)
+        start = start if start is not None and 0 <= start < MAX_UNIX else None
         return Recording(time, rate, counts, marks, logger_id=_int(a.get("logger_id")),
-                         flight=_int(a.get("flight")),
-                         start_time=None if start is None else float(start))
+                         flight=_int(a.get("flight")), start_time=start)
+
+
+def _number(v, default):
+    """A finite float from an attribute, else `default`."""
+    try:
+        v = float(np.asarray(v).ravel()[0])
+    except (TypeError, ValueError, IndexError):
+        return default
+    return v if np.isfinite(v) else default
 
 
 def _int(v):
-    return None if v is None else int(v)
+    try:
+        return None if v is None else int(v)
+    except (TypeError, ValueError):
+        return None
