@@ -36,10 +36,11 @@ def test_estimate_json_never_replaces_a_precious_file(day, victim):
     target = {"calibration": cal, "flight": flight, "dump": dump, "estimate": est}[victim]
     before = _sums(dump, flight, cal, est)
     if victim == "estimate":  # an estimate's JSON is what --json writes: allowed kind,
-        other = flight.with_name("other.json")  # but not when it is an input (priors)
-        shutil.copy(est, other)
+        other = flight.with_name("priors.json")  # but never over an input (the priors;
+        other.write_text("")  # empty: valid TOML, no kind of its own)
         line = one_line(run("estimate", flight, "--no-save", "--json", other,
                             "--priors", other), {Exit.ERROR})
+        assert other.read_text() == ""
     else:
         line = one_line(run("estimate", flight, "--no-save", "--json", target), {Exit.ERROR})
     assert "never" in line
@@ -195,4 +196,6 @@ def test_a_dump_in_out_is_replaced_only_by_one_holding_all_its_records(tmp_path)
 
 def test_new_outputs_are_readable_by_others(day):
     dump, flight, cal, est = day
-    assert flight.stat().st_mode & 0o044  # not mkstemp's 0600
+    assert run("export", flight, "--csv").exit_code == 0
+    for path in (flight.with_suffix(".csv"), dump.with_suffix(".hex")):
+        assert path.stat().st_mode & 0o044, path  # not mkstemp's 0600

@@ -375,32 +375,3 @@ def _load(path, h5):
     fl.manoeuvres = _manoeuvres(path, h5, time)
     return fl
 
-
-def describe(fl):
-    """What `ledl info FLIGHT.h5` prints: the flight, its channels, what was added."""
-    a = fl.attrs
-    try:
-        lost = int(a.get("lost_frames") or 0)
-    except (TypeError, ValueError):
-        lost = 0
-    lines = [f"flight file {fl.path}: logger {a.get('logger_id', '?')}, flight "
-             f"{a.get('flight', '?')}, start {a.get('start_time', 'unknown')}",
-             f"{fl.duration_s:.1f} s, {len(fl.time)} frames at {fl.rate_hz:g} Hz, "
-             f"{len(fl.gaps)} gap(s) ({lost} frames lost), {len(fl.marks)} mark(s)",
-             f"calibration: {fl.calibration_summary()}"]
-    rows = [("channel", "units", "axis", "min", "max", "missing")]
-    for name, x in fl.channels.items():
-        ok = x[np.isfinite(x)]
-        rows.append((name, fl.units[name], fl.axes[name],
-                     f"{ok.min():.4g}" if ok.size else "-", f"{ok.max():.4g}" if ok.size else "-",
-                     str(int(len(x) - ok.size))))
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
-    verdicts = fl.manoeuvres.get("manoeuvre_verdict", [])
-    if verdicts:
-        tally = ", ".join(f"{sum(v == k for v in verdicts)} {k}" for k in sorted(set(verdicts)))
-        lines.append(f"manoeuvres: {len(verdicts)} in the file's table ({tally})")
-    else:
-        lines.append("manoeuvres: no table in the file")
-    lines.append(f"added by other commands: {', '.join(fl.groups) or 'nothing'}")
-    return "\n".join(lines)

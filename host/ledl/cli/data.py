@@ -78,9 +78,9 @@ def info(source, baud):
 
     what = show.source_kind(source)
     if what == show.FLIGHT:
-        from ..analysis.flightdata import describe, load_flight
+        from ..analysis.flightdata import load_flight
 
-        click.echo(describe(load_flight(source)))
+        click.echo(show.flight_text(load_flight(source)))
     elif what == show.DUMP:
         text, check = show.dump_table(source)
         click.echo(text)

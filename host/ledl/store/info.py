@@ -65,6 +65,33 @@ def dump_table(path):
     return "\n".join(lines), check
 
 
+def flight_text(fl):
+    """`ledl info FLIGHT.h5`: the flight, its channels, what other commands added. fl:
+    what ledl.analysis.flightdata.load_flight gives (time, channels, units, axes, gaps,
+    marks, attrs, manoeuvres, groups, calibration_summary())."""
+    import numpy as np
+
+    a = fl.attrs
+    rows = []
+    for name, x in fl.channels.items():
+        ok = x[np.isfinite(x)]
+        rows.append((name, fl.units[name], fl.axes[name],
+                     f"{ok.min():.4g}" if ok.size else "-", f"{ok.max():.4g}" if ok.size else "-",
+                     int(len(x) - ok.size)))
+    verdicts = list(fl.manoeuvres.get("manoeuvre_verdict", []))
+    tally = ", ".join(f"{verdicts.count(k)} {k}" for k in sorted(set(verdicts)))
+    return "\n".join([
+        f"flight file {fl.path}: logger {a.get('logger_id', '?')}, flight "
+        f"{a.get('flight', '?')}, start {a.get('start_time', 'unknown')}",
+        f"{fl.duration_s:.1f} s, {len(fl.time)} frames at {fl.rate_hz:g} Hz, {len(fl.gaps)} "
+        f"gap(s) ({a.get('lost_frames', 0)} frames lost), {len(fl.marks)} mark(s)",
+        f"calibration: {fl.calibration_summary()}",
+        _table(("channel", "units", "axis", "min", "max", "missing"), rows),
+        f"manoeuvres: {len(verdicts)} in the file's table ({tally})" if verdicts
+        else "manoeuvres: no table in the file",
+        f"added by other commands: {', '.join(fl.groups) or 'nothing'}"])
+
+
 def device_table(client):
     ident = client.hello()
     flights = client.list_flights()
