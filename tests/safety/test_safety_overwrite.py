@@ -149,6 +149,19 @@ def test_reconversion_of_unchanged_data_keeps_estimates_tables_and_tags(day):
             assert h5["manoeuvre_type"].dims[0][0].name == "/manoeuvre"
 
 
+def test_a_conversion_without_annotate_carries_the_manoeuvre_table_with_its_scale(day):
+    from ledl.store.convert import convert
+
+    dump, flight, cal, est = day
+    with h5py.File(flight, "r") as h5:
+        table = list(h5["manoeuvre_type"].asstr()[...])
+    report = convert(dump, force=True)  # the library call: nobody rewrites the table
+    assert "manoeuvre_type" in report.flights[0].carried
+    with h5py.File(flight, "r") as h5:
+        assert list(h5["manoeuvre_type"].asstr()[...]) == table
+        assert h5["manoeuvre_type"].dims[0][0].name == "/manoeuvre"
+
+
 def test_reconversion_of_other_data_says_what_it_did_not_carry(tmp_path):
     dump, flights = converted(tmp_path / "a")
     _add_estimate(flights[0])
@@ -199,3 +212,21 @@ def test_new_outputs_are_readable_by_others(day):
     assert run("export", flight, "--csv").exit_code == 0
     for path in (flight.with_suffix(".csv"), dump.with_suffix(".hex")):
         assert path.stat().st_mode & 0o044, path  # not mkstemp's 0600
+
+
+def test_estimate_waits_for_a_convert_in_the_folder_before_adding_its_group(day):
+    import threading
+    import time
+
+    from ledl.cli.estimate import _holding
+    from ledl.store.lock import FolderLock
+
+    dump, flight, cal, est = day
+    convert_running = FolderLock(flight.parent).__enter__()
+    done = threading.Event()
+    threading.Timer(0.3, lambda: (convert_running.__exit__(None, None, None),
+                                  done.set())).start()
+    t0 = time.monotonic()
+    with _holding(flight):
+        assert done.is_set()  # entered only once the other writer let go
+    assert time.monotonic() - t0 >= 0.25

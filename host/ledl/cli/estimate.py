@@ -133,13 +133,31 @@ def _check_io(paths, files, json_path, plot_path):
         check_format(plot_path)
 
 
+# a convert holding the folder takes seconds; the fit before it took longer: wait
+LOCK_WAIT_S = 60.0
+LOCK_POLL_S = 0.5
+
+
 @contextlib.contextmanager
 def _holding(flight):
-    """While the estimate is added to the flight file: its folder's writer lock (so a
-    convert there waits its turn), and the file not held open by another program."""
+    """While the estimate is added to the flight file: its folder's writer lock (a
+    convert or download there first finishes, up to LOCK_WAIT_S), and the file not held
+    open by another program."""
+    import time
+
+    from ..errors import BusyError
     from ..store import guard
     from ..store.lock import FolderLock
 
-    with FolderLock(Path(flight).parent):
+    deadline = time.monotonic() + LOCK_WAIT_S
+    with contextlib.ExitStack() as held:
+        while True:
+            try:
+                held.enter_context(FolderLock(Path(flight).parent))
+                break
+            except BusyError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(LOCK_POLL_S)
         guard.check_not_busy(flight)
         yield
