@@ -13,9 +13,13 @@ from ledl.analysis import figures
 from ledl.analysis.debrief import plots
 from ledl.analysis.frequency import spectra
 from ledl.analysis.flightdata import load_flight
+from ledl.analysis.debrief import render
+from ledl.analysis.debrief.flight import render_flight
 from ledl.analysis.debrief.report import build_report
+from ledl.analysis.debrief.section import FlightContext, Section
 from ledl.analysis.manoeuvres.table import analyse
 from ledl.cli import cli
+from ledl.errors import LedlError
 
 
 class _Refs(html.parser.HTMLParser):
@@ -96,9 +100,12 @@ def test_a_flight_whose_header_was_lost_still_gets_a_page(tmp_path):
     assert set(data.channels) == {f"ch{i:02d}" for i in range(16)}
     fig = plots.strip_chart(data, [])
     assert _ylabels(fig) == ["Other channels\n[counts]"] * 4
-    index = build_report(path, tmp_path / "r")
+    index = build_report(path, tmp_path / "r").index
     _assert_links_resolve(index.parent)
     assert "No manoeuvres found" in (index.parent / "flight-003.html").read_text()
+    page = render_flight(path, tmp_path / "one", "flight-003")   # one page alone
+    assert page.html.read_text() == (index.parent / "flight-003.html").read_text()
+    assert [p.name for p in page.images] == ["strip.png"]   # no named strains: no spectra
 
 
 def test_manoeuvre_figure_has_the_inputs_on_top(flights):
@@ -149,8 +156,10 @@ def test_same_flight_same_png_bytes(flights, tmp_path):
 
 def test_report_of_a_folder_a_file_and_a_dump(day_download, tmp_path):
     folder, h5, _truth = day_download
-    index = build_report(folder, tmp_path / "r1")
-    assert index == tmp_path / "r1" / "index.html"
+    rep = build_report(folder, tmp_path / "r1", workers=1)      # in this process, in order
+    index = rep.index
+    assert index == tmp_path / "r1" / "index.html" and str(rep) == str(index)
+    assert [p.name for p in rep.pages] == ["flight-001"] and rep.skipped == []
     _assert_links_resolve(index.parent)
     text = (index.parent / "flight-001.html").read_text()
     for word in ("rudder doublet", "steady turn", "estimation", "Table 4", "strip.png"):
@@ -160,6 +169,9 @@ def test_report_of_a_folder_a_file_and_a_dump(day_download, tmp_path):
     assert r.exit_code == 0, r.output
     assert "index.html" in r.output
     _assert_links_resolve(tmp_path / "r2")
+    # rendered on every core (forked workers): the same figures, byte for byte
+    for png in rep.pages[0].images:
+        assert (tmp_path / "r2" / "flight-001" / png.name).read_bytes() == png.read_bytes()
     dump = next(folder.glob("*.dump"))
     r = CliRunner().invoke(cli, ["report", str(dump), "--out", str(tmp_path / "r3")])
     assert r.exit_code == 0, r.output
@@ -179,3 +191,54 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path):
     assert r.exit_code == 1 and "no flight-*.h5" in r.output
     r = CliRunner().invoke(cli, ["report", "--help"])
     assert r.exit_code == 0 and "PATH" in r.output
+
+
+def _line_figure(data):
+    fig = figures.new_figure(2.0, 1.5)
+    fig.add_subplot().plot(data.y)
+    return fig
+
+
+def _with_figure(ctx):
+    return Section([f"<p>{ctx.name}</p>"], [ctx.figure("line.png", _line_figure, ctx.fl)])
+
+
+def _nothing(ctx):
+    return None
+
+
+def _fails_on_bad(ctx):
+    if ctx.name == "bad":
+        raise LedlError("bad: cannot be shown")
+    return Section(["<p>more</p>"])
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
+    """In order here (1) or in forked workers (2): the parts in section order, a section
+    with nothing to show left out, a failing page reported alone, figures written."""
+    from types import SimpleNamespace
+
+    ctxs = [FlightContext(tmp_path / f"{n}.h5", SimpleNamespace(y=np.arange(10.0) * k), [],
+                          tmp_path, n, n) for k, n in enumerate(("a", "bad", "c"))]
+    done = render.render([(c, (_with_figure, _nothing, _fails_on_bad)) for c in ctxs], workers)
+    assert [d.error is None for d in done] == [True, False, True]
+    assert str(done[1].error) == "bad: cannot be shown"
+    assert [p for s in done[2].sections for p in s.parts] == ["<p>c</p>", "<p>more</p>"]
+    assert done[2].images == [tmp_path / "c" / "line.png"]
+    assert done[2].images[0].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
+    from types import SimpleNamespace
+
+    big = SimpleNamespace(y=np.zeros(1_000_000))
+    ctx = FlightContext(tmp_path / "f.h5", big, [], tmp_path, "f", "f")
+    job = ctx.figure("line.png", _line_figure, ctx.fl)
+    assert len(render._dumps(job)) > 8e6             # by value: the data itself
+    render._SHARED[id(big)] = big
+    try:
+        blob = render._dumps(job)
+        assert len(blob) < 1000 and render._loads(blob).args[0] is big
+    finally:
+        render._SHARED.clear()

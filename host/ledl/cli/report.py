@@ -22,5 +22,4 @@ def report(path, out):
     """
     from ..analysis.debrief.report import build_report
 
-    index = build_report(path, out)
-    click.echo(f"debrief report: {index}")
+    click.echo(f"debrief report: {build_report(path, out).index}")

@@ -214,6 +214,15 @@ def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0, reuse=None):
                         reuse=reuse)
 
 
+_KEPT = {}   # this process's manoeuvre figures by layout (see _time_panels' reuse)
+
+
+def kept_manoeuvre_figure(fl, m, number):
+    """manoeuvre_figure drawn again on this process's figure of the same layout: for a
+    renderer that saves each figure before it draws the next."""
+    return manoeuvre_figure(fl, m, number, reuse=_KEPT)
+
+
 def spectra_figure(fl, spectra, modes):
     """Welch PSDs per panel, Table 4 modes as numbered lines, found peaks as dots."""
     by_name = {s.channel: s for s in spectra}
