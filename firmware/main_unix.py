@@ -3,18 +3,20 @@
 import sys
 from ledlfw.board_unix import UnixBoard, FileMemory, PtyUart, FifoAdc, FailingFifoAdc, \
     Clock, PowerCut
+from ledlfw.config import ConfigError
 from ledlfw.logger import Logger, RATE_HZ, OVERSAMPLE
 from ledlfw.panel import BUTTON_MARK
 
 USAGE = "usage: main_unix.py --memory FILE --uart PATH --adc PATH [--baud N] [--speed X]" \
         " [--flight SECONDS]... [--start-time UNIX] [--logger-id N] [--gap-after N]" \
-        " [--cut-after-bytes N] [--mark-tick N]... [--encoding plain|rice] [--battery-mv N]"
+        " [--cut-after-bytes N] [--mark-tick N]... [--encoding plain|rice] [--battery-mv N]" \
+        " [--axis CHANNEL=x|y|z]..."
 
 
 def parse(argv):
     opts = {"baud": 9600, "speed": 1.0, "flight": [], "mark-tick": [], "start-time": None,
             "logger-id": 0x4C450001, "gap-after": -1, "cut-after-bytes": -1,
-            "flight-gap": 60.0}
+            "flight-gap": 60.0, "axis": []}
     i = 0
     while i < len(argv):
         key = argv[i]
@@ -25,6 +27,8 @@ def parse(argv):
             opts[key].append(float(value))
         elif key == "mark-tick":
             opts[key].append(int(value))
+        elif key == "axis":
+            opts[key].append(value)
         elif key in ("memory", "uart", "adc", "encoding"):
             opts[key] = value
         elif key in ("baud", "logger-id", "gap-after", "cut-after-bytes", "battery-mv"):
@@ -38,6 +42,24 @@ def parse(argv):
         if key not in opts:
             raise ValueError("--" + key)
     return opts
+
+
+def set_axes(logger, specs):
+    """--axis CHANNEL=AXIS: the channel's sensor is mounted on that body axis (the gyro
+    and accelerometer mounts turn, seed III); written to the configuration, as
+    SET_CONFIG would, only when it changes."""
+    channels = [dict(c) for c in logger.config["channels"]]
+    changed = False
+    for spec in specs:
+        name, _, axis = spec.partition("=")
+        found = [c for c in channels if c["name"] == name]
+        if not found:
+            raise ValueError("--axis " + spec + ": no channel " + name)
+        if found[0].get("axis") != axis:
+            found[0]["axis"] = axis
+            changed = True
+    if changed:
+        logger.set_config({"channels": channels})
 
 
 def fast_forward(logger, board, seconds, first_tick, marks):
@@ -83,6 +105,11 @@ def main(argv):
         logger = Logger(board)
         if "encoding" in opts and logger.config["encoding"] != opts["encoding"]:
             logger.set_config({"encoding": opts["encoding"]})  # as `ledl config` would
+        try:
+            set_axes(logger, opts["axis"])
+        except (ValueError, ConfigError) as e:
+            print("main_unix.py:", e, file=sys.stderr)
+            sys.exit(2)
         if opts["start-time"] is not None:
             logger.set_clock(int(opts["start-time"] * 1000))
         marks = sorted(opts["mark-tick"])

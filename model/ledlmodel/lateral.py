@@ -50,7 +50,7 @@ def build(sys, P, gust, rudder, aileron, roll_moment):
     af, la = P.airframe, P.lateral
     V, b = af.speed, af.span
     qS = af.qbar * af.area
-    a0 = af.alpha0_deg * math.pi / 180.0
+    a0 = P.alpha_trim_deg * math.pi / 180.0
     th0 = P.theta0
     gam0 = P.gamma0
     b_2v = b / (2.0 * V)

@@ -86,7 +86,7 @@ def trim(P):
     af = P.airframe
     return {
         "V": af.speed, "qbar": af.qbar, "CL": af.CL, "CD": af.CD,
-        "alpha0_deg": af.alpha0_deg, "gamma0_deg": math.degrees(P.gamma0),
+        "alpha0_deg": P.alpha_trim_deg, "gamma0_deg": math.degrees(P.gamma0),
         "theta0_deg": math.degrees(P.theta0),
         "power_W": af.qbar * af.area * af.CD * af.speed,
         "L_over_D": af.CL / af.CD,

@@ -75,7 +75,9 @@ class Airframe:
     heave_apparent_mass: float = 44.6
     rho: float = 1.17             # kg/m^3 [estimate: Rogers Dry Lake ~700 m, dawn ~5 C]
     drag_area: float = 0.8        # CD*S, m^2 [seed T1] (gives ~230 W at 7.8 m/s)
-    alpha0_deg: float = 2.0       # trim angle of attack [estimate]
+    alpha0_deg: float = 2.0       # trim angle of attack at alpha0_speed [estimate]
+    alpha0_speed: float = 7.8     # m/s; slower, the wing needs more lift coefficient
+    #                               (Params.alpha_trim_deg), e.g. 5.3 deg at 6.7 m/s
     tail_gauge_to_rudder: float = 2.5   # l in the tail-side equation, m [estimate]
     tail_gauge_to_stab: float = 2.5     # tail_up lever arm, m [estimate]
     tail_weight_moment: float = 90.0    # N m per g of boom+tail weight at the gauge [estimate]
@@ -214,6 +216,12 @@ class Pilot:
     hold_theta: float = 1.0
     hold_q: float = 0.1
     hands_off_after: float = 6.0  # s a manoeuvre's response is left alone after it ends
+    # Before the input the pilot holds the controls still at trim for longer than the
+    # debrief's 5 s trimmed lead-in (docs/REPORT.md), so every input starts from a steady
+    # trim at any speed; the regulator eases out over `ease` before that and back in after
+    # the hands-off time (a hand, not a switch) [estimate].
+    settle_before: float = 6.0
+    ease: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -236,8 +244,16 @@ class Params:
         return -math.atan(self.airframe.CD / self.airframe.CL)
 
     @property
+    def alpha_trim_deg(self):
+        """Trim angle of attack at the flight's speed: alpha0_deg at alpha0_speed, plus
+        the extra lift coefficient another speed needs over the lift slope (CLalpha)."""
+        af = self.airframe
+        CL_ref = af.mass * G / (0.5 * af.rho * af.alpha0_speed ** 2 * af.area)
+        return af.alpha0_deg + (af.CL - CL_ref) / self.longitudinal.CLalpha / DEG
+
+    @property
     def theta0(self):
-        return self.airframe.alpha0_deg * DEG + self.gamma0
+        return self.alpha_trim_deg * DEG + self.gamma0
 
     def mode(self, number):
         for m in self.modes:

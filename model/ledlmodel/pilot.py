@@ -15,8 +15,9 @@ Unpowered (towed, gliding) flights have no pedalling at all.
 
 The pilot as controller: between manoeuvres a loose regulator holds wings level, heading
 and pitch attitude with rudder and elevator (the ailerons are nearly useless [seed IV]);
-during a manoeuvre and ``hands_off_after`` seconds after it the controls are held and
-only the manoeuvre's inputs move them. Without it the nearly neutral directional
+before a manoeuvre it eases out and the pilot holds the controls still at trim
+(``settle_before``), during a manoeuvre and ``hands_off_after`` seconds after it the
+controls are held and only the manoeuvre's inputs move them (``schedule``). Without it the nearly neutral directional
 stability lets turbulence walk the sideslip to tens of degrees over a few minutes.
 """
 
@@ -61,6 +62,9 @@ def pedal_inputs(P, t, seed, on=None):
     return out
 
 
+EASE_STEPS = 5    # the regulator's gain eases in and out in this many steps (Pilot.ease)
+
+
 def regulator(model):
     """Feedback matrix K (3 controls x states): control (rad) = K x while hands on."""
     pi, st = model.P.pilot, model.sys.states
@@ -82,16 +86,39 @@ def tracking(model, track):
     return K
 
 
+def loops(model, plan):
+    """The feedback matrices the pilot flies with, as schedule() indexes them: 0 none
+    (controls held at trim, only the manoeuvre moves them), 1 the regulator, 2 ..
+    EASE_STEPS the regulator at part gain (4/5, 3/5, ...: easing out before a manoeuvre
+    and back in after it), then one tracking loop per plan item."""
+    reg = regulator(model)
+    Ks = [np.zeros_like(reg), reg]
+    Ks += [reg * (k / EASE_STEPS) for k in range(EASE_STEPS - 1, 0, -1)]
+    return Ks + [tracking(model, m.track) for _, m in plan.items]
+
+
 def schedule(P, plan, t, seconds):
-    """Who flies at each tick: 0 controls held (manoeuvre), 1 the regulator, 2 + j the
-    tracking loop of plan item j (while that manoeuvre's inputs run and ramp out)."""
-    who = np.ones(len(t), dtype=np.intp)
+    """Which of loops() flies at each time t (the 0.1 s block grid).
+
+    Before each manoeuvre the pilot establishes steady flight [seed III] and then holds
+    the controls still at trim for ``settle_before`` seconds (the regulator easing out over
+    ``ease`` before that), so the input starts from a steady trim; during it and
+    ``hands_off_after`` seconds after its inputs end the controls are held; then the
+    regulator eases back in. A manoeuvre flown closed loop (``track``) is flown by its
+    tracking loop from its start through its 2 s ramp out."""
+    pi = P.pilot
+    gain = np.ones(len(t))
+    tracked = np.full(len(t), -1, dtype=np.intp)
     for j, (t0, m) in enumerate(plan.items):
-        if t0 < seconds:
-            end = min(t0 + m.length, seconds)
-            if m.track:        # flown closed loop, through the 2 s ramp out, then trim
-                who[(t >= t0 - 0.5) & (t < t0)] = 0
-                who[(t >= t0) & (t < end + 2.0)] = 2 + j
-            else:
-                who[(t >= t0 - 0.5) & (t < end + P.pilot.hands_off_after)] = 0
-    return who
+        if t0 >= seconds:
+            continue
+        end = min(t0 + m.length, seconds)
+        off = t0 - pi.settle_before
+        on = end + (2.0 if m.track else pi.hands_off_after)
+        if m.track:
+            tracked[(t >= t0) & (t < on)] = j
+        ramp = np.where(t < off, (off - t) / pi.ease, np.where(t < on, 0.0, (t - on) / pi.ease))
+        gain = np.minimum(gain, np.clip(ramp, 0.0, 1.0))
+    level = np.ceil(gain * EASE_STEPS - 1e-9).astype(np.intp)      # 0 .. EASE_STEPS
+    who = np.where(level == 0, 0, 1 + EASE_STEPS - level)
+    return np.where(tracked >= 0, 1 + EASE_STEPS + tracked, who).astype(np.intp)

@@ -19,7 +19,7 @@ bad run is made of, and the sheet does not know about them.
 import numpy as np
 
 from . import sensors
-from .source import SEGMENT, TICK_HZ
+from .sensors import SEGMENT, TICK_HZ
 
 MOVE_S = 1.0        # setting the next value
 SETTLE_S = 1.0      # waiting for it to settle before pressing the mark
@@ -61,9 +61,18 @@ CARD = (
     }),
 )
 
-# what every sensor reads at rest on the rig, model units
+# what every sensor reads at rest on the rig, model units (an accelerometer mounted on
+# z reads +1 g level, on x or y nothing: rest_levels)
 REST = {n: 0.0 for n in sensors.NAMES}
-REST.update(accel2=1.0, vref=2.5, spare=1.65)   # accelerometer 2 (z) level reads +1 g
+REST.update(accel2=1.0, vref=2.5, spare=1.65)
+
+
+def rest_levels(axes):
+    """REST for the mount: each accelerometer reads +1 g on z, 0 on x or y, level."""
+    out = dict(REST)
+    for ch in ("accel1", "accel2"):
+        out[ch] = 1.0 if axes[ch] == "z" else 0.0
+    return out
 
 
 def _points():
@@ -86,13 +95,16 @@ class CalibrationSource:
 
     moved: {channel: (point index within its group, change in model units)}: the sensor
     slips by that much, steadily, during the hold of that point. reversed: channels wired
-    the wrong way round.
+    the wrong way round. axes: the gyro and accelerometer mount (sensors.AXES; the rate
+    and tilt tables turn each sensor about its own sensitive axis, so the card is the
+    same in either mount, only the accelerometers' level reading follows the mount).
     """
     n_channels = 16
     tick_hz = TICK_HZ
 
     def __init__(self, seed=0, seconds=None, logger_id=None, start_time=None, moved=None,
-                 reversed_channels=(), sensor_config=None, faults=(), **_ignored):
+                 reversed_channels=(), sensor_config=None, faults=(), axes=None,
+                 **_ignored):
         moved, reversed_channels = dict(moved or {}), list(reversed_channels)
         for text in faults:                 # `ledl sim --rig-fault`
             kind, channel, value = parse_fault(text)
@@ -107,6 +119,8 @@ class CalibrationSource:
         self.event_marks = [int(round(t * TICK_HZ)) for t, _g, _v in self.points]
         self.moved = dict(moved or {})
         self.cfg = sensor_config or sensors.SensorConfig()
+        self.cfg.axes = sensors.resolve_axes(axes if axes is not None else self.cfg.axes)
+        self.rest = rest_levels(self.cfg.axes)
         self._conv = sensors.Converter(self.cfg, 1.0 / TICK_HZ,
                                        np.random.default_rng([seed, 22]), logger_id,
                                        reversed_channels)
@@ -114,11 +128,16 @@ class CalibrationSource:
         self._pending = []
         self._eng, self._counts = [], []
 
+    @property
+    def axes(self):
+        """{channel: body axis} of the gyros and accelerometers (the mount)."""
+        return dict(self.cfg.axes)
+
     def values(self, t):
         """What the rig holds each channel at, model units, shape (len(t), 16)."""
         out = np.empty((len(t), len(sensors.NAMES)))
         for i, c in enumerate(sensors.NAMES):
-            knots_t, knots_v = [0.0], [REST[c]]
+            knots_t, knots_v = [0.0], [self.rest[c]]
             k = -1
             for tm, _group, vals in self.points:
                 if c not in vals:
@@ -130,7 +149,7 @@ class CalibrationSource:
                 knots_v += [knots_v[-1], vals[c], vals[c], end]
             if k >= 0:
                 knots_t += [knots_t[-1] + MOVE_S]
-                knots_v += [REST[c]]
+                knots_v += [self.rest[c]]
             out[:, i] = np.interp(t, knots_t, knots_v)
         return out
 
@@ -170,7 +189,7 @@ class CalibrationSource:
         cal = sensors.calibration(self.logger_id)
         with h5py.File(path, "w", track_order=True) as f:
             f.attrs.update({"scenario": "calibration", "seed": self.seed, "tick_hz": TICK_HZ,
-                            "seconds": self.seconds,
+                            "seconds": self.seconds, "axes": json.dumps(self.cfg.axes),
                             "logger_id": -1 if self.logger_id is None else int(self.logger_id),
                             "channel_order": json.dumps(list(sensors.NAMES))})
             time = f.create_dataset("time", data=tr["t"])
@@ -212,6 +231,8 @@ class CalibrationSource:
             marks = mark[group]
             for c, (what, units, _f, vals) in chans.items():
                 lines.append(f"[channels.{c}]")
+                if c in self.cfg.axes:       # which way the mount had it (seed III)
+                    lines.append(f"# mounted on the aircraft's {self.cfg.axes[c]} axis")
                 lines.append(f'sensor = "{what}"')
                 lines.append(f'serial = "SIM-{c.upper()}-{int(self.logger_id or 0) % 10000:04d}"')
                 lines.append(f'method = "{how}"')

@@ -56,6 +56,9 @@ import numpy as np
 from .linsys import Stepper
 from .params import R
 
+TICK_HZ = 200                  # the ADC's oversample rate, Hz (the firmware's 20 Hz x 10)
+SEGMENT = 4000                 # ticks every source generates at a time (20 s), whatever
+#                                block sizes are read, so a seed gives the same ticks
 ANALOG_CUTOFF_HZ = 50.0
 VREF = 3.3
 FULL = 4096
@@ -179,7 +182,7 @@ def engineering(sig, P, cfg):
     out[:, col("rudder")] = sig["dr"] * R
     out[:, col("aileron")] = sig["da"] * R
     V = af.speed
-    out[:, col("alpha")] = af.alpha0_deg + (sig["alpha_air"] - sig["q"] * cfg.vane_arm / V) * R
+    out[:, col("alpha")] = P.alpha_trim_deg + (sig["alpha_air"] - sig["q"] * cfg.vane_arm / V) * R
     out[:, col("beta")] = (sig["beta_air"] + sig["r"] * cfg.vane_arm / V) * R
     out[:, col("airspeed")] = V + sig["u_air"]
     out[:, col("vref")] = 2.5

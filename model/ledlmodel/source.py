@@ -13,10 +13,10 @@ from . import atmosphere, pilot, sensors, truth
 from .linsys import Stepper
 from .model import CONTROLS, Model
 from .params import DEG, Params
+from .rig import calibration_source
 from .scenarios import CALIBRATION, plan as get_plan
+from .sensors import SEGMENT, TICK_HZ
 
-TICK_HZ = 200
-SEGMENT = 4000                   # ticks (20 s)
 BLOCK = 20                       # ticks per lifted step (0.1 s), divides SEGMENT
 MAX_TRUTH_SECONDS = 3600.0       # truth is kept for the first hour (~230 MB)
 
@@ -26,13 +26,15 @@ class FlightSource:
     tick_hz = TICK_HZ
 
     def __init__(self, name, seed=0, seconds=None, axes=None, params=None,
-                 sensor_config=None, logger_id=None):
+                 sensor_config=None, logger_id=None, powered=None):
         self.plan = get_plan(name)
         self.seed = seed
         self.seconds = float(self.plan.seconds if seconds is None else seconds)
         P = params or Params()
-        if self.plan.powered != P.pilot.powered:
-            P = P.with_(pilot=dict(powered=self.plan.powered))
+        # pedalling or gliding: the scenario's own condition unless asked for (powered)
+        powered = self.plan.powered if powered is None else bool(powered)
+        if powered != P.pilot.powered:
+            P = P.with_(pilot=dict(powered=powered))
         if self.plan.thermals and not P.atmosphere.thermals:
             P = P.with_(atmosphere=dict(thermals=True))
         self.P = P
@@ -41,10 +43,9 @@ class FlightSource:
         self.cfg.axes = sensors.resolve_axes(axes if axes is not None else self.cfg.axes)
         self.dt = 1.0 / TICK_HZ
         self.Ad, self.Bd = self.model.discrete(self.dt)
-        # feedback loops: 0 none (controls held), 1 regulator, 2 + j item j's tracking
+        # the pilot's feedback loops (pilot.loops: held, regulator, easing, tracking)
         self._ci = [self.model.input_index(c) for c in CONTROLS]
-        self._K = [np.zeros((3, self.model.n_states)), pilot.regulator(self.model)]
-        self._K += [pilot.tracking(self.model, m.track) for _, m in self.plan.items]
+        self._K = pilot.loops(self.model, self.plan)
         closed = [self.Ad + self.Bd[:, self._ci] @ K for K in self._K[1:]]
         self._step = Stepper([self.Ad] + closed, self.Bd, BLOCK)
         self.event_marks = [int(round(t * TICK_HZ)) for t in self.plan.starts()
@@ -58,6 +59,11 @@ class FlightSource:
         self._sent = 0               # ticks handed out
         self._pending = []
         self._truth = {"t": [], "U": [], "X": [], "eng": [], "counts": []}
+
+    @property
+    def axes(self):
+        """{channel: body axis} of the gyros and accelerometers (the mount)."""
+        return dict(self.cfg.axes)
 
     # -- the signal-source interface ---------------------------------------------------
     def next_ticks(self, n):
@@ -129,8 +135,7 @@ def scenario_source(name, seed=0, seconds=None, axes=None, **kw):
     the ground calibration run on the rig (rig.CalibrationSource). logger_id=N: that
     logger's own sensors (sensors.parts), default the nominal ones."""
     if name == CALIBRATION:
-        from .rig import calibration_source
-        return calibration_source(seed=seed, seconds=seconds, **kw)
+        return calibration_source(seed=seed, seconds=seconds, axes=axes, **kw)
     return FlightSource(name, seed=seed, seconds=seconds, axes=axes, **kw)
 
 

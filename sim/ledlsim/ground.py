@@ -127,13 +127,12 @@ def source_from_args(args):
         return None
     if args.ground_crew:
         source = GroundSource(args.seed, crew=True)
-    else:
-        kw = {"seconds": args.flight[0]} \
-            if args.flight and args.scenario not in sig.SYNTHETIC else {}
-        if args.scenario not in sig.SYNTHETIC:  # as SimLogger does: the logger's sensors
-            from ledlsim.server import DEFAULT_LOGGER_ID
-            kw["logger_id"] = DEFAULT_LOGGER_ID if args.logger_id is None else args.logger_id
-        source = sig.get_source(args.scenario, args.seed, **kw)
+    else:                          # as SimLogger does: the scenario's own source
+        source = sig.source_for(args.scenario, args.seed,
+                                seconds=args.flight[0] if args.flight else None,
+                                logger_id=args.logger_id, params=args.param,
+                                axes=getattr(args, "axes", None),
+                                start_time=args.start_time, rig_faults=args.rig_fault)
     return sensorfaults.FaultySource(source, faults, args.seed) if faults else source
 
 

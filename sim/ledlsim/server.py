@@ -19,8 +19,7 @@ from pathlib import Path
 from ledlsim import line as line_mod
 from ledlsim import ground, signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
-
-DEFAULT_LOGGER_ID = 0x4C450001  # firmware/main_unix.py's, for a memory without a config
+from ledlsim.signals import DEFAULT_LOGGER_ID  # noqa: F401 (its old home; still named here)
 
 
 class SimLogger:
@@ -35,24 +34,16 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None):
+                 ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None,
+                 axes=None):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
-        if source is None:
-            # a flight-model scenario is planned for the first flight's length
-            kw = {"seconds": self.flights[0]} \
-                if self.flights and scenario not in signals.SYNTHETIC else {}
-            if scenario not in signals.SYNTHETIC:  # the logger's own sensors (by its id)
-                kw["logger_id"] = DEFAULT_LOGGER_ID if logger_id is None else logger_id
-                if scenario == "calibration":
-                    kw.update(start_time=start_time, faults=tuple(rig_faults))
-            if params:  # --param NAME=VALUE: flight-model overrides by truth-file name
-                if scenario in signals.SYNTHETIC:
-                    raise ValueError(f"--param needs a flight-model scenario, not {scenario!r}")
-                from ledlmodel import Params
-                kw["params"] = Params().with_flat(dict(params))
-            source = signals.get_source(scenario, seed, **kw)
+        if source is None:  # a flight-model scenario is planned for the first flight's length
+            source = signals.source_for(
+                scenario, seed, seconds=self.flights[0] if self.flights else None,
+                logger_id=logger_id, params=params, axes=axes, start_time=start_time,
+                rig_faults=rig_faults)
         self.source = source
         # a recording that is not a flight (the calibration run) records itself
         if not self.flights and getattr(source, "own_flight_seconds", None):
@@ -67,6 +58,10 @@ class SimLogger:
                 raise ValueError(f"--sheet {sheet}: {e.strerror or e}") from None
         if encoding is not None:  # the logger's data-page encoding (FORMAT.md)
             extra_args = (*extra_args, "--encoding", encoding)
+        # the gyro and accelerometer mount the source flies with, in the configuration
+        # (so each flight's header, and sensor_axis in its HDF5, says so)
+        for channel, axis in sorted((signals.source_axes(source) or {}).items()):
+            extra_args = (*extra_args, "--axis", f"{channel}={axis}")
         # the pilot's event mark at each manoeuvre start (the flight model's `day`)
         for tick in getattr(source, "event_marks", ()):
             extra_args = (*extra_args, "--mark-tick", str(int(tick)))
@@ -252,6 +247,12 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
+    p.add_argument("--axes", choices=("lateral", "longitudinal"),
+                   help="the gyro and accelerometer mount (seed III): lateral = yaw and roll "
+                        "gyros, lateral and normal accelerometers (the default table's); "
+                        "longitudinal = pitch and roll gyros, longitudinal and normal "
+                        "accelerometers. Flown by the flight model and written into the "
+                        "logger's channel table (flight-model scenarios)")
     ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
@@ -375,7 +376,8 @@ def main(argv=None):
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=ground.firmware_args(args),
-            ready_timeout=args.ready_timeout, params=args.param, source=source)
+            ready_timeout=args.ready_timeout, params=args.param, axes=args.axes,
+            source=source)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "

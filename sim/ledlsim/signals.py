@@ -18,6 +18,7 @@ import numpy as np
 
 TICK_HZ = 200
 N_CHANNELS = 16
+DEFAULT_LOGGER_ID = 0x4C450001  # firmware/main_unix.py's, for a memory without a config
 MID = 2048
 FULL_SCALE = 4095
 SYNTHETIC = ("synthetic", "synthetic-glide")
@@ -197,6 +198,50 @@ def supports_truth(source):
     """Whether a source can write a truth file (the flight model's `write_truth(path)`:
     the true states behind every tick handed out so far)."""
     return callable(getattr(source, "write_truth", None))
+
+
+def source_for(scenario, seed=0, seconds=None, logger_id=None, params=(), axes=None,
+               start_time=None, rig_faults=()):
+    """The signal source `ledl sim` (and `SimLogger`) flies for a scenario name.
+
+    Flight-model scenarios use the logger's own sensors (drawn from its id, default
+    DEFAULT_LOGGER_ID); seconds: the scenario's length (the first `--flight`); params:
+    (NAME, VALUE) overrides by truth-file name (`--param`; `pilot.powered` flies any
+    scenario powered or unpowered); axes: the gyro and accelerometer mount, "lateral",
+    "longitudinal" or a dict (`--axes`); start_time and rig_faults: the calibration run.
+    ValueError for options the scenario cannot take, KeyError for an unknown name."""
+    if scenario in SYNTHETIC:
+        for option, given in (("--param", params), ("--axes", axes)):
+            if given:
+                raise ValueError(f"{option} needs a flight-model scenario, not {scenario!r}")
+        return get_source(scenario, seed)
+    kw = {"logger_id": DEFAULT_LOGGER_ID if logger_id is None else logger_id}
+    if seconds:
+        kw["seconds"] = seconds
+    if axes is not None:
+        kw["axes"] = axes
+    if scenario == "calibration":
+        kw.update(start_time=start_time, faults=tuple(rig_faults))
+    if params:
+        model = _flightmodel()
+        if model is None:
+            raise ValueError("--param needs the flight model (ledlmodel), not installed")
+        overrides = dict(params)
+        kw["params"] = model.Params().with_flat(overrides)
+        if "pilot.powered" in overrides:   # asked for: not the scenario's own condition
+            kw["powered"] = kw["params"].pilot.powered
+    return get_source(scenario, seed, **kw)
+
+
+def source_axes(source):
+    """{channel: body axis} of the inertial sensors a source flies with (the mount the
+    logger's configuration must say), or None for sources that do not say."""
+    while source is not None:
+        axes = getattr(source, "axes", None)
+        if isinstance(axes, dict):
+            return dict(axes)
+        source = getattr(source, "source", None)     # a wrapper (sensor faults)
+    return None
 
 
 def get_source(name="synthetic", seed=0, **kw):
