@@ -44,6 +44,10 @@ import numpy as np
 from .linsys import sig
 
 NOISES = ("n_u", "n_v", "n_w", "n_p")
+# local vertical gusts that load the structure (Atmosphere.local_gusts): the part of the
+# wing's gust field the spanwise average leaves out, symmetric and antisymmetric, and the
+# gust at the stabiliser, 6 m (two L_w) behind the wing
+LOCAL = ("n_ws", "n_wa", "n_wt")
 
 
 def build(sys, P):
@@ -88,12 +92,50 @@ def build(sys, P):
     sys.add("pg", "pg", -1.0 / T)
     sys.add("pg", "n_p", K / T)
     out["p"] = sig("pg")
+    out["local"] = _local(sys, P, sw) if at.local_gusts > 0 else {}
     return out
 
 
-def noise(rng, n, dt):
+# the band of the local gusts' loads (_local): a gust pattern of a few metres swept past
+# the wing at V loads a bending mode over a band far flatter than the point spectrum
+# [estimate: from the mode frequencies of Table 4; below the band the field's slow part
+# is the average the rigid body answers]
+LOCAL_BAND_HZ = (0.3, 3.0)
+
+
+def _local(sys, P, sw):
+    """The local vertical gusts (m/s, down) that load the structure but not the rigid body.
+
+    Over a span of ten L_w the field has, besides its spanwise average (what lifts the
+    aircraft) and its first moment (the roll gust), a rest of variance
+    sigma_w^2 (1 - 2 L_w / b) that bends the wing; split into a symmetric and an
+    antisymmetric part of half of it each. The stabiliser, 6 m behind, meets a gust of
+    its own (uncorrelated over two L_w). Each is band-limited white noise over
+    LOCAL_BAND_HZ (a first-order low-pass, then a first-order high-pass). Their net forces
+    and moments on the rigid body are left out (zero by construction for the wing's; the
+    tail's is the price of a structure-only model). Scaled by Atmosphere.local_gusts (0:
+    none, the model before)."""
+    at, af = P.atmosphere, P.airframe
+    rest = sw * at.local_gusts * math.sqrt(max(0.0, 1.0 - 2 * at.L_w / af.span))
+    sigmas = {"sym": rest / math.sqrt(2), "asym": rest / math.sqrt(2),
+              "tail": sw * at.local_gusts}
+    t_hi, t_lo = (1.0 / (2 * math.pi * f) for f in LOCAL_BAND_HZ[::-1])
+    out = {}
+    sys.input(*LOCAL)
+    for (name, sigma), noise_in in zip(sigmas.items(), LOCAL):
+        g, h = f"wl_{name}", f"wlh_{name}"
+        sys.state(g, h)
+        sys.add(g, g, -1.0 / t_hi)                       # low-pass, sigma at its output
+        sys.add(g, noise_in, sigma * math.sqrt(2 * t_hi / math.pi) / t_hi)
+        sys.add(h, h, -1.0 / t_lo)                       # h follows g's slow part
+        sys.add(h, g, 1.0 / t_lo)
+        out[name] = sig(g) - sig(h)
+    return out
+
+
+def noise(rng, n, dt, names=NOISES):
     """White-noise inputs for the filters: intensity pi, held over each step."""
-    return rng.standard_normal((n, len(NOISES))) * math.sqrt(math.pi / dt)
+    return rng.standard_normal((n, len(names))) * math.sqrt(math.pi / dt)
 
 
 def thermal_updraft(P, t, rng_seed):

@@ -35,7 +35,7 @@ class Model:
         lon = longitudinal.build(s, P, gust, ctl["de_eff"], sig("ped_heave"),
                                  sig("ped_pitch"), sig("ped_thrust"))
         loads = self._loads(lat, lon, ctl)
-        filt, pick = structure.strain_filters(s, P, loads)
+        filt, pick = structure.strain_filters(s, P, loads, self._gust_loads(gust["local"]))
         self.sigs = self._signals(gust, ctl, lat, lon, filt, pick)
         self.A, self.B = s.matrices()
         rows = [s.rows(v) for v in self.sigs.values()]
@@ -64,6 +64,22 @@ class Model:
             * (qbar * af.area * af.tail_gauge_to_rudder)
         return {"sym": lon["nz"], "asym": asym, "fore_aft": fore_aft,
                 "tail_up": tail_up, "tail_side": tail_side}
+
+    def _gust_loads(self, local):
+        """The local gusts' loads on the structure, in each load group's units (empty
+        without local gusts): lift of the wing's uneven gusts as load factor and as a
+        rolling moment at the lift-wire gauge, the chordwise force of the lift they tilt,
+        the stabiliser's lift at the tail gauge (structure.GUST_SHARES spreads them)."""
+        if not local:
+            return {}
+        af, lo, V = self.P.airframe, self.P.longitudinal, self.P.airframe.speed
+        lift_per_w = af.qbar * af.area * lo.CLalpha / V          # N per m/s of gust
+        weight = af.mass * G
+        stab = af.qbar * lo.stab_area * lo.stab_lift_slope / V
+        return {"sym": local["sym"] * (lift_per_w / weight),
+                "asym": local["asym"] * (lift_per_w * af.span / 4 * af.wing_roll_share),
+                "fore_aft": local["sym"] * (weight / V),
+                "tail_up": local["tail"] * (stab * af.tail_gauge_to_stab)}
 
     def _signals(self, gust, ctl, lat, lon, filt, pick):
         s, af = self.sys, self.P.airframe

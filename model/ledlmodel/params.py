@@ -153,6 +153,7 @@ class Longitudinal:
     stab_area: float = 3.4        # m^2
     stab_lift_slope: float = 4.5  # per rad
     tail_arm: float = 6.0         # m, wing to stabiliser
+    stab_chord: float = 0.5       # m (3.4 m^2 over a 6.8 m span)
 
 
 @dataclass(frozen=True)
@@ -191,6 +192,12 @@ class Atmosphere:
     thermal_width: float = 40.0   # m, crossing takes ~5 s [estimate]
     thermal_spacing: float = 250.0  # m between thermals on average [estimate]
     thermal_sigma_w: float = 0.35   # m/s turbulence once the ground heats [estimate]
+    # local vertical gusts that load the structure (wing bending, chordwise and tail
+    # modes) beyond what the rigid body's averaged gusts do (atmosphere._local): a scale
+    # on their intensity, 0 leaves them out. [estimate: sized, like the modal pickups, so
+    # the bending modes stand as bumps in the gauges' spectra while the gyros' and
+    # accelerometers' white-noise level grows by under ~15 %]
+    local_gusts: float = 0.3
 
 
 @dataclass(frozen=True)

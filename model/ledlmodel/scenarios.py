@@ -42,53 +42,85 @@ def sweep(t, t0, length, f0, f1, amp, taper=1.0):
     return np.where(inside, amp * env * np.sin(phase), 0.0)
 
 
+def log_sweep(t, t0, length, f0, f1, amp, taper=1.0):
+    """Exponential frequency sweep f0 -> f1 over length seconds (as long at each octave:
+    the low frequencies get whole periods), tapered at both ends."""
+    tau = t - t0
+    inside = (tau >= 0) & (tau <= length)
+    k = math.log(f1 / f0) / length
+    phase = 2 * math.pi * f0 * (np.exp(k * np.clip(tau, 0, length)) - 1) / k
+    env = np.clip(np.minimum(tau, length - tau) / taper, 0.0, 1.0)
+    return np.where(inside, amp * env * np.sin(phase), 0.0)
+
+
+# which control(s) each kind of manoeuvre moves: column in (elevator, rudder, aileron)
+COLUMNS = {"rudder-doublet": (1,), "elevator-doublet": (0,), "aileron-doublet": (2,),
+           "rudder-sweep": (1,), "elevator-sweep": (0,), "steady-turn": (1,),
+           "dutch-roll": (1, 2)}
+
+
 @dataclass(frozen=True)
 class Manoeuvre:
+    """One input of the test card. ``name`` is its kind (the host's manoeuvre type with
+    "-" for "_"; the truth file's /events/name); the shape: doublets of ``amp`` degrees,
+    ``half`` seconds each way, ``cycles`` times; sweeps from f0 to f1 Hz over ``length``,
+    linear or exponential (``log``)."""
     name: str
     length: float                 # s, from start to end of the inputs
     lead: float = 5.0             # s of trimmed flight before, when flown alone
     tail: float = 15.0            # s of recovery after, when flown alone
     description: str = ""
     track: tuple = ()             # flown closed loop: ((control, state, gain), ...)
+    amp: float = 0.0              # deg (the steady turn: the rudder it settles at)
+    half: float = 0.0             # s, a doublet's half period
+    cycles: int = 1
+    f0: float = 0.1               # Hz, sweeps
+    f1: float = 3.0
+    log: bool = False
+    aileron_amp: float = None     # deg, the dutch roll's aileron (None: amp)
+    aileron_after: float = 0.0    # s the dutch roll's aileron doublet starts after the
+    #                               rudder's (the pilot's two hands; 0: in step, collinear)
 
     def inputs(self, t):
         """(n, 3) deflections in degrees (elevator, rudder, aileron) at t from start."""
         z = np.zeros((len(t), 3))
-        n = self.name
-        if n == "rudder-doublet":
-            z[:, 1] = doublet(t, 0.0, 5.0, 2.5)
-        elif n == "elevator-doublet":
-            z[:, 0] = doublet(t, 0.0, 2.0, 0.25)
-        elif n == "aileron-doublet":
-            z[:, 2] = doublet(t, 0.0, 8.0, 1.0, cycles=4)
-        elif n == "rudder-sweep":
-            z[:, 1] = sweep(t, 0.0, self.length, 0.1, 3.0, 4.0)
-        elif n == "elevator-sweep":
-            z[:, 0] = sweep(t, 0.0, self.length, 0.1, 3.0, 1.5)
-        elif n == "steady-turn":
-            # rudder 3 deg into the turn plus the pilot's yaw-rate tracking of 3 deg/s:
-            # total rudder = -3 + K (r - 3 deg/s), the K r part is the feedback loop
+        if self.name.endswith("-sweep"):
+            shape = log_sweep if self.log else sweep
+            x = shape(t, 0.0, self.length, self.f0, self.f1, self.amp)
+        elif self.name == "steady-turn":
+            # rudder amp into the turn plus the pilot's yaw-rate tracking of amp deg/s:
+            # total rudder = -amp + K (r - amp deg/s), the K r part is the feedback loop
             hold = np.clip(t / 2.0, 0, 1) - np.clip((t - self.length) / 2.0, 0, 1)
-            z[:, 1] = hold * (-3.0 - TURN_GAIN * 3.0)
-        elif n == "dutch-roll":
-            z[:, 1] = doublet(t, 0.0, 6.0, 0.5)
-            z[:, 2] = doublet(t, 0.0, 6.0, 0.5)
+            x = hold * (-self.amp - TURN_GAIN * self.amp)
+        elif self.name == "dutch-roll":
+            z[:, 1] = doublet(t, 0.0, self.amp, self.half, cycles=self.cycles)
+            amp = self.amp if self.aileron_amp is None else self.aileron_amp
+            z[:, 2] = doublet(t, self.aileron_after, amp, self.half, cycles=self.cycles)
+            return z
+        else:
+            x = doublet(t, 0.0, self.amp, self.half, cycles=self.cycles)
+        for c in COLUMNS[self.name]:
+            z[:, c] = x
         return z
 
 
 MANOEUVRES = {m.name: m for m in (
-    Manoeuvre("rudder-doublet", 5.0, description="rudder doublet, 5 s, +-5 deg"),
-    Manoeuvre("elevator-doublet", 0.5, description="elevator doublet at 2 Hz, +-2 deg"),
-    Manoeuvre("aileron-doublet", 8.0, description="aileron doublets at 0.5 Hz for 8 s, "
-              "+-8 deg (seed Fig. 6: 5 to 13 s)"),
-    Manoeuvre("rudder-sweep", 40.0, lead=10.0, description="rudder sweep 0.1-3 Hz, +-4 deg"),
-    Manoeuvre("elevator-sweep", 40.0, lead=10.0,
+    Manoeuvre("rudder-doublet", 5.0, amp=5.0, half=2.5,
+              description="rudder doublet, 5 s, +-5 deg"),
+    Manoeuvre("elevator-doublet", 0.5, amp=2.0, half=0.25,
+              description="elevator doublet at 2 Hz, +-2 deg"),
+    Manoeuvre("aileron-doublet", 8.0, amp=8.0, half=1.0, cycles=4,
+              description="aileron doublets at 0.5 Hz for 8 s, +-8 deg (seed Fig. 6: 5 to "
+              "13 s)"),
+    Manoeuvre("rudder-sweep", 40.0, lead=10.0, amp=4.0,
+              description="rudder sweep 0.1-3 Hz, +-4 deg"),
+    Manoeuvre("elevator-sweep", 40.0, lead=10.0, amp=1.5,
               description="elevator sweep 0.1-3 Hz, +-1.5 deg"),
-    Manoeuvre("steady-turn", 40.0, lead=4.0, description="rudder-only turn from 4 s (seed "
-              "Fig. 5): the pilot holds 3 deg/s of right yaw rate with the rudder, which "
-              "settles at 3 deg into the turn; 40 s", track=(("dr", "r", TURN_GAIN),)),
-    Manoeuvre("dutch-roll", 1.0, description="rudder and aileron doublet together at "
-              "1 Hz, +-6 deg"),
+    Manoeuvre("steady-turn", 40.0, lead=4.0, amp=3.0, description="rudder-only turn from "
+              "4 s (seed Fig. 5): the pilot holds 3 deg/s of right yaw rate with the rudder, "
+              "which settles at 3 deg into the turn; 40 s", track=(("dr", "r", TURN_GAIN),)),
+    Manoeuvre("dutch-roll", 1.0, amp=6.0, half=0.5, description="rudder and aileron "
+              "doublet together at 1 Hz, +-6 deg"),
 )}
 
 
@@ -102,6 +134,7 @@ class Plan:
     thermals: bool = False
     description: str = ""
     marks: tuple = field(default=())
+    axes: str = "lateral"         # the gyro and accelerometer mount it is flown with
 
     def inputs(self, t):
         z = np.zeros((len(t), 3))
@@ -118,6 +151,14 @@ class Plan:
 def _solo(m):
     return Plan(m.name, m.lead + m.length + m.tail, ((m.lead, m),),
                 description=m.description)
+
+
+def series(name, m, repeats=3, gap=20.0, lead=10.0, description="", **kw):
+    """A flight of one manoeuvre flown `repeats` times, `gap` seconds of trimmed flight
+    between the end of one and the next (the seed: "repeat the maneuver after having again
+    established steady-state flight conditions"), an event mark at each start."""
+    items = tuple((lead + k * (m.length + gap), m) for k in range(repeats))
+    return Plan(name, items[-1][0] + m.length + gap, items, description=description, **kw)
 
 
 def _day():

@@ -14,7 +14,7 @@ from .linsys import Stepper
 from .model import CONTROLS, Model
 from .params import DEG, Params
 from .rig import calibration_source
-from .scenarios import CALIBRATION, plan as get_plan
+from .scenarios import CALIBRATION, Plan, plan as get_plan
 from .sensors import SEGMENT, TICK_HZ
 
 BLOCK = 20                       # ticks per lifted step (0.1 s), divides SEGMENT
@@ -27,7 +27,7 @@ class FlightSource:
 
     def __init__(self, name, seed=0, seconds=None, axes=None, params=None,
                  sensor_config=None, logger_id=None, powered=None):
-        self.plan = get_plan(name)
+        self.plan = name if isinstance(name, Plan) else get_plan(name)
         self.seed = seed
         self.seconds = float(self.plan.seconds if seconds is None else seconds)
         P = params or Params()
@@ -40,7 +40,8 @@ class FlightSource:
         self.P = P
         self.model = Model(P)
         self.cfg = sensor_config or sensors.SensorConfig()
-        self.cfg.axes = sensors.resolve_axes(axes if axes is not None else self.cfg.axes)
+        # the mount: as asked, else the one the plan is flown with
+        self.cfg.axes = sensors.resolve_axes(self.plan.axes if axes is None else axes)
         self.dt = 1.0 / TICK_HZ
         self.Ad, self.Bd = self.model.discrete(self.dt)
         # the pilot's feedback loops (pilot.loops: held, regulator, easing, tracking)
@@ -52,6 +53,7 @@ class FlightSource:
                             if t < self.seconds]
         self._x = np.zeros(self.model.n_states)
         self._rng_gust = np.random.default_rng([seed, 1])
+        self._rng_local = np.random.default_rng([seed, 3])
         self.logger_id = logger_id   # whose sensors (sensors.parts); None: nominal ones
         self._conv = sensors.Converter(self.cfg, self.dt, np.random.default_rng([seed, 2]),
                                        logger_id)
@@ -91,6 +93,10 @@ class FlightSource:
         noise = atmosphere.noise(self._rng_gust, len(t), self.dt)
         for i, name in enumerate(atmosphere.NOISES):
             U[:, m.input_index(name)] = noise[:, i]
+        if atmosphere.LOCAL[0] in m.sys.inputs:      # a stream of their own
+            noise = atmosphere.noise(self._rng_local, len(t), self.dt, atmosphere.LOCAL)
+            for i, name in enumerate(atmosphere.LOCAL):
+                U[:, m.input_index(name)] = noise[:, i]
         U[:, m.input_index("w_th")] = atmosphere.thermal_updraft(self.P, t, self.seed)
         ped = pilot.pedal_inputs(self.P, t, self.seed)
         for i, name in enumerate(pilot.INPUTS):

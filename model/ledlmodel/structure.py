@@ -35,6 +35,17 @@ SHARES = {
     "tail_side": {11: 0.85, 8: 0.15},
 }
 
+# the local gusts' loads (atmosphere._local, model._gust_loads) per group: how much of
+# each reaches each mode's generalised force [estimate; small for modes 13, 14 and 16,
+# whose pickups at the seat (PICKUPS) would otherwise drown the normal accelerometer and
+# the roll gyro in their bending]
+GUST_SHARES = {
+    "sym": {7: 0.3, 13: 0.05, 16: 0.01},
+    "asym": {9: 0.3, 14: 0.05, 15: 0.3},
+    "fore_aft": {10: 1.0},
+    "tail_up": {12: 1.0},
+}
+
 # (group, mode, sensed quantity, "acc" (x eta'') or "rate" (x eta'), coefficient)
 PICKUPS = (
     ("sym", 7, "az", "acc", 0.20),        # m of seat heave per g of mode-7 load
@@ -87,17 +98,23 @@ def control_paths(sys, P, commands):
     return out
 
 
-def strain_filters(sys, P, loads):
-    """Filter each load group through its modes.
+def strain_filters(sys, P, loads, gust_loads=None):
+    """Filter each load group through its modes; gust_loads: {group: Sig} of the local
+    gusts' loads, spread over the modes by GUST_SHARES (each mode's filter is driven by
+    its share of the load and of the gust load: the filters are linear).
 
     Returns (filtered: {group: Sig}, pickups: {quantity: Sig}).
     """
     filtered, pickups, parts = {}, {}, {}
+    gust_loads = gust_loads or {}
     for group, shares in SHARES.items():
         total = Sig()
         for number, share in shares.items():
-            eta, rate, acc = mode_filter(sys, f"{group}.m{number}", P.mode(number),
-                                         loads[group])
+            source = loads[group]
+            gust_share = GUST_SHARES.get(group, {}).get(number, 0.0)
+            if group in gust_loads and gust_share:
+                source = source + gust_loads[group] * (gust_share / share)
+            eta, rate, acc = mode_filter(sys, f"{group}.m{number}", P.mode(number), source)
             parts[(group, number)] = (rate, acc)
             total = total + eta * share
         filtered[group] = total

@@ -16,7 +16,7 @@ from reference import reference_samples  # noqa: E402
 from ledl import formats as f  # noqa: E402
 from ledl.store.decode import Flight, Gap, Mark, LOST  # noqa: E402
 from ledl.store.hdf5 import write_flight  # noqa: E402
-from ledlmodel import calibration, scenario_source  # noqa: E402
+from ledlmodel import Params, calibration, scenario_source  # noqa: E402
 from ledlmodel.scenarios import plan  # noqa: E402
 
 CHANNELS = [("rwing", None), ("lwing", None), ("tail_up", None), ("tail_side", None),
@@ -44,23 +44,32 @@ def model_counts(scenario="day", seed=0, seconds=None):
     return samples.copy(), truth
 
 
-def header(n_channels=16, start_time=1765600000.0):
+def channels(axes=None):
+    """CHANNELS with the inertial sensors' axes of a mount ({channel: axis}, e.g. a
+    source's .axes; None: the default table's)."""
+    return [(n, (axes or {}).get(n, a)) for n, a in CHANNELS]
+
+
+def header(n_channels=16, start_time=1765600000.0, axes=None):
     return {"format": 1, "fw": "0.1.0", "logger_id": 7, "flight": 1, "rate_hz": 20,
             "oversample": 10, "adc_bits": 12,
             "filter": {"type": "single-pole IIR", "alpha": [37, 256], "cutoff_hz": 4.979,
                        "delay_s": 0.0296},
             "start_time": start_time, "ring": True, "commit_frames": 10, "notes": "",
             "channels": [{"name": n, "input": i, "axis": a, "desc": n}
-                         for i, (n, a) in enumerate(CHANNELS[:n_channels])]}
+                         for i, (n, a) in enumerate(channels(axes)[:n_channels])]}
 
 
-def write(path, samples, marks=(), gaps=(), calibrated=False, number=1):
-    """An HDF5 flight file from 20 Hz counts. marks: times (s); gaps: (start_s, frames)."""
+def write(path, samples, marks=(), gaps=(), calibrated=False, number=1, axes=None,
+          start_time=1765600000.0):
+    """An HDF5 flight file from 20 Hz counts. marks: times (s); gaps: (start_s, frames);
+    axes: the gyro and accelerometer mount ({channel: axis}; None: the default table's)."""
     samples = np.array(samples, np.int16)
     for start_s, frames in gaps:
         i = int(round(start_s * 20))
         samples[i:i + frames] = f.FILL_VALUE
-    fl = Flight(number=number, header=header(), channels=header()["channels"], rate_hz=20,
+    head = header(start_time=start_time, axes=axes)
+    fl = Flight(number=number, header=head, channels=head["channels"], rate_hz=20,
                 start_frame=0, samples=samples,
                 gaps=[Gap(int(round(s * 20)), n, LOST) for s, n in gaps],
                 marks=[Mark(int(round(t * 20)), 1, k + 1) for k, t in enumerate(marks)],
@@ -98,6 +107,19 @@ def calibrate_in_place(path):
             new.dims[0].attach_scale(h5["time"])
             h5[name + "_counts"].dims[0].attach_scale(h5["time"])
             h5[name + "_counts"].attrs["units"] = "count"
+
+
+def fly(path, scenario="day", seed=0, overrides=None, axes=None, calibrated=True,
+        seconds=None, number=1, start_time=1765600000.0):
+    """A flight file of any scenario with --param overrides ({name: value}) and a mount
+    (None: the scenario's own), marks at the manoeuvre starts; returns (path, source),
+    the source holding the truth (source.truth(), source.P, source.axes)."""
+    P = Params().with_flat(overrides or {})
+    src = scenario_source(scenario, seed=seed, seconds=seconds, axes=axes, params=P)
+    samples = reference_samples(src.next_ticks(int(round(src.seconds * src.tick_hz))))
+    write(path, samples, marks=[t / src.tick_hz for t in src.event_marks],
+          calibrated=calibrated, number=number, axes=src.axes, start_time=start_time)
+    return path, src
 
 
 def day_flight(path, seed=0, calibrated=False, with_marks=True):

@@ -38,18 +38,21 @@ def firmware_samples(counts, oversample=10):
     return np.array(out, dtype=np.int16)
 
 
-def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None):
-    """Fly the flight model; returns (frames int16 (n, 16), source)."""
+def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, axes=None):
+    """Fly the flight model; returns (frames int16 (n, 16), source). axes: the gyro and
+    accelerometer mount (None: the scenario's own; write_flight(axes=src.axes))."""
     P = Params().with_flat(overrides or {})
-    src = scenario_source(scenario, seed=seed, seconds=seconds, params=P)
+    src = scenario_source(scenario, seed=seed, seconds=seconds, params=P, axes=axes)
     n = int(round(src.seconds * src.tick_hz))
     counts = src.next_ticks(n)
     return firmware_samples(counts), src
 
 
-def write_flight(path, frames, manoeuvres=None, drop_filter=False):
+def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes=None):
     """Write frames (counts) as a calibrated flight file; manoeuvres: [(start, end, type,
-    verdict)]."""
+    verdict)]; axes: the mount ({channel: axis}, e.g. the source's .axes; default
+    lateral)."""
+    axes = {**AXES, **(axes or {})}
     cal = calibration()
     t = np.arange(len(frames)) / 20.0
     with h5py.File(path, "w", track_order=True) as h5:
@@ -70,7 +73,7 @@ def write_flight(path, frames, manoeuvres=None, drop_filter=False):
             d = h5.create_dataset(name, data=value.astype(np.float64))
             d.attrs["units"] = UNITS[c["units"]]
             d.attrs["long_name"] = name
-            d.attrs["sensor_axis"] = AXES.get(name, "none")
+            d.attrs["sensor_axis"] = axes.get(name, "none")
             d.attrs["calibration"] = "flight model calibration() (test stand-in)"
             if not drop_filter:
                 d.attrs["filter_cutoff_hz"] = 4.979
