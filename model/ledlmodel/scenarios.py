@@ -7,7 +7,7 @@ a recovery; ``day`` chains them with 20 s of trimmed flight between and an event
 each manoeuvre's start.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -173,12 +173,56 @@ def _day():
                 + ", ".join(order) + ", 20 s of trimmed flight between, event marks")
 
 
+def _card():
+    """Repeated manoeuvres for estimation and frequency responses, each flight in the mount
+    its axes need. Sizes measured against the default turbulence (docs/FLIGHTMODEL.md,
+    "Scenarios"): the card's own inputs leave the normal acceleration and the roll rate
+    within a few times their white-noise level."""
+    M = MANOEUVRES
+    elevator = replace(M["elevator-doublet"], amp=6.0, half=0.6, length=1.2,
+                       description="elevator doublet at 0.83 Hz (the short period), +-6 deg")
+    aileron = replace(M["aileron-doublet"], amp=15.0, cycles=2, length=4.0,
+                      description="aileron doublet at 0.5 Hz, +-15 deg, 2 cycles")
+    dutch = replace(M["dutch-roll"], amp=8.0, aileron_amp=-12.0, half=1.0,
+                    aileron_after=0.5, length=2.5, description="rudder +-8 deg and "
+                    "aileron -+12 deg doublets at 0.5 Hz, coordinated (left rudder, left "
+                    "aileron), the aileron 0.5 s after the rudder")
+    sweeps = {c: (replace(M[f"{c}-sweep"], length=60.0, amp=a, log=True,
+                          description=f"{c} sweep 0.1-3 Hz, exponential, 60 s, +-{a:g} deg"),
+                  replace(M[f"{c}-sweep"], length=60.0, amp=a,
+                          description=f"{c} sweep 0.1-3 Hz, linear, 60 s, +-{a:g} deg"))
+              for c, a in (("rudder", 5.0), ("elevator", 1.5))}
+    plans = [
+        series("rudder-doublets", M["rudder-doublet"], description="three rudder doublets, "
+               "+-5 deg, 5 s, 20 s of trim between"),
+        series("elevator-doublets", elevator, axes="longitudinal", description="three "
+               "elevator doublets at 0.83 Hz, +-6 deg, gyros in the longitudinal mount"),
+        series("aileron-doublets", aileron, description="three aileron doublets at 0.5 Hz, "
+               "+-15 deg, 2 cycles"),
+        series("dutch-roll-doublets", dutch, description="three coordinated rudder and "
+               "aileron doublets at 0.5 Hz, the aileron 0.5 s behind"),
+    ]
+    for c, axes in (("rudder", "lateral"), ("elevator", "longitudinal")):
+        log, lin = sweeps[c]
+        items = ((10.0, log), (10.0 + 60.0 + 20.0, lin))
+        plans.append(Plan(f"{c}-sweeps", 10.0 + 2 * 60.0 + 20.0 + 20.0, items, axes=axes,
+                          description=f"two {c} sweeps 0.1-3 Hz of 60 s, exponential then "
+                          "linear, 20 s of trim between" + (", gyros in the longitudinal "
+                                                            "mount" if axes != "lateral" else "")))
+    return {p.name: p for p in plans}
+
+
 PLANS = {name: _solo(m) for name, m in MANOEUVRES.items()}
-PLANS["powered-cruise"] = Plan("powered-cruise", 120.0, powered=True,
-                               description="trimmed powered flight, pedalling at ~2 Hz")
+PLANS["powered-cruise"] = Plan("powered-cruise", 300.0, powered=True,
+                               description="trimmed powered flight, pedalling at ~2 Hz "
+                               "(and its 4 Hz harmonic), five minutes: the structural "
+                               "modes answer the turbulence")
 PLANS["day"] = _day()
+PLANS.update(_card())
 ORDER = ("rudder-doublet", "elevator-doublet", "aileron-doublet", "rudder-sweep",
-         "elevator-sweep", "steady-turn", "dutch-roll", "powered-cruise", "day")
+         "elevator-sweep", "steady-turn", "dutch-roll", "powered-cruise", "day",
+         "rudder-doublets", "elevator-doublets", "aileron-doublets", "dutch-roll-doublets",
+         "rudder-sweeps", "elevator-sweeps")
 # not a flight: the ground calibration run on the rig (rig.py), a source of its own
 CALIBRATION = "calibration"
 

@@ -17,8 +17,12 @@ reads them with a real time axis):
     /modes/structural        table: number, freq_hz, zeta, name (Table 4 + damping)
     /modes/eigenvalues       complex eigenvalues of the whole linear model
     /modes/rigid             attributes <mode>_freq_hz, <mode>_zeta, <mode>_time_constant_s
-    /events                  tick and time of each manoeuvre start
-    root attributes          scenario, seed, tick_hz, axes, analog_cutoff_hz, trim,
+    /events                  tick, time and name (kind) of each manoeuvre start
+    /linear                  A, B, C, D, y0 of the noise-free linear model from every input
+                             to every channel (response.py; attributes name the states,
+                             inputs, outputs and units): H(f) = C (sI - A)^-1 B + D
+    root attributes          scenario, seed, tick_hz, axes, accel_pos_m, vane_pos_m,
+                             powered, analog_cutoff_hz, trim,
                              and /parameters attributes: every model parameter
 
 Counts back to engineering units: ``(counts - offset_counts) / counts_per_unit``.
@@ -29,7 +33,7 @@ import json
 import h5py
 import numpy as np
 
-from . import longitudinal, sensors, structure
+from . import longitudinal, response, sensors, structure
 from .params import flat
 
 
@@ -49,6 +53,10 @@ def write(path, src, tr):
             "seed": src.seed, "tick_hz": src.tick_hz, "seconds": src.seconds,
             "axes": json.dumps(src.cfg.axes),
             "accel_pos_m": json.dumps(src.cfg.accel_pos),
+            # the vanes, ahead of the CG on the nose boom: alpha - x q/V, beta + x r/V
+            "vane_pos_m": json.dumps({v: [src.cfg.vane_arm, 0.0, 0.0]
+                                      for v in ("alpha", "beta")}),
+            "powered": bool(P.pilot.powered),
             "analog_cutoff_hz": src.cfg.analog_cutoff_hz,
             "trim": json.dumps(longitudinal.trim(P)),
             "channel_order": json.dumps(list(sensors.NAMES)),
@@ -93,6 +101,7 @@ def write(path, src, tr):
         ev.create_dataset("time", data=np.array(src.event_marks, dtype="f8") / src.tick_hz)
         ev.create_dataset("name", data=np.array(
             [m.name for t0, m in src.plan.items if t0 < src.seconds], dtype="S20"))
+        response.write(f.create_group("linear"), response.linear_model(P, src.cfg.axes))
         pg = f.create_group("parameters")
         for k, v in flat(P).items():
             pg.attrs[k] = v
