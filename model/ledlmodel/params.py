@@ -222,7 +222,8 @@ class Pilot:
     hold_psi: float = 0.0     # heading is not held (it would undo every turn)
     hold_theta: float = 1.0
     hold_q: float = 0.1
-    hands_off_after: float = 6.0  # s a manoeuvre's response is left alone after it ends
+    hands_off_after: float = 5.0  # s the response is left alone after the input ends: the
+    #                               debrief judges it over 5 s (docs/REPORT.md) [estimate]
     # Before the input the pilot holds the controls still at trim for longer than the
     # debrief's 5 s trimmed lead-in (docs/REPORT.md), so every input starts from a steady
     # trim at any speed; the regulator eases out over `ease` before that and back in after

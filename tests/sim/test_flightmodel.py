@@ -27,7 +27,10 @@ def state(src, tr, name):
 def test_scenario_names_are_the_issues():
     assert scenario_names() == ["rudder-doublet", "elevator-doublet", "aileron-doublet",
                                 "rudder-sweep", "elevator-sweep", "steady-turn",
-                                "dutch-roll", "powered-cruise", "day"]
+                                "dutch-roll", "powered-cruise", "day",
+                                # the estimation and frequency-response card (issues 22-24)
+                                "rudder-doublets", "elevator-doublets", "aileron-doublets",
+                                "dutch-roll-doublets", "rudder-sweeps", "elevator-sweeps"]
 
 
 # -- modes ------------------------------------------------------------------------------
