@@ -58,8 +58,7 @@ class SimLogger:
                 raise ValueError(f"--sheet {sheet}: {e.strerror or e}") from None
         if encoding is not None:  # the logger's data-page encoding (FORMAT.md)
             extra_args = (*extra_args, "--encoding", encoding)
-        # the gyro and accelerometer mount the source flies with, in the configuration
-        # (so each flight's header, and sensor_axis in its HDF5, says so)
+        # the mount the source flies, into the configuration (and so each flight's header)
         for channel, axis in sorted((signals.source_axes(source) or {}).items()):
             extra_args = (*extra_args, "--axis", f"{channel}={axis}")
         # the pilot's event mark at each manoeuvre start (the flight model's `day`)
@@ -247,12 +246,8 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
-    p.add_argument("--axes", choices=("lateral", "longitudinal"),
-                   help="the gyro and accelerometer mount (seed III): lateral = yaw and roll "
-                        "gyros, lateral and normal accelerometers (the default table's); "
-                        "longitudinal = pitch and roll gyros, longitudinal and normal "
-                        "accelerometers. Flown by the flight model and written into the "
-                        "logger's channel table (flight-model scenarios)")
+    p.add_argument("--axes", choices=("lateral", "longitudinal"), help="the gyro and "
+                   "accelerometer mount, flown and written into the channel table (SIM.md)")
     ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
