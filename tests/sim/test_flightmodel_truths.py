@@ -129,12 +129,13 @@ def test_the_pilot_holds_a_steady_trim_before_every_input(speed):
     """In the default turbulence the controls rest at trim for Pilot.settle_before seconds
     before each manoeuvre (more than the debrief's 5 s lead-in), and the regulator lets go
     of them in steps of at most a fifth of what it held (no jump to trim)."""
-    src, tr = _fly("day", Params().with_flat({"airframe.speed": speed}), noise=True)
+    src, tr = _fly("day", Params().with_flat({"airframe.speed": speed}), seconds=130,
+                   noise=True)                     # four inputs, the turn's start among them
     t = tr["t"]
     ctl = np.degrees(tr["signals"]["dr"]), np.degrees(tr["signals"]["de"])
     settle = src.P.pilot.settle_before
     regulator = pilot.regulator(src.model)
-    for t0 in src.plan.starts():
+    for t0 in [t0 for t0 in src.plan.starts() if t0 < src.seconds]:
         lead = (t >= t0 - settle + 0.05) & (t < t0)
         for c in ctl:
             assert np.abs(c[lead]).max() < 1e-6

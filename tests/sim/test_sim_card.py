@@ -44,12 +44,12 @@ def test_the_finder_names_each_input_at_its_mark(tmp_path, scenario):
     assert len(starts) >= 2                               # repeats, for joint fits
 
 
-def test_scenario_list_has_the_card_and_each_flies_in_range():
+def test_scenario_list_has_the_card():
+    # (each flies in range: test_flightmodel.py::test_counts_in_range, every scenario)
     assert set(CARD) <= set(scenario_names())
     for name in CARD:
-        src = scenario_source(name, seed=1)
-        c = src.next_ticks(int(src.seconds * 200))
-        assert c.min() > 0 and c.max() < 4095, name         # nothing clips
+        assert scenario_source(name).axes["gyro1"] == {"lateral": "z",
+                                                       "longitudinal": "y"}[CARD[name][1]]
 
 
 def test_powered_cruise_is_five_minutes_of_pedalling_and_its_harmonic():
