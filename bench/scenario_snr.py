@@ -1,6 +1,6 @@
 """What the simulator's estimation scenarios give the debrief: per scenario and trim speed,
 the manoeuvres the host's finder names, their verdicts, and the response SNRs (response
-standard deviation over its white-noise level, `ledl.analysis.quality.response_snr`) of
+standard deviation over its white-noise level, `ledl.analysis.manoeuvres.verdicts.response_snr`) of
 the channels each input should move, in the default air (turbulence on).
 
     .venv/bin/python bench/scenario_snr.py [--seeds 3] [--speeds 6.7,7.8,8.9] [SCENARIO...]
@@ -22,8 +22,8 @@ sys.path[:0] = [str(REPO / "tests" / "analysis"), str(REPO / "tests" / "e2e")]
 
 import dayflights  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
-from ledl.analysis.manoeuvres import find_manoeuvres  # noqa: E402
-from ledl.analysis.quality import TAIL_S, response_snr  # noqa: E402
+from ledl.analysis.manoeuvres.table import analyse  # noqa: E402
+from ledl.analysis.manoeuvres.verdicts import TAIL_S, response_snr  # noqa: E402
 
 # the scenarios and the channels (by role) whose SNR is reported
 SCENARIOS = {
@@ -51,7 +51,7 @@ def measure(scenario, speed, seeds, tmp):
         path = Path(tmp) / f"{scenario}-{speed}-{seed}.h5"
         dayflights.fly(path, scenario, seed=seed, overrides={"airframe.speed": speed})
         fl = load_flight(path)
-        for m in find_manoeuvres(path):
+        for m in analyse(path):
             verdicts[(m.type, m.verdict)] += 1
             win = (fl.time >= m.start) & (fl.time < m.end + TAIL_S)
             for role in SCENARIOS[scenario]:

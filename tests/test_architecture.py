@@ -151,8 +151,7 @@ def _side_graph(side):
     return {n: {d for d in _host_imports(n, p, known) if d in mods} for n, p in mods.items()}
 
 
-# model and sim: their two circles (rig/source, ground/server) are broken on the sim branch
-@pytest.mark.parametrize("side", ["firmware", "host"])
+@pytest.mark.parametrize("side", SIDES)
 def test_no_import_circles(side):
     assert _cycles(_side_graph(side)) == []
 

@@ -6,3 +6,4 @@ verify  # click command (cli/data.py)
 codec_cmd  # click command (cli/data.py)
 _stuck, _floating, _saturated, _noisy, _reversed, _drift  # sensorfaults: getattr(self, "_" + kind)
 MarkSource, BUTTON, HOST  # formats: the mark event's source byte (FORMAT.md)
+magnitude_db, phase_deg  # ledlmodel.response.Response: the noise-free truth the frequency tests read

@@ -17,8 +17,9 @@ The pilot as controller: between manoeuvres a loose regulator holds wings level,
 and pitch attitude with rudder and elevator (the ailerons are nearly useless [seed IV]);
 before a manoeuvre it eases out and the pilot holds the controls still at trim
 (``settle_before``), during a manoeuvre and ``hands_off_after`` seconds after it the
-controls are held and only the manoeuvre's inputs move them (``schedule``). Without it the nearly neutral directional
-stability lets turbulence walk the sideslip to tens of degrees over a few minutes.
+controls are held and only the manoeuvre's inputs move them (``schedule``). Without it
+the nearly neutral directional stability lets turbulence walk the sideslip to tens of
+degrees over a few minutes.
 """
 
 import math

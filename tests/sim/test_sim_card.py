@@ -12,7 +12,7 @@ sys.path[:0] = [str(Path(__file__).parents[1] / "analysis"),
 
 import dayflights  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
-from ledl.analysis.manoeuvres import find_manoeuvres  # noqa: E402
+from ledl.analysis.manoeuvres.table import analyse  # noqa: E402
 from ledlmodel import scenario_names, scenario_source  # noqa: E402
 from ledlmodel.scenarios import plan  # noqa: E402
 
@@ -37,7 +37,7 @@ def test_the_finder_names_each_input_at_its_mark(tmp_path, scenario):
                                               "accel2": "z"}}[axes])
     fl = load_flight(path)
     assert fl.axes["gyro1"] == src.axes["gyro1"]
-    found = find_manoeuvres(path)
+    found = analyse(path)
     starts = plan(scenario).starts()
     assert [m.type for m in found] == [kind] * len(starts)
     assert np.allclose([m.start for m in found], starts, atol=0.06)
