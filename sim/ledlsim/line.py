@@ -30,6 +30,15 @@ Unplugging (`unplug_host()` / `replug_host(fd)`): the host-side pty disappears, 
 USB-serial adapter's device node does; bytes the logger sends meanwhile are lost, and
 the line moves bytes for the new pty once it is plugged in again.
 
+A deep buffer (`Line(host_buffer=N)`, `ledl sim --buffer N`): a serial server, a
+Bluetooth module or a radio modem between the logger and the PC takes the logger's
+bytes as fast as its UART sends them and holds up to N of them ahead of the paced link.
+The host-bound direction then reads up to N bytes ahead (instead of its 256-byte FIFO)
+and paces them out; bytes the host does not take hold the link (the receiver's buffer
+full: nothing more is delivered until it reads), so what a dead host left in the buffer
+still drains at the line's speed when a new host opens the port. `SimLogger(buffer=N)`
+runs the firmware's UART unpaced behind it, so every stream fills the buffer at once.
+
 Faults: each direction has a list of `Fault` objects (ledlsim/faults.py); every
 delivered chunk of bytes goes through them in order (`Fault.apply(data, t_sim) ->
 bytes`), so a fault can flip bits, drop, insert or swallow bytes.
@@ -50,6 +59,8 @@ from ledlsim.faults import (  # noqa: F401  (re-exported: line.BitErrors etc.)
 from ledlsim.ptys import SPEEDS, backlog, open_pty, set_speed  # noqa: F401  (re-exported)
 
 FIFO_SIZE = 256
+RECEIVER_BUFFER = 2048  # behind a deep buffer: bytes the PC leaves unread before the line
+# waits (a pty shows at most 4095 waiting; beyond that they pile up unseen in the tty layer)
 BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
 MIN_SLEEP_S = 0.001
 SPEED_POLL_S = 0.005  # how often the ends' termios speeds are read (real seconds)
@@ -60,11 +71,16 @@ class Direction:
     """One direction of the line: reads `src`, paces, applies faults, writes `dst`.
 
     `fifo` holds scheduled bytes not yet delivered; `pending` holds delivered bytes the
-    destination has not taken yet. Together they never exceed FIFO_SIZE.
+    destination has not taken yet. Together they never exceed `capacity` (FIFO_SIZE, or
+    a deep buffer's size); with a deep buffer a destination that stops taking bytes
+    holds the line (`held_up`) instead of letting the buffer drain into `pending`.
     """
 
-    def __init__(self, name, src, dst, byte_s, faults=()):
+    def __init__(self, name, src, dst, byte_s, faults=(), capacity=FIFO_SIZE):
         self.name, self.src, self.dst = name, src, dst
+        self.capacity = capacity
+        self.was_held = False
+        self.receiver_backlog = lambda: 0  # bytes the receiver has not read (Line sets it)
         self.byte_s = byte_s  # real seconds per byte; 0: no pacing
         self.next_byte_s = byte_s  # the sender's speed now: applies from the next run
         self.sender_baud = self.receiver_baud = self.run_baud = 0  # 0: not followed
@@ -87,7 +103,15 @@ class Direction:
         self.enabled = True  # False: the receiver is powered off; bytes vanish
 
     def room(self):
-        return FIFO_SIZE - len(self.fifo) - len(self.pending)
+        return self.capacity - len(self.fifo) - len(self.pending)
+
+    @property
+    def held_up(self):
+        """A deep buffer's receiver has stopped taking bytes (its OS buffer is full, or
+        the pty is): the line waits for it."""
+        if self.capacity <= FIFO_SIZE:
+            return False
+        return len(self.pending) >= FIFO_SIZE or self.receiver_backlog() >= RECEIVER_BUFFER
 
     def take(self, data, now):
         """Bytes read from src at `now` join the schedule (call `deliver(now)` first, so
@@ -123,6 +147,12 @@ class Direction:
         """Move the bytes due by `now` through the faults into `pending`."""
         if not self.fifo:
             return
+        if self.held_up:
+            self.was_held = True
+            return
+        if self.was_held:  # the receiver takes bytes again: a new run from now
+            self.was_held = False
+            self.run_t0, self.run_n = now, 0
         if self.byte_s:
             n = min(len(self.fifo), int((now - self.run_t0) / self.byte_s) - self.run_n)
             if n <= 0:
@@ -148,8 +178,8 @@ class Direction:
 
     def next_due(self):
         """Monotonic time the next byte is due, or None when nothing is scheduled."""
-        if not self.fifo:
-            return None
+        if not self.fifo or self.held_up:
+            return None  # nothing due (a held line waits for its receiver: POLLOUT)
         return self._due(self.run_n) if self.byte_s else 0.0
 
     def flush(self):
@@ -179,7 +209,8 @@ class Line:
     """
 
     def __init__(self, host_fd, logger_fd, baud=9600, speed=1.0,
-                 faults_to_logger=(), faults_to_host=(), host_tty=None, logger_tty=None):
+                 faults_to_logger=(), faults_to_host=(), host_tty=None, logger_tty=None,
+                 host_buffer=0):
         if baud < 0 or speed <= 0:
             raise ValueError("baud must be >= 0 and speed > 0")
         self.baud, self.speed = baud, speed
@@ -192,9 +223,11 @@ class Line:
         for fd in (host_fd, logger_fd):
             os.set_blocking(fd, False)
         self.to_logger = Direction("to_logger", host_fd, logger_fd, byte_s, faults_to_logger)
-        self.to_host = Direction("to_host", logger_fd, host_fd, byte_s, faults_to_host)
+        self.to_host = Direction("to_host", logger_fd, host_fd, byte_s, faults_to_host,
+                                 max(FIFO_SIZE, host_buffer))
         for d in self.directions:
             d.sender_baud = d.receiver_baud = d.run_baud = baud
+        self.to_host.receiver_backlog = lambda: backlog(self.host_tty)
         self._wake_r, self._wake_w = os.pipe()
         self._stop = threading.Event()
         self._thread = None

@@ -35,8 +35,10 @@ class SimLogger:
                  seed=0, start_time=None, logger_id=None, link=None, truth=None,
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
-                 ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None):
+                 ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None,
+                 buffer=0):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
+        self.buffer = buffer  # bytes a serial server / radio holds ahead of the line
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
         if source is None:
@@ -74,7 +76,8 @@ class SimLogger:
         if self.truth and not signals.supports_truth(self.source):
             raise ValueError(f"scenario {scenario!r} cannot write a truth file")
         self.link = Path(link) if link else None
-        self._logger_kw = dict(baud=baud, speed=speed, flights=flights, start_time=start_time,
+        # behind a buffer the logger's UART sends as fast as the buffer takes (line.py)
+        self._logger_kw = dict(baud=0 if buffer else baud, speed=speed, flights=flights, start_time=start_time,
                                logger_id=logger_id, extra_args=extra_args, firmware=firmware,
                                micropython_args=micropython_args,
                                workdir=self._tmp.name, ready_timeout=ready_timeout)
@@ -104,7 +107,8 @@ class SimLogger:
         self.logger.start()
         self.line = line_mod.Line(master, self.logger.uart_fd, self.baud, self.speed,
                                   *self._faults, host_tty=slave,
-                                  logger_tty=self.logger.uart_tty).start()
+                                  logger_tty=self.logger.uart_tty,
+                                  host_buffer=self.buffer).start()
         self._make_link()
 
     def _make_link(self):
@@ -252,6 +256,10 @@ def build_parser():
                    help="override a flight-model parameter, named as in the truth file's "
                         "parameters (e.g. lateral.Cnbeta=0.0007, control_through_boom=false); "
                         "repeatable")
+    p.add_argument("--buffer", type=int, default=0, metavar="BYTES",
+                   help="a serial server or radio link holding up to BYTES between the "
+                        "logger and the paced line: the logger sends as fast as it takes "
+                        "them, the line drains it at --baud (default 0: none)")
     ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
     faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
     for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
@@ -375,7 +383,8 @@ def main(argv=None):
             faults_to_host=faults_from_args(args, "to_host"),
             faults_to_logger=faults_from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=ground.firmware_args(args),
-            ready_timeout=args.ready_timeout, params=args.param, source=source)
+            ready_timeout=args.ready_timeout, params=args.param, source=source,
+            buffer=args.buffer)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "

@@ -38,8 +38,14 @@ def _logger_id(sim):
 
 
 def test_sigkill_mid_stream_then_run_again(tmp_path):
-    with SimLogger(encoding="plain", flights=[60], speed=SPEED, start_time=START, seed=8) as sim:
+    # behind a 64 KiB buffer (a serial server, a radio link): the logger sends as fast as
+    # the buffer takes, so the killed host's stream is still draining when the next
+    # host starts; its pages are kept, not read again
+    with SimLogger(encoding="plain", flights=[130], speed=SPEED, start_time=START, seed=8,
+                   buffer=64 * 1024) as sim:
         lid = _logger_id(sim)
+        pages = len(ring_pages(sim.memory_path.read_bytes()))
+        before = sim.line.to_host.bytes_out
         proc = _spawn(sim.port, tmp_path)
         try:
             wait_until(lambda: dump_records(tmp_path, lid) >= 8 or proc.poll() is not None,
@@ -48,11 +54,12 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
             proc.send_signal(signal.SIGKILL)
             proc.wait(10)
         kept = dump_records(tmp_path, lid)
-        assert 8 <= kept < 22, kept  # killed mid-stream
+        assert 8 <= kept < pages, kept  # killed mid-stream
         verified_before = sum(rec.status == 0 for rec in
                               read_dump(next(tmp_path.glob("*/*.dump"))).records)
         r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
+        line = sim.line.to_host.bytes_out - before
         memory = sim.memory_path.read_bytes()
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
     # a record torn by the kill (rare: one write per record) stays, and costs nothing
@@ -62,6 +69,8 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
             if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
     assert have == set(pages)
     assert f"{verified_before} already in the dump" in r.output, r.output
+    payload = 2048 * (len(pages) + 1)  # the ring pages and the configuration area
+    assert line <= 1.05 * payload, (line, payload, r.output)
 
 
 def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):

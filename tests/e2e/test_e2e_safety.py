@@ -60,6 +60,39 @@ def test_sigkill_mid_stream_then_resume_carries_little_more_than_the_payload(tmp
     assert line <= 1.10 * payload, (line, payload)
 
 
+def test_a_restart_behind_a_deep_buffer_waits_for_it_and_keeps_its_pages(tmp_path):
+    # A serial server / radio link holding 128 KiB between logger and PC: the logger
+    # (unpaced behind it) has filled it with a dead host's READ stream, which drains at
+    # the line's speed (6.6 s here) ahead of any answer to the new host, longer than
+    # its --patience. Every packet of it is a verified page the new host wants.
+    with SimLogger(encoding="plain", flights=[190], speed=20, start_time=START, seed=35,
+                   buffer=128 * 1024) as sim:
+        pages = len(ring_pages(sim.memory_path.read_bytes()))
+        payload = 2048 * (pages + 1)  # the ring pages and the configuration area
+        before = sim.line.to_host.bytes_out
+        dead = subprocess.Popen([sys.executable, "-c",
+                                 "import sys, time; from ledl.link.client import Client;"
+                                 f"c = Client.open({sim.port!r});"
+                                 f"c.send_read_pages(0, {pages}); print('sent', flush=True);"
+                                 "time.sleep(600)"], stdout=subprocess.PIPE, text=True)
+        assert dead.stdout.readline().strip() == "sent"
+        wait_until(lambda: len(sim.line.to_host.fifo) >= 100 * 1024, what="a full buffer")
+        dead.kill()
+        dead.wait(10)
+        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path),
+                                     "--no-convert", "--patience", "3"])
+        assert r.exit_code == 0, r.output
+        line = sim.line.to_host.bytes_out - before
+        memory = sim.memory_path.read_bytes()
+    dump = read_dump(next(tmp_path.glob("*/*.dump")))
+    have = {info.seq for info, rec in dump.best_pages()
+            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    assert have == set(ring_pages(memory))
+    kept = int(r.output.split("kept ")[1].split(" B")[0])
+    assert kept >= 96 * 1024, r.output  # the buffer's pages, not read again
+    assert line <= 1.05 * payload, (line, payload)
+
+
 def test_damaged_dump_is_topped_up_from_the_logger_and_reports_what_is_gone(tmp_path):
     with SimLogger(encoding="plain", flights=[40, 30], speed=25, start_time=START,
                    seed=32) as sim:

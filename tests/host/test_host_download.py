@@ -160,3 +160,90 @@ def test_a_copy_is_final_only_when_it_holds_all_its_page_will_hold():
     assert is_final(page(12, 300, 100), ended)
     assert not is_final(page(12, 300, 60), ended)
     assert is_final(page(11, 0, 60, enc=f.Encoding.PLAIN), recording)  # a full plain page
+
+
+# --- planning one request at a time (link/targets.py) ---------------------------------
+
+
+def _targets(*seqs, config=False):
+    from ledl.link.targets import CONFIG, Target
+
+    out = {s: Target(s, f.page_address(s)) for s in seqs}
+    if config:
+        out[CONFIG] = Target(CONFIG, 0)
+    return out
+
+
+def test_re_reads_go_first_and_ask_for_exactly_the_hole():
+    from ledl.link.targets import next_request
+
+    targets = _targets(10, 11, 12)
+    t = targets[10]
+    t.whole = False
+    t.add(0, bytes(2048))
+    t.mask[512:768] = bytes(256)  # one lost 256-byte packet
+    r = next_request(targets, 256)
+    assert (r.kind, r.first, r.count, r.ranges) == ("memory", t.address + 512, 256,
+                                                    {10: (512, 768)})
+    t.add(512, bytes(256))
+    r = next_request(targets, 256)  # then the pages never read, at most 16 packets
+    assert (r.kind, r.first, r.count) == ("pages", 11, 2)
+
+
+def test_bytes_a_running_stream_may_still_bring_are_not_asked_for():
+    from ledl.link.targets import Request, next_request
+
+    targets = _targets(*range(10, 30))
+    running = Request("pages", 10, 16, 2048, {s: (0, 2048) for s in range(10, 26)})
+    for s in range(10, 26):
+        targets[s].whole = False
+    for s in range(10, 24):  # 14 pages in, a packet (seq 24) on its way, 25 to come
+        targets[s].add(0, bytes(2048))
+    running.last_index = 13
+    coming = running.still_to_come(targets)
+    assert coming == {24: (0, 2048), 25: (0, 2048)}
+    r = next_request(targets, 2048, coming)
+    assert (r.kind, r.first, r.count) == ("pages", 26, 4)
+    memory = Request("memory", targets[24].address + 1024, 3072, 512,
+                     {24: (1024, 2048), 25: (0, 2048)})
+    memory.last_index = 2  # 1536 bytes in: the rest of seq 25 may still come
+    assert memory.still_to_come(targets) == {25: (512, 2048)}
+
+
+def test_nothing_missing_plans_nothing_and_the_config_area_is_a_hole():
+    from ledl.link.targets import CONFIG, next_request
+
+    targets = _targets(config=True)
+    r = next_request(targets, 512)
+    assert (r.kind, r.first, r.count, list(r.ranges)) == ("memory", 0, 2048, [CONFIG])
+    targets[CONFIG].add(0, bytes(2048))
+    assert next_request(targets, 512) is None
+
+
+def test_a_stale_stream_fills_the_dump_before_anything_is_asked(client, fake_logger,
+                                                                tmp_path, pages):
+    from ledl.link.framing import Packet
+    from ledl.transfer.download import Downloader, report_lines
+
+    d = Downloader(client, tmp_path, read_config=False)
+    raw = dict(pages)
+    d.session.stale = [Packet(f.Reply.PAGE_DATA, 99, f.PageData.build(
+        dict(seq=seq, offset=offset, data=raw[seq][offset:offset + 1024])))
+        for seq in (11, 12) for offset in (0, 1024)]
+    d.session.connect = lambda: client.identify()  # keep the prepared stale packets
+    report = d.run()
+    assert report.fetched == len(pages) and report.stale_bytes == 4096
+    asked = [f.ReadPagesArgs.parse(p) for t, p in fake_logger.commands if t == f.Cmd.READ_PAGES]
+    assert not any(a.first_seq <= seq < a.first_seq + a.count for a in asked
+                   for seq in (11, 12))
+    assert any("kept 4096 B" in line for line in report_lines(report))
+
+
+def test_an_unpaced_line_prints_no_efficiency(client, tmp_path, pages):
+    from ledl.transfer.download import report_lines
+
+    report = download(client, tmp_path)  # a pty moves bytes far faster than its baud
+    text = "\n".join(report_lines(report))
+    assert report.line_overrun > 1 and "efficiency not measured" in text, text
+    report.line_bytes = int(report.capacity_bytes * 0.9)  # as on a real 9600-baud line
+    assert f"efficiency {report.efficiency:.3f}" in "\n".join(report_lines(report))

@@ -162,3 +162,61 @@ def test_silence_drops_a_packet_that_never_completes():
     start = time.monotonic()
     assert link.receive(start + 5) == Packet(0x80, 1, b"ok")
     assert time.monotonic() - start < 2
+
+
+class StaleStream:
+    """The far end of a pty behind a deep buffer: a dead host's stream drains for
+    `seconds` (one packet per `every` s) before the OK to the first ABORT comes out."""
+
+    def __init__(self, seconds, every=0.05):
+        import os
+        import threading
+        import tty
+
+        self.master, self._slave = os.openpty()  # the slave stays open: no EIO between
+        tty.setraw(self.master)
+        tty.setraw(self._slave)
+        self.path = os.ttyname(self._slave)
+        self.seconds, self.every, self.aborts = seconds, every, []
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self):
+        import os
+        import select
+
+        from ledl.link.framing import Receiver
+
+        rx, t0, n = Receiver(), time.monotonic(), 0
+        while time.monotonic() - t0 < self.seconds + 1:
+            if select.select([self.master], [], [], self.every)[0]:
+                rx.feed(os.read(self.master, 256))
+                while (p := rx.next_packet()) is not None:
+                    self.aborts.append(p.seq)
+            if time.monotonic() - t0 < self.seconds:
+                body = f.PageData.build(dict(seq=5, offset=256 * (n % 8), data=bytes(256)))
+                os.write(self.master, encode_packet(f.Reply.PAGE_DATA, 77, body))
+                n += 1
+            elif self.aborts:
+                os.write(self.master, encode_packet(f.Reply.OK, self.aborts[0]))
+                return
+
+    def close(self):
+        import os
+
+        self.thread.join(5)
+        os.close(self.master)
+        os.close(self._slave)
+
+
+def test_an_abort_answered_behind_a_deep_buffer_is_waited_for(monkeypatch):
+    from ledl.link import client as client_mod
+
+    monkeypatch.setattr(client_mod, "ABORT_AGAIN_S", 0.4)  # a lost ABORT is sent again
+    stale = StaleStream(seconds=2.0)  # ~4 times the wait for one packet at 115200 baud
+    kept = []
+    with client_mod.Client.open(stale.path, 115200) as client:
+        assert client.end_stream(keep=kept.append)
+    stale.close()
+    assert len(kept) >= 20 and all(p.type == f.Reply.PAGE_DATA for p in kept)
+    assert len(stale.aborts) >= 2  # sent again while the stream flowed

@@ -30,6 +30,8 @@ GAIN = 1.03  # a new size must promise 3 % more payload per wire byte (1 % waver
 # on the simulated line at 1e-5: each move that proves wrong costs a lost packet)
 START = 512  # the first packets: 0.90 at BER 1e-4 (256: 0.92), ~1.5 % on a clean line
 PRIOR = 0.5  # errors assumed before any is seen
+PRIME_MIN = 256  # wire bytes a packet needs to say something about the line (a short
+# reply at 1e-4 is clean 97 % of the time: a few of them would only feed the prior)
 
 
 def efficiency(chunk, ber):
@@ -59,6 +61,15 @@ class ChunkPolicy:
         self.since_change += 1
         self.since_error = self.since_error + 1 if outcome == "clean" else 0
         self._decide()
+
+    def prime(self, packets):
+        """Start from what the line has already shown: stream packets received before
+        the first request (a dead host's stream, kept by the session). Packets that
+        arrived are the survivors, so this leans optimistic; the losses show soon."""
+        for packet in packets:
+            wire = len(packet.payload) + OVERHEAD - 6
+            if wire >= PRIME_MIN:
+                self.observe(wire, "clean")
 
     def ber(self):
         """Estimated bit error rate, with PRIOR errors' worth of doubt (0 before any

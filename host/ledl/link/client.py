@@ -12,6 +12,13 @@ from ..errors import DeviceError, FormatError, LinkError
 from .port import Link, device_error
 
 R = f.Reply
+CONFIG_REPLY_SIZE = f.MAX_PAYLOAD  # GET/SET_CONFIG: the 16-channel JSON is 1438 bytes
+# (~1.5 s at 9600), more with longer names: the reply timeout is budgeted for a full packet
+ABORT_AGAIN_S = 2.0  # an ABORT unanswered while a stale stream flows is sent again
+# after this (it may have been lost), then at doubling intervals ...
+ABORT_AGAIN_MAX_S = 16.0  # ... up to this; each costs 10 bytes and an OK of 10 bytes
+STALE_STREAM_BYTES = 2 * f.MEMORY_SIZE  # more stale stream than any read can carry
+# (the whole memory, framing included) means something other than a logger streaming
 
 
 def _parse(struct, packet):
@@ -89,13 +96,14 @@ class Client:
                 return out
 
     def get_config(self):
-        # the JSON with the whole channel table is ~1.4 KB: budget the reply as a full packet
-        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
+        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG,
+                                reply_size=CONFIG_REPLY_SIZE))
 
     def set_config(self, changes):
         """Merge `changes` (dict) into the configuration; returns the new configuration."""
         body = json.dumps(changes, separators=(",", ":")).encode()
-        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
+        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG,
+                                reply_size=CONFIG_REPLY_SIZE))
 
     def ping(self, data=b"ledl", retries=2):
         reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data),
@@ -107,24 +115,38 @@ class Client:
     def abort(self):
         self._call(f.Cmd.ABORT)
 
-    def end_stream(self):
+    def end_stream(self, keep=None):
         """End a READ stream an earlier session left running (a host killed mid-stream:
         the logger would go on streaming for minutes, each reply waiting behind a
-        stream packet). ABORT is answered after the packet on the wire, so the wait is
-        one packet time at most; a silent line ends it sooner. True when answered."""
-        link = self.link
-        seq = link.send(f.Cmd.ABORT)
-        deadline = time.monotonic() + link.reply_timeout(0, 0) + link.gap_timeout(f.PAGE_SIZE)
-        idle = link.reply_timeout(0, 16)
-        while (packet := link.receive(deadline, idle)) is not None:
-            if packet.seq == seq and packet.type in (R.OK, R.ERROR):
-                return True
-        return False
+        stream packet). ABORT is answered after the packet on the wire; a silent line
+        ends the wait sooner. True when answered.
 
-    def hello(self):
-        """IDENTIFY after ending any stream left running: the first words of a session."""
-        self.end_stream()
-        return self.identify()
+        Behind a deep buffer (a serial server, a radio link) the answer comes only after
+        what the buffer holds of the old stream, a minute or more: the wait goes on as
+        long as the logger's packets keep coming (each proves it is there), the ABORT
+        is sent again now and then in case it was lost, and `keep(packet)` gets every
+        stream packet on the way, verified data the caller may use."""
+        link = self.link
+        asked = {link.send(f.Cmd.ABORT)}
+        wait = link.reply_timeout(0, 0) + link.gap_timeout(f.PAGE_SIZE)  # one packet
+        idle = link.reply_timeout(0, 16)
+        now = time.monotonic()
+        deadline, again, every = now + wait, now + ABORT_AGAIN_S, ABORT_AGAIN_S
+        budget = link.bytes_in + STALE_STREAM_BYTES
+        while (packet := link.receive(deadline, idle)) is not None:
+            if packet.seq in asked and packet.type in (R.OK, R.ERROR):
+                return True
+            if packet.type < R.OK or link.bytes_in > budget:
+                continue  # an echo of a command is no sign of a logger
+            if keep is not None and packet.type in STREAM_DATA:
+                keep(packet)
+            now = time.monotonic()
+            deadline = now + wait
+            if now >= again:
+                asked.add(link.send(f.Cmd.ABORT))
+                every = min(2 * every, ABORT_AGAIN_MAX_S)
+                again = now + every
+        return False
 
     def set_clock(self, unix_s=None):
         """Set the logger's clock to `unix_s` (default: now), rebuilt on every attempt."""

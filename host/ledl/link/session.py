@@ -32,10 +32,11 @@ class Session:
         self.bad_bauds = set()  # speeds that misbehaved in this session
         self.bauds_used = [self.link.baud]
         self.fallbacks = 0
+        self.stale = []  # packets of a stream a dead host left running (verified data)
 
     # --- connecting ----------------------------------------------------------------------
     def connect(self):
-        """End any stream a dead host left running, IDENTIFY (at the port's baud, else at
+        """End any stream a dead host left running (its packets kept in `stale`), IDENTIFY (at the port's baud, else at
         baud_max, else, when bytes came at the wrong speed, at the other speeds: an
         interrupted session may have left the logger there), then speed up if allowed.
 
@@ -69,7 +70,7 @@ class Session:
         """IDENTIFY after ending a stale stream; not thorough: only if ABORT was answered
         (a quick look at a speed the logger might have been left at)."""
         try:
-            if not self.client.end_stream() and not thorough:
+            if not self.client.end_stream(keep=self.stale.append) and not thorough:
                 return None
             return self.client.identify()
         except PortGone:

@@ -16,12 +16,14 @@ from ..link.adapt import ChunkPolicy
 from ..store.dump import DumpWriter, dump_path, read_dump
 from ..store.lock import FolderLock
 from ..errors import LedlError, LinkError
-from ..link.fetch import CONFIG, Fetcher, Target
+from ..link.fetch import Fetcher
+from ..link.targets import CONFIG, Target
 from ..store.pages import check_page
 from ..store.verify import seq_ranges
 from ..link.session import NoLogger, Session
 
 PATIENCE_S = 60.0  # how long a download waits for a silent or vanished line
+PACED_SLACK = 1.02  # a paced line carries at most its capacity; 2 % for the clocks
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,11 +72,21 @@ class DownloadReport:
     capacity_bytes: float = 0.0  # what the line could have carried meanwhile
     dump_damage: str = ""  # damage the existing dump had (kept as found, never cut)
     interrupted: bool = False  # stopped by Ctrl-C (what was verified is in the dump)
+    stale_bytes: int = 0  # bytes kept from the stream a dead host left running
+    line_bytes: int = 0  # bytes that came in on the line, framing and garbage included
 
     @property
     def efficiency(self):
         """Useful payload bytes / line capacity (8N1: baud/10 bytes a second)."""
         return self.useful_bytes / self.capacity_bytes if self.capacity_bytes else 0.0
+
+    @property
+    def line_overrun(self):
+        """How many times more the line carried than its baud allows in the time taken
+        (> 1: not a paced serial line: an unpaced or sped-up simulator, a USB device
+        that ignores the baud), or 0 when it did not."""
+        ratio = self.line_bytes / self.capacity_bytes if self.capacity_bytes else 0.0
+        return ratio if ratio > PACED_SLACK else 0.0
 
     @property
     def pages_fetched_twice(self):
@@ -94,13 +106,19 @@ def report_lines(report):
         f"{r.reread} re-read, {len(r.bad)} damaged, {len(r.unread)} unread"
         + (f", {len(r.gone)} gone" if r.gone else ""),
         f"  {r.bytes} B received ({r.duplicate_bytes} B twice) in {r.elapsed_s:.1f} s at "
-        f"{arrows(r.bauds)} baud, efficiency {r.efficiency:.3f} (payload / line capacity)",
+        f"{arrows(r.bauds)} baud, " + (
+            f"efficiency not measured (the line carried {r.line_overrun:.1f} times what "
+            f"its baud allows: unpaced or sped up)" if r.line_overrun else
+            f"efficiency {r.efficiency:.3f} (payload / line capacity)"),
         f"  line: {r.requests} requests, {r.lost_packets} packets lost, "
         f"{r.repaired_packets} repaired, chunk {arrows(r.chunks)} B"
         + (f", {r.reconnects} reconnect(s)" if r.reconnects else ""),
         f"dump: {r.dump_path}" + ("; configuration area unchanged (not read again)"
                                   if r.config_unchanged else ""),
     ]
+    if r.stale_bytes:
+        lines.append(f"  kept {r.stale_bytes} B of the stream a dead host left running "
+                     f"(verified pages, not read again)")
     if r.dump_damage:
         lines.append(f"the dump was damaged before this download ({r.dump_damage}); "
                      f"intact records kept, what the logger still had fetched again")
@@ -197,6 +215,7 @@ class Downloader:
         self.patience = patience
         self._t0 = time.monotonic()
         self._cap0 = client.link.capacity_bytes()
+        self._bytes0 = client.link.bytes_in
         self._total = 0
         self._done = 0
 
@@ -247,6 +266,7 @@ class Downloader:
         link = self.client.link
         report.elapsed_s = time.monotonic() - self._t0
         report.capacity_bytes = link.capacity_bytes() - self._cap0
+        report.line_bytes = link.bytes_in - self._bytes0
         report.bauds = list(self.session.bauds_used)
         report.baud = link.baud
         report.reconnects = link.reopened
@@ -286,6 +306,9 @@ class Downloader:
             fetcher.add(Target(CONFIG, 0))
         for seq in todo:
             fetcher.add(Target(seq, f.page_address(seq)))
+        stale, self.session.stale = self.session.stale, []
+        self.policy.prime(stale)  # the packet size from what the line has shown
+        report.stale_bytes = fetcher.preload(stale)
         left = fetcher.run()
         report.gone.extend(fetcher.gone)
         report.unread.extend(k for k in left if k != CONFIG)
