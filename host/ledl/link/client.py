@@ -148,6 +148,11 @@ class Client:
                 again = now + every
         return False
 
+    def hello(self):
+        """IDENTIFY after ending any stream left running: the first words of a session."""
+        self.end_stream()
+        return self.identify()
+
     def set_clock(self, unix_s=None):
         """Set the logger's clock to `unix_s` (default: now), rebuilt on every attempt."""
         def payload():
