@@ -247,3 +247,30 @@ def test_an_unpaced_line_prints_no_efficiency(client, tmp_path, pages):
     assert report.line_overrun > 1 and "efficiency not measured" in text, text
     report.line_bytes = int(report.capacity_bytes * 0.9)  # as on a real 9600-baud line
     assert f"efficiency {report.efficiency:.3f}" in "\n".join(report_lines(report))
+
+
+def test_a_logger_of_another_geometry_says_what_differs_not_a_refusal_code(client,
+                                                                           fake_logger):
+    from ledl.link.client import IncompatibleLogger
+
+    fake_logger.page_size = 4096
+    with pytest.raises(IncompatibleLogger) as info:
+        client.identify()
+    assert isinstance(info.value, DeviceError)  # exit 4, as any DeviceError
+    assert str(info.value).startswith(f"logger {pb.LOGGER_ID} reports page size 4096")
+    assert "refused" not in str(info.value)
+
+
+def test_the_configuration_reply_is_waited_for_as_long_as_its_16_channels_take(monkeypatch):
+    from ledl.link.client import Client
+    from ledl.link.framing import Packet
+    from ledl.link.port import Link
+
+    asked = []
+    monkeypatch.setattr(Link, "command", lambda self, cmd, payload, expect, size, retries:
+                        asked.append(size) or Packet(f.Reply.CONFIG, 1, b"{}"))
+    link = Link.__new__(Link)
+    link.baud = 9600
+    Client(link).get_config()
+    # the default 16-channel configuration is 1438 bytes: 1.5 s at 9600 baud
+    assert link.reply_timeout(0, asked[0]) > (1438 + f.PACKET_OVERHEAD) * 10 / 9600 + 0.25

@@ -22,7 +22,8 @@ moves up.
 import math
 
 SIZES = (2048, 1024, 512, 256, 128, 64, 32)
-OVERHEAD = 16  # framing (10) + seq and offset (6)
+FRAMING = 10  # sync, header and CRC of every packet (PROTOCOL.md Packets)
+OVERHEAD = FRAMING + 6  # + seq and offset in front of the data
 MEMORY = 24.0  # packets: the estimate's exponential memory, at least ...
 MEMORY_BITS = 8 * 12288.0  # ... and at least 12 KiB of line: small packets see few errors
 MIN_EVIDENCE = 4.0  # packets seen before the size may move
@@ -67,7 +68,7 @@ class ChunkPolicy:
         the first request (a dead host's stream, kept by the session). Packets that
         arrived are the survivors, so this leans optimistic; the losses show soon."""
         for packet in packets:
-            wire = len(packet.payload) + OVERHEAD - 6
+            wire = len(packet.payload) + FRAMING
             if wire >= PRIME_MIN:
                 self.observe(wire, "clean")
 

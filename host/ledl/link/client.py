@@ -6,10 +6,11 @@ structures of formats.py (construct Containers: attribute access, e.g. `.logger_
 import json
 import struct
 import time
+import typing
 
 from .. import formats as f
-from ..errors import DeviceError, FormatError, LinkError
-from .port import Link, device_error
+from ..errors import DeviceError, FormatError, LedlError, LinkError
+from .port import REPLY_SIZE, RETRIES, Link, device_error
 
 R = f.Reply
 CONFIG_REPLY_SIZE = f.MAX_PAYLOAD  # GET/SET_CONFIG: the 16-channel JSON is 1438 bytes
@@ -17,8 +18,21 @@ CONFIG_REPLY_SIZE = f.MAX_PAYLOAD  # GET/SET_CONFIG: the 16-channel JSON is 1438
 ABORT_AGAIN_S = 2.0  # an ABORT unanswered while a stale stream flows is sent again
 # after this (it may have been lost), then at doubling intervals ...
 ABORT_AGAIN_MAX_S = 16.0  # ... up to this; each costs 10 bytes and an OK of 10 bytes
+FLIGHTS_REPLY_SIZE = 2 + 20 * f.FLIGHTS_PER_REPLY  # PROTOCOL.md 0x83: count, 20-byte entries
+STREAM_OVERRUN = 2  # a stream generator gives up after twice its wire time ...
+STREAM_SLACK_S = 5.0  # ... plus this (a stream far past its length has gone wrong)
 STALE_STREAM_BYTES = 2 * f.MEMORY_SIZE  # more stale stream than any read can carry
 # (the whole memory, framing included) means something other than a logger streaming
+
+
+class Stopped(typing.NamedTuple):
+    flight: int
+    frames: int
+
+
+class Marked(typing.NamedTuple):
+    frame: int
+    mark: int
 
 
 def _parse(struct, packet):
@@ -70,7 +84,7 @@ class Client:
     def __exit__(self, *exc):
         self.close()
 
-    def _call(self, cmd, payload=b"", expect=R.OK, reply_size=64, retries=2):
+    def _call(self, cmd, payload=b"", expect=R.OK, reply_size=REPLY_SIZE, retries=RETRIES):
         expect = expect if isinstance(expect, tuple) else (expect,)
         return self.link.command(cmd, payload, expect, reply_size, retries)
 
@@ -90,7 +104,7 @@ class Client:
         while True:
             arg = struct.pack("<H", len(out)) if out else b""
             page = _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, arg, expect=R.FLIGHTS,
-                                                reply_size=2 + 20 * f.FLIGHTS_PER_REPLY))
+                                                reply_size=FLIGHTS_REPLY_SIZE))
             out.extend(page)
             if len(page) < f.FLIGHTS_PER_REPLY:
                 return out
@@ -105,7 +119,7 @@ class Client:
         return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG,
                                 reply_size=CONFIG_REPLY_SIZE))
 
-    def ping(self, data=b"ledl", retries=2):
+    def ping(self, data=b"ledl", retries=RETRIES):
         reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data),
                            retries=retries)
         if reply.payload != bytes(data):
@@ -175,14 +189,14 @@ class Client:
         return _parse(f.StartOk, self._call(f.Cmd.START, retries=0)).flight
 
     def stop(self):
-        """Stop recording; returns (flight, frames)."""
+        """Stop recording; returns Stopped(flight, frames)."""
         ok = _parse(f.StopOk, self._call(f.Cmd.STOP, retries=0))
-        return ok.flight, ok.frames
+        return Stopped(flight=ok.flight, frames=ok.frames)
 
     def mark(self):
-        """Record a pilot mark; returns (frame, mark number)."""
+        """Record a pilot mark; returns Marked(frame, mark number)."""
         ok = _parse(f.MarkOk, self._call(f.Cmd.MARK, retries=0))
-        return ok.frame, ok.mark
+        return Marked(frame=ok.frame, mark=ok.mark)
 
     def erase(self, through_seq=f.ERASE_ALL, token=None):
         """Erase pages with seq <= through_seq (fetching a token first); returns pages erased."""
@@ -225,7 +239,8 @@ class Client:
         gap = link.gap_timeout(chunk)
         seq = link.send(cmd, args)
         first_wait = link.reply_timeout(len(args), 0) + gap
-        deadline = time.monotonic() + first_wait + 2 * expected_bytes * link.byte_time + 5
+        deadline = time.monotonic() + first_wait + \
+            STREAM_OVERRUN * expected_bytes * link.byte_time + STREAM_SLACK_S
         idle = first_wait
         while (packet := link.receive(deadline, idle)) is not None:
             if packet.seq != seq:
@@ -249,14 +264,24 @@ _GEOMETRY = (("protocol", f.PROTOCOL_VERSION, "protocol version"),
              ("ring_pages", f.RING_PAGES, "ring pages"))
 
 
+class IncompatibleLogger(DeviceError):
+    """The logger's protocol or geometry is not what this ledl reads (not a refusal:
+    the message says what differs; exit status as for any DeviceError)."""
+
+    def __init__(self, message):
+        self.code, self.message, self.command = None, message, f.Cmd.IDENTIFY
+        LedlError.__init__(self, message)
+
+
 def check_identity(ident):
-    """`ident` if this host can read that logger, else DeviceError saying what differs."""
+    """`ident` if this host can read that logger, else IncompatibleLogger saying what
+    differs."""
     for field, known, what in _GEOMETRY:
         if ident[field] != known:
-            raise DeviceError(f"logger {ident.logger_id} reports {what} {ident[field]}; this "
+            raise IncompatibleLogger(f"logger {ident.logger_id} reports {what} {ident[field]}; this "
                               f"ledl reads {what} {known} only (docs/FORMAT.md): update ledl "
                               f"or the logger's firmware")
     if ident.max_payload < f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD:
-        raise DeviceError(f"logger {ident.logger_id} sends at most {ident.max_payload} bytes "
+        raise IncompatibleLogger(f"logger {ident.logger_id} sends at most {ident.max_payload} bytes "
                           f"a packet; a page needs {f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
     return ident

@@ -22,6 +22,7 @@ import time
 from .. import formats as f
 from .client import parse_stream_packet
 from ..errors import FormatError, LinkError
+from .adapt import OVERHEAD
 from .targets import CONFIG, next_request
 
 R = f.Reply
@@ -115,7 +116,7 @@ class Fetcher:
         `request` stays `self.running` only in the last case."""
         link = self.client.link
         gap = link.gap_timeout(request.chunk)
-        idle = gap if request.heard else link.reply_timeout(16, 0) + gap
+        idle = gap if request.heard else link.reply_timeout(f.ReadMemoryArgs.sizeof(), 0) + gap
         got, left, heard = 0, request.remaining(self.targets), link.bytes_in
         while left > 0:
             try:
@@ -138,7 +139,7 @@ class Fetcher:
         if request.last_index < 0 and link.bytes_in - heard > request.chunk:
             # Bytes came but not one good packet of this stream: all lost to errors.
             for _ in range(LOST_PER_GAP):
-                self.policy.observe(request.chunk + 16, "lost")
+                self.policy.observe(request.chunk + OVERHEAD, "lost")
         if self.running is request:
             self.running = None
         return got
@@ -152,7 +153,7 @@ class Fetcher:
         if done is not None:
             lost = min(max(done.packets - 1 - request.last_index, 0), LOST_PER_GAP)
             for _ in range(lost):
-                self.policy.observe(request.chunk + 16, "lost")
+                self.policy.observe(request.chunk + OVERHEAD, "lost")
                 self.stats.lost_packets += 1
 
     def _take(self, packet, request=None, earlier=None):
@@ -245,6 +246,6 @@ class Fetcher:
         lost = min(max(index - request.last_index - 1, 0), LOST_PER_GAP)
         request.last_index = max(request.last_index, index)
         for _ in range(lost):
-            self.policy.observe(request.chunk + 16, "lost")
+            self.policy.observe(request.chunk + OVERHEAD, "lost")
             self.stats.lost_packets += 1
         self.policy.observe(wire, "repaired" if repaired else "clean")

@@ -13,8 +13,17 @@ from ..errors import BusyError, DeviceError, LinkError
 from .framing import Packet, Receiver, encode_packet
 
 POLL_S = 0.05  # longest a single port read blocks; every wait is bounded by a deadline
-REOPEN_POLL_S = 0.2  # how often a vanished port is tried again
-SETTLE_S = 0.02  # after a baud change, before the first byte at the new speed
+REOPEN_POLL_S = 0.2  # how often a vanished port is tried again (a USB adapter re-enumerates
+# in 0.5-2 s)
+SETTLE_S = 0.02  # after a baud change, before the first byte at the new speed (PROTOCOL.md
+# SET_BAUD: the logger switches after its OK has left, ~10 ms at 9600)
+REPLY_SLACK_S = 0.25  # PROTOCOL.md Timing: the logger answers within 100 ms of a command's
+# last byte; the rest is the host's and the OS's scheduling (a USB adapter's 16 ms latency)
+GAP_MIN_S = 0.1  # PROTOCOL.md Timing: the stream-gap silence is at least this ...
+GAP_BYTES = 64  # ... or this many byte times (a logger refilling its 256-byte FIFO late)
+REPLY_SIZE = 64  # reply bytes a command's timeout is budgeted for unless it says more
+RETRIES = 2  # resends of an idempotent command before LinkError: one lost request and
+# one lost reply on a line at 1e-4 (both rare) still get through
 _DATA_TYPES = frozenset((f.Reply.PAGE_DATA, f.Reply.MEMORY_DATA))
 
 
@@ -108,13 +117,13 @@ class Link:
 
     def reply_timeout(self, request_len, reply_len):
         wire = request_len + reply_len + 2 * f.PACKET_OVERHEAD
-        return wire * self.byte_time + 0.25
+        return wire * self.byte_time + REPLY_SLACK_S
 
     def gap_timeout(self, chunk=f.PAGE_SIZE):
         """Silence allowed between stream packets, or between bytes of one packet."""
         chunk = chunk or f.PAGE_SIZE
         packet = chunk + f.PAGE_DATA_OVERHEAD + f.PACKET_OVERHEAD
-        return max(0.1, 64 * self.byte_time) + packet * self.byte_time
+        return max(GAP_MIN_S, GAP_BYTES * self.byte_time) + packet * self.byte_time
 
     # --- packets -------------------------------------------------------------------
     def send(self, ptype, payload=b""):
@@ -192,7 +201,8 @@ class Link:
             self.bytes_in += len(data)
             self.rx.feed(data)
 
-    def command(self, ptype, payload=b"", expect=(f.Reply.OK,), reply_size=64, retries=2):
+    def command(self, ptype, payload=b"", expect=(f.Reply.OK,), reply_size=REPLY_SIZE,
+                retries=RETRIES):
         """Send a command and return its reply packet.
 
         payload: bytes, or a callable building them per attempt (e.g. SET_CLOCK).

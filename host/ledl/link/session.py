@@ -13,11 +13,14 @@ from ..errors import DeviceError, LedlError, LinkError
 from .port import SETTLE_S, PortGone
 
 
-
 class NoLogger(LinkError):
     """Nothing like a logger answers on the port: fail now, not patiently."""
 
+
+# The PING that proves a new speed: 64 bytes of the patterns a marginal link garbles
+# first (all-zero and all-one bytes, alternating bits, the sync word, CR LF, XON/XOFF)
 PROBE = bytes([0x00, 0xFF, 0x55, 0xAA, 0xEB, 0x90, 0x0D, 0x0A, 0x11, 0x13]) * 6 + b"ledl"
+PROBATION_SLACK_S = 1.0  # beyond the logger's f.PROBATION_S: its clock and the line's
 
 
 class Session:
@@ -122,7 +125,7 @@ class Session:
 
     def _await_probation(self):
         """After a failed switch the logger reverts to 9600 within f.PROBATION_S."""
-        deadline = time.monotonic() + f.PROBATION_S + 1.0
+        deadline = time.monotonic() + f.PROBATION_S + PROBATION_SLACK_S
         while time.monotonic() < deadline:
             if self._probe(retries=0):
                 return True

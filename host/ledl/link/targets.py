@@ -148,7 +148,8 @@ def next_request(targets, chunk, coming=None):
         end = min(end, start + limit)
         ranges = {t.key: (max(start - t.address, 0), min(end - t.address, f.PAGE_SIZE))
                   for t in members if t.address < end and start < t.address + f.PAGE_SIZE}
-        return Request("memory", start, end - start, chunk, ranges)
+        return Request(kind="memory", first=start, count=end - start, chunk=chunk,
+                       ranges=ranges)
     whole = sorted(t.key for t in targets.values() if t.whole and t.key not in coming)
     if not whole:
         return None
@@ -156,7 +157,7 @@ def next_request(targets, chunk, coming=None):
     while count < most and count < len(whole) and whole[count] == whole[0] + count:
         count += 1
     ranges = {s: (0, f.PAGE_SIZE) for s in whole[:count]}
-    return Request("pages", whole[0], count, chunk, ranges)
+    return Request(kind="pages", first=whole[0], count=count, chunk=chunk, ranges=ranges)
 
 
 def _merge(holes):

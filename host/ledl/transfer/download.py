@@ -226,7 +226,8 @@ class Downloader:
             flights = self._query(lambda: list(self.client.list_flights()))
             path = dump_path(self.out_dir, ident.logger_id)
             existing = read_dump(path) if path.exists() else None
-            report = DownloadReport(ident.logger_id, path, self.client.link.baud, flights)
+            report = DownloadReport(logger_id=ident.logger_id, dump_path=path,
+                                    baud=self.client.link.baud, flights=flights)
             todo = plan(flights, final_seqs(existing, flights), self.everything)
             report.planned = len(todo)
             report.skipped = sum(fl.last_seq - fl.first_seq + 1 for fl in flights) - len(todo)
@@ -300,8 +301,8 @@ class Downloader:
         def complete(target):
             return self._complete(target, writer, report)
 
-        fetcher = Fetcher(self.session, self.policy, report, self.patience, complete,
-                          self._tick)
+        fetcher = Fetcher(self.session, self.policy, stats=report, patience=self.patience,
+                          on_complete=complete, on_bytes=self._tick)
         if read_config:
             fetcher.add(Target(CONFIG, 0))
         for seq in todo:
@@ -342,7 +343,8 @@ class Downloader:
         self._done += nbytes
         if self.progress:
             elapsed = time.monotonic() - self._t0
-            self.progress(Progress(self._done, max(self._total, self._done), elapsed))
+            self.progress(Progress(done_bytes=self._done,
+                                   total_bytes=max(self._total, self._done), elapsed_s=elapsed))
 
     def close(self):
         self.session.close()
@@ -351,8 +353,8 @@ class Downloader:
 def download(client, out_dir, everything=False, chunk=0, progress=None, read_config=True,
              baud_max=None, patience=PATIENCE_S, log=None):
     """Download the logger behind `client` into OUT_DIR/<logger-id>/logger-<id>.dump."""
-    d = Downloader(client, out_dir, everything, chunk, progress, read_config, baud_max,
-                   patience, log)
+    d = Downloader(client, out_dir, everything=everything, chunk=chunk, progress=progress,
+                   read_config=read_config, baud_max=baud_max, patience=patience, log=log)
     try:
         return d.run()
     finally:

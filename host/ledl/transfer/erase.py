@@ -7,6 +7,7 @@ the erase, and the refusal names them. `force` erases anyway. The erase itself g
 through the firmware's guarded two-step ERASE_TOKEN / ERASE (PROTOCOL.md).
 """
 import dataclasses
+import typing
 
 from .. import formats as f
 from .download import final_seqs, seq_ranges
@@ -29,14 +30,19 @@ class EraseReport:
     forced: bool = False
 
 
+class ErasePlan(typing.NamedTuple):
+    would_erase: list  # seqs an erase through `through_seq` would free
+    not_verified: list  # of those, the seqs not verified (and final) on disk
+
+
 def erase_plan(flights, dump, through_seq=f.ERASE_ALL):
-    """(seqs an erase through `through_seq` would free, those not verified on disk).
+    """What an erase through `through_seq` would free and what of it the PC lacks.
 
     The flight being recorded is never erased by the firmware, so it is left out."""
     would = [s for fl in flights if not fl.flags.recording
              for s in range(fl.first_seq, fl.last_seq + 1) if s <= through_seq]
     have = final_seqs(dump, flights)
-    return would, [s for s in would if s not in have]
+    return ErasePlan(would_erase=would, not_verified=[s for s in would if s not in have])
 
 
 def verified_erase(client, out_dir, force=False, through_seq=f.ERASE_ALL):
@@ -49,7 +55,8 @@ def verified_erase(client, out_dir, force=False, through_seq=f.ERASE_ALL):
     path = dump_path(out_dir, ident.logger_id)
     dump = read_dump(path) if path.exists() else None
     would, missing = erase_plan(flights, dump, through_seq)
-    report = EraseReport(ident.logger_id, path, through_seq, would, missing, forced=force)
+    report = EraseReport(logger_id=ident.logger_id, dump_path=path, through_seq=through_seq,
+                         would_erase=would, not_verified=missing, forced=force)
     if missing and not force:
         where = f"in {path}" if dump is not None else f"(no dump at {path})"
         raise NotVerifiedError(
