@@ -1,7 +1,9 @@
 """Download on a faulty line (issues 5 and 11): link efficiency of a 2-minute flight and
 of a full memory at 9600 baud at bit error rates 0, 1e-5 and 1e-4, undetected corruption
 over many faulty downloads, pages fetched twice after a disconnect, and the bytes on the
-line of a full-memory download whose host is killed (SIGKILL) halfway, then run again.
+line of a full-memory download whose host is killed (SIGKILL) halfway, then run again,
+directly and behind deep buffers (64 KiB; 256 KiB filled by a dead host's READ of every
+page). The noisy line of issue 26 through an independent line model: bench_noisy.py.
 
 Efficiency = payload / line capacity in simulated time: payload is every byte delivered
 verified to the dump (the flight's pages, or 255 ring pages, + the config area), capacity
@@ -139,9 +141,13 @@ def after_disconnects(speed):
     return out
 
 
-def resumed_after_kill(speed):
-    """(bytes to the host / payload, complete, simulated s) of a full-memory download
-    killed (SIGKILL) when half the pages are in the dump, then run again."""
+def resumed_after_kill(speed, buffer=0, dead_reads_all=False):
+    """(bytes to the host / payload, complete, simulated s, bytes kept from the stale
+    stream) of a full-memory download killed (SIGKILL) when half the pages are in the
+    dump, then run again. `buffer`: bytes a serial server / radio link holds between
+    logger and PC (the logger unpaced behind it); `dead_reads_all`: the dead host had
+    asked for every page in one READ_PAGES (as ledl did before issue 26), so the stale
+    stream fills the whole buffer."""
     import signal
     import subprocess
 
@@ -149,29 +155,40 @@ def resumed_after_kill(speed):
 
     with tempfile.TemporaryDirectory() as tmp:
         with SimLogger(flights=[FULL_FLIGHT_S], speed=speed, seed=1, start_time=1765600000,
-                       encoding="plain") as sim:
+                       encoding="plain", buffer=buffer) as sim:
             with Client.open(sim.port) as client:
                 lid = client.identify().logger_id
             path = dump_path(tmp, lid)
             before, t0 = sim.line.to_host.bytes_out, sim.line.sim_elapsed()
-            proc = subprocess.Popen([sys.executable, "-m", "ledl.cli", "download", "--port",
-                                     sim.port, "--out", tmp, "--no-convert"],
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            if dead_reads_all:
+                code = (f"import time; from ledl.link.client import Client; "
+                        f"c = Client.open({sim.port!r}); c.send_read_pages(0, 255); "
+                        f"print('sent', flush=True); time.sleep(600)")
+                proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                                        text=True)
+                proc.stdout.readline()
+                wanted = lambda: len(sim.line.to_host.fifo) >= 0.9 * buffer  # noqa: E731
+            else:
+                proc = subprocess.Popen([sys.executable, "-m", "ledl.cli", "download",
+                                         "--port", sim.port, "--out", tmp, "--no-convert"],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                wanted = lambda: path.exists() and path.stat().st_size >= 128 * 2068  # noqa
             deadline = time.monotonic() + 1200
-            while time.monotonic() < deadline and proc.poll() is None:
-                if path.exists() and path.stat().st_size >= 128 * 2068:
-                    break
+            while time.monotonic() < deadline and proc.poll() is None and not wanted():
                 time.sleep(0.05)  # polling the dump's size, not timing anything
             proc.send_signal(signal.SIGKILL)
             proc.wait(10)
             with Client.open(sim.port) as client:
-                report = download(client, tmp, baud_max=9600)
+                report = download(client, tmp, baud_max=9600, patience=5)
             carried = sim.line.to_host.bytes_out - before
             took = sim.line.sim_elapsed() - t0
             memory = sim.memory_path.read_bytes()
         payload = 256 * 2048  # 255 ring pages and the configuration area
         wrong = corrupted_pages(report, memory)
-    return carried / payload, report.complete and not wrong, took
+    return carried / payload, report.complete and not wrong, took, report.stale_bytes
+
+
+RESUMES = ((0, False), (64 * 1024, False), (256 * 1024, True))  # (buffer, dead reads all)
 
 
 def main():
@@ -225,11 +242,14 @@ def main():
         ok &= twice <= 1 and complete and not wrong
         print(f"after a 5 s {what} disconnect: {twice:.2f} pages fetched twice (goal <= 1), "
               f"{'complete' if complete else 'INCOMPLETE'}, {wrong} corrupted")
-    if not args.skip_full and part("resume"):
-        ratio, complete, took = resumed_after_kill(args.full_speed)
+    for buffer, reads_all in RESUMES if not args.skip_full and part("resume") else ():
+        ratio, complete, took, kept = resumed_after_kill(args.full_speed, buffer, reads_all)
         ok &= ratio <= RESUME_GOAL and complete
-        print(f"full memory, host SIGKILLed at half then run again (x{args.full_speed:g}): "
-              f"{ratio:.4f} x payload on the line in all (goal <= {RESUME_GOAL}), "
+        where = f"behind a {buffer // 1024} KiB buffer" if buffer else "no buffer"
+        dead = "a READ of every page" if reads_all else "ledl download at half"
+        print(f"full memory, host SIGKILLed ({dead}), {where}, run again "
+              f"(x{args.full_speed:g}): {ratio:.4f} x payload on the line in all (goal <= "
+              f"{RESUME_GOAL}), {kept} B of the stale stream kept, "
               f"{'complete' if complete else 'INCOMPLETE'}, {took:.0f} s simulated", flush=True)
     print("all goals met" if ok else "SOME GOALS MISSED")
 

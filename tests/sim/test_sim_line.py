@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from ledlsim.line import FIFO_SIZE, BitErrors, DropBytes, InsertBytes, Bursts, Silence
+from ledlsim.line import (FIFO_SIZE, RECEIVER_BUFFER, BitErrors, Bursts, DropBytes,
+                          InsertBytes, Silence, set_speed)
 
 from simhelpers import read_exactly, wait_for
 
@@ -125,6 +126,37 @@ def test_slow_reader_back_pressure(ptys, baud):
         assert d.bytes_in <= FIFO_SIZE + PTY_HOLDS  # line FIFO + the logger's pty
         got = read_exactly(ptys.logger_slave, len(data), timeout=30)
     assert got == data
+
+
+def test_a_deep_buffer_takes_the_bytes_at_once_holds_for_its_reader_then_drains_paced(ptys):
+    """A serial server's buffer between logger and PC: the logger's bytes go in as fast
+    as they come; a PC that reads nothing holds them there (not in its own buffer); once
+    it reads they come at the line's speed."""
+    n, speed = 60_000, 50.0
+    byte_s = 10 / 9600 / speed
+    data = os.urandom(n)
+    set_speed(ptys.host_slave, 9600)  # the PC's port at the line's speed
+    with ptys.line(baud=9600, speed=speed, host_buffer=64 * 1024,
+                   host_tty=ptys.host_slave) as line:
+        d = line.to_host
+        _send_in_thread(ptys.logger_slave, data)
+        wait_for(lambda: d.bytes_in == n)
+        assert d.bytes_out < n / 2  # taken long before the line could deliver it
+        last = [-1, time.monotonic()]
+
+        def stalled():
+            if d.bytes_out != last[0]:
+                last[:] = [d.bytes_out, time.monotonic()]
+            return time.monotonic() - last[1] > 0.3
+
+        wait_for(stalled)
+        held = d.bytes_out
+        assert held <= RECEIVER_BUFFER + 2 * FIFO_SIZE  # the rest waits in the buffer
+        t_read = time.monotonic()
+        got = read_exactly(ptys.host_slave, n, timeout=30)
+        took = time.monotonic() - t_read
+    assert got == data
+    assert took >= (n - held - FIFO_SIZE) * byte_s  # never faster than the line
 
 
 def test_baud_zero_is_pass_through(ptys):
