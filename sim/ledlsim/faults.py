@@ -1,8 +1,11 @@
 """Faults a serial line can have, applied to each chunk of bytes one direction delivers
 (`Fault.apply(data, t_sim) -> bytes`): bit errors, error bursts, dropped and inserted
 bytes, and silence (a dead or unplugged cable). Every random fault takes a seed, so a
-faulty download can be repeated exactly. `ledlsim.line.Direction` holds a list of them.
+faulty download can be repeated exactly. `ledlsim.line.Direction` holds a list of them;
+`add_arguments` / `from_args` are their `ledl sim` options.
 """
+
+import argparse
 
 import numpy as np
 
@@ -127,4 +130,56 @@ class Silence(Fault):
         return data
 
 
-# --- one direction --------------------------------------------------------------------
+# --- the command line (ledl sim) -------------------------------------------------------
+
+
+def rate(text):
+    value = float(text)
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError("a probability between 0 and 1")
+    return value
+
+
+def window(text):
+    try:
+        at, ms = text.split(":")
+        return float(at), float(ms) / 1000
+    except ValueError:
+        raise argparse.ArgumentTypeError("AT:MS, e.g. 12.5:300") from None
+
+
+def add_arguments(parser):
+    """The line-fault options; returns their group (server.py adds its own to it)."""
+    group = parser.add_argument_group("faults on the line (seeded by --fault-seed)")
+    for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
+                       ("insert", "probability of a spurious byte after a byte"),
+                       ("burst", "probability a byte starts an error burst")):
+        group.add_argument(f"--{name}", type=rate, default=0.0, metavar="P",
+                           help=f"{what}, both directions")
+        for d in ("to-host", "to-logger"):
+            group.add_argument(f"--{name}-{d}", type=rate, metavar="P",
+                               help=f"{what}, {d.replace('-', ' ')} only")
+    group.add_argument("--burst-length", type=int, default=8, metavar="BYTES")
+    group.add_argument("--silence", type=window, action="append", default=[],
+                       metavar="AT:MS", help="the line goes dead for MS milliseconds at "
+                       "AT simulated seconds after serving starts (repeatable)")
+    group.add_argument("--fault-seed", type=int, default=1)
+    return group
+
+
+def from_args(args, direction):
+    """The Fault list for one direction ('to_host' or 'to_logger') from parsed options."""
+    seed = args.fault_seed * 2 + (direction == "to_logger")
+    makers = {"ber": BitErrors, "drop": DropBytes, "insert": InsertBytes}
+    out = []
+    for i, name in enumerate(("ber", "drop", "insert", "burst")):
+        specific = getattr(args, f"{name}_{direction}")
+        value = getattr(args, name) if specific is None else specific
+        if value:
+            if name == "burst":
+                out.append(Bursts(value, args.burst_length, seed=seed * 10 + i))
+            else:
+                out.append(makers[name](value, seed=seed * 10 + i))
+    if args.silence:
+        out.append(Silence(args.silence))
+    return out

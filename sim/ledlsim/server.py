@@ -16,7 +16,9 @@ import tempfile
 import threading
 from pathlib import Path
 
+from ledlsim import faults as fault_mod
 from ledlsim import line as line_mod
+from ledlsim.faults import from_args as faults_from_args  # noqa: F401  (its old home)
 from ledlsim import ground, signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
 
@@ -77,8 +79,8 @@ class SimLogger:
             raise ValueError(f"scenario {scenario!r} cannot write a truth file")
         self.link = Path(link) if link else None
         # behind a buffer the logger's UART sends as fast as the buffer takes (line.py)
-        self._logger_kw = dict(baud=0 if buffer else baud, speed=speed, flights=flights, start_time=start_time,
-                               logger_id=logger_id, extra_args=extra_args, firmware=firmware,
+        self._logger_kw = dict(baud=0 if buffer else baud, speed=speed, flights=flights,
+                               start_time=start_time, logger_id=logger_id, extra_args=extra_args, firmware=firmware,
                                micropython_args=micropython_args,
                                workdir=self._tmp.name, ready_timeout=ready_timeout)
         self._faults = (faults_to_logger, faults_to_host)
@@ -197,21 +199,6 @@ class SimLogger:
 # --- the command line -------------------------------------------------------------------
 
 
-def _rate(text):
-    value = float(text)
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError("a probability between 0 and 1")
-    return value
-
-
-def _window(text):
-    try:
-        at, ms = text.split(":")
-        return float(at), float(ms) / 1000
-    except ValueError:
-        raise argparse.ArgumentTypeError("AT:MS, e.g. 12.5:300") from None
-
-
 def _param(text):
     name, sep, value = text.partition("=")
     if not sep or not name.strip():
@@ -261,20 +248,8 @@ def build_parser():
                         "logger and the paced line: the logger sends as fast as it takes "
                         "them, the line drains it at --baud (default 0: none)")
     ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
-    faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
-    for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
-                       ("insert", "probability of a spurious byte after a byte"),
-                       ("burst", "probability a byte starts an error burst")):
-        faults.add_argument(f"--{name}", type=_rate, default=0.0, metavar="P",
-                            help=f"{what}, both directions")
-        for d in ("to-host", "to-logger"):
-            faults.add_argument(f"--{name}-{d}", type=_rate, metavar="P",
-                                help=f"{what}, {d.replace('-', ' ')} only")
-    faults.add_argument("--burst-length", type=int, default=8, metavar="BYTES")
-    faults.add_argument("--silence", type=_window, action="append", default=[],
-                        metavar="AT:MS", help="the line goes dead for MS milliseconds at "
-                        "AT simulated seconds after serving starts (repeatable)")
-    faults.add_argument("--unplug", type=_window, action="append", default=[],
+    faults = fault_mod.add_arguments(p)  # --ber, --drop, ..., --silence, --fault-seed
+    faults.add_argument("--unplug", type=fault_mod.window, action="append", default=[],
                         metavar="AT:MS", help="the USB-serial adapter is pulled out at AT "
                         "simulated seconds and plugged back in MS ms later: the pty "
                         "vanishes and a new one appears (use --link for a stable name)")
@@ -283,30 +258,10 @@ def build_parser():
     faults.add_argument("--usr2", choices=("cable", "usb"), default="cable",
                         help="what SIGUSR2 toggles: the RS-232 cable (silence, default) or "
                         "the USB adapter (the port vanishes)")
-    faults.add_argument("--fault-seed", type=int, default=1)
     p.add_argument("--firmware", default=str(FIRMWARE_MAIN), help=argparse.SUPPRESS)
     p.add_argument("--ready-timeout", type=float, help=argparse.SUPPRESS)
     p.add_argument("--firmware-arg", action="append", default=[], help=argparse.SUPPRESS)
     return p
-
-
-def faults_from_args(args, direction):
-    """The Fault list for one direction ('to_host' or 'to_logger') from parsed options."""
-    seed = args.fault_seed * 2 + (direction == "to_logger")
-    makers = {"ber": line_mod.BitErrors, "drop": line_mod.DropBytes,
-              "insert": line_mod.InsertBytes}
-    out = []
-    for i, name in enumerate(("ber", "drop", "insert", "burst")):
-        specific = getattr(args, f"{name}_{direction}")
-        rate = getattr(args, name) if specific is None else specific
-        if rate:
-            if name == "burst":
-                out.append(line_mod.Bursts(rate, args.burst_length, seed=seed * 10 + i))
-            else:
-                out.append(makers[name](rate, seed=seed * 10 + i))
-    if args.silence:
-        out.append(line_mod.Silence(args.silence))
-    return out
 
 
 def _say(text):
@@ -380,8 +335,8 @@ def main(argv=None):
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
             logger_id=args.logger_id, link=args.link, truth=args.truth, encoding=args.encoding,
             sheet=args.sheet, rig_faults=args.rig_fault,
-            faults_to_host=faults_from_args(args, "to_host"),
-            faults_to_logger=faults_from_args(args, "to_logger"),
+            faults_to_host=fault_mod.from_args(args, "to_host"),
+            faults_to_logger=fault_mod.from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=ground.firmware_args(args),
             ready_timeout=args.ready_timeout, params=args.param, source=source,
             buffer=args.buffer)
