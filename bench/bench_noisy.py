@@ -38,10 +38,13 @@ def one_run(seed, ber, drop, speed, depth):
                     report = download(client, tmp, baud_max=9600, patience=30)
                 line_s = line.down.last_at - t0
                 carried = line.down.delivered
+                spoilt = (line.down.flipped, line.down.dropped, line.up.flipped,
+                          line.up.dropped)
             memory = sim.memory_path.read_bytes()
         wrong = sum(info.valid and rec.data != memory[rec.address:rec.address + 2048]
                     for info, rec in read_dump(report.dump_path).best_pages())
-    return report, report.useful_bytes / (line_s * LINE_BYTES_S), line_s, carried, wrong
+    return report, report.useful_bytes / (line_s * LINE_BYTES_S), line_s, carried, wrong, \
+        spoilt
 
 
 def main():
@@ -56,16 +59,17 @@ def main():
     print(f"command: {' '.join([sys.executable, *sys.argv])}")
     ok = True
     for run in range(args.runs):
-        report, eff, line_s, carried, wrong = one_run(7 + run, args.ber, args.drop,
-                                                      args.speed, args.depth)
+        report, eff, line_s, carried, wrong, spoilt = one_run(7 + run, args.ber, args.drop,
+                                                              args.speed, args.depth)
         ok &= eff >= GOAL and report.complete and not wrong
         print(f"  run {run + 1}: efficiency {eff:.4f} (goal >= {GOAL}) in {line_s:.1f} s; "
               f"{report.useful_bytes} B payload, {carried} B on the line to the host, "
               f"{report.requests} requests, {report.lost_packets} packets lost, "
               f"{report.repaired_packets} repaired, chunk "
               f"{'→'.join(map(str, report.chunks))}, "
-              f"{'complete' if report.complete else 'INCOMPLETE'}, {wrong} corrupted",
-              flush=True)
+              f"{'complete' if report.complete else 'INCOMPLETE'}, {wrong} corrupted; line: "
+              f"{spoilt[0]} bits flipped, {spoilt[1]} bytes dropped to the host, "
+              f"{spoilt[2]} / {spoilt[3]} to the logger", flush=True)
     print("goal met" if ok else "GOAL MISSED")
 
 

@@ -21,6 +21,7 @@ class NoLogger(LinkError):
 # first (all-zero and all-one bytes, alternating bits, the sync word, CR LF, XON/XOFF)
 PROBE = bytes([0x00, 0xFF, 0x55, 0xAA, 0xEB, 0x90, 0x0D, 0x0A, 0x11, 0x13]) * 6 + b"ledl"
 PROBATION_SLACK_S = 1.0  # beyond the logger's f.PROBATION_S: its clock and the line's
+STALE_NOTE_S = 10.0  # while a stale stream drains, say so this often
 
 
 class Session:
@@ -36,6 +37,7 @@ class Session:
         self.bauds_used = [self.link.baud]
         self.fallbacks = 0
         self.stale = []  # packets of a stream a dead host left running (verified data)
+        self._told = 0.0  # when the log last said so
 
     # --- connecting ----------------------------------------------------------------------
     def connect(self):
@@ -73,13 +75,24 @@ class Session:
         """IDENTIFY after ending a stale stream; not thorough: only if ABORT was answered
         (a quick look at a speed the logger might have been left at)."""
         try:
-            if not self.client.end_stream(keep=self.stale.append) and not thorough:
+            if not self.client.end_stream(keep=self._keep) and not thorough:
                 return None
             return self.client.identify()
         except PortGone:
             raise
         except LinkError:
             return None
+
+    def _keep(self, packet):
+        """A packet of a stale stream: kept, and said now and then during a long wait."""
+        self.stale.append(packet)
+        now = time.monotonic()
+        if now - self._told >= STALE_NOTE_S:
+            if self._told:
+                kib = sum(len(p.payload) for p in self.stale) / 1024
+                self.log(f"a stream a dead host left running is still arriving ({kib:.0f} "
+                         f"KiB so far, kept); waiting for the logger's answer behind it")
+            self._told = now
 
     def speed_up(self):
         """Negotiate the fastest speed both ends allow; True if the link got faster."""
