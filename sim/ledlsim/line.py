@@ -33,11 +33,11 @@ the line moves bytes for the new pty once it is plugged in again.
 A deep buffer (`Line(host_buffer=N)`, `ledl sim --buffer N`): a serial server, a
 Bluetooth module or a radio modem between the logger and the PC takes the logger's
 bytes as fast as its UART sends them and holds up to N of them ahead of the paced link.
-The host-bound direction then reads up to N bytes ahead (instead of its 256-byte FIFO)
-and paces them out; bytes the host does not take hold the link (the receiver's buffer
-full: nothing more is delivered until it reads), so what a dead host left in the buffer
-still drains at the line's speed when a new host opens the port. `SimLogger(buffer=N)`
-runs the firmware's UART unpaced behind it, so every stream fills the buffer at once.
+The host-bound direction reads up to N bytes ahead (not 256) and paces them out; bytes
+the host does not take hold the link (nothing is delivered until it reads), so what a
+dead host left in the buffer drains at the line's speed when a new host opens the port.
+`SimLogger(buffer=N)` runs the firmware's UART unpaced behind it: every stream fills
+the buffer at once (the unpaced firmware writes a whole stream before its next command).
 
 Faults: each direction has a list of `Fault` objects (ledlsim/faults.py); every
 delivered chunk of bytes goes through them in order (`Fault.apply(data, t_sim) ->
