@@ -4,7 +4,7 @@ import pytest
 import pagebuilder as pb
 from ledl import formats as f
 from ledl.link.client import Client
-from ledl.store.convert import load
+from ledl.store.verify import load
 from ledl.transfer.download import download, plan, runs
 from ledl.store.dump import dump_path, read_dump
 from ledl.errors import DeviceError
@@ -251,12 +251,10 @@ def test_an_unpaced_line_prints_no_efficiency(client, tmp_path, pages):
 
 def test_a_logger_of_another_geometry_says_what_differs_not_a_refusal_code(client,
                                                                            fake_logger):
-    from ledl.link.client import IncompatibleLogger
-
     fake_logger.page_size = 4096
-    with pytest.raises(IncompatibleLogger) as info:
+    with pytest.raises(DeviceError) as info:
         client.identify()
-    assert isinstance(info.value, DeviceError)  # exit 4, as any DeviceError
+    assert info.value.code is None  # exit 4, as any DeviceError
     assert str(info.value).startswith(f"logger {pb.LOGGER_ID} reports page size 4096")
     assert "refused" not in str(info.value)
 

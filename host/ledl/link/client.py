@@ -9,7 +9,7 @@ import time
 import typing
 
 from .. import formats as f
-from ..errors import DeviceError, FormatError, LedlError, LinkError
+from ..errors import DeviceError, FormatError, LinkError
 from .port import REPLY_SIZE, RETRIES, Link, device_error
 
 R = f.Reply
@@ -264,24 +264,15 @@ _GEOMETRY = (("protocol", f.PROTOCOL_VERSION, "protocol version"),
              ("ring_pages", f.RING_PAGES, "ring pages"))
 
 
-class IncompatibleLogger(DeviceError):
-    """The logger's protocol or geometry is not what this ledl reads (not a refusal:
-    the message says what differs; exit status as for any DeviceError)."""
-
-    def __init__(self, message):
-        self.code, self.message, self.command = None, message, f.Cmd.IDENTIFY
-        LedlError.__init__(self, message)
-
-
 def check_identity(ident):
-    """`ident` if this host can read that logger, else IncompatibleLogger saying what
-    differs."""
+    """`ident` if this host can read that logger, else DeviceError saying what differs."""
     for field, known, what in _GEOMETRY:
         if ident[field] != known:
-            raise IncompatibleLogger(f"logger {ident.logger_id} reports {what} {ident[field]}; this "
-                              f"ledl reads {what} {known} only (docs/FORMAT.md): update ledl "
-                              f"or the logger's firmware")
+            raise DeviceError(message=f"logger {ident.logger_id} reports {what} "
+                                      f"{ident[field]}; this ledl reads {what} {known} only "
+                                      "(docs/FORMAT.md): update ledl or the logger's firmware")
     if ident.max_payload < f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD:
-        raise IncompatibleLogger(f"logger {ident.logger_id} sends at most {ident.max_payload} bytes "
-                          f"a packet; a page needs {f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
+        raise DeviceError(message=f"logger {ident.logger_id} sends at most "
+                                  f"{ident.max_payload} bytes a packet; a page needs "
+                                  f"{f.PAGE_SIZE + f.PAGE_DATA_OVERHEAD}")
     return ident

@@ -13,9 +13,9 @@ A file cut exactly at a record boundary cannot be told from a shorter download.
 import dataclasses
 
 from .. import formats as f
-from .decode import LOST
+from .decode import LOST, decode_pages
+from .dump import read_dump
 
-EXIT_LOST = 8  # docs/HOST.md: the dump is damaged and data was lost (6 is calibrate's)
 
 
 @dataclasses.dataclass
@@ -47,7 +47,7 @@ class Stretch:
             return f"damaged: {where}: no record in it (garbage after the last record); " \
                    f"nothing lost"
         if self.unknown and not self.pages:
-            pages = -(-(self.end - self.start) // (f.PAGE_SIZE + 20))
+            pages = -(-(self.end - self.start) // (f.PAGE_SIZE + f.RECORD_OVERHEAD))
             return f"damaged: {where}: no recognisable record; up to {pages} page(s) " \
                    f"unaccounted for (LOST)"
         if not self.lost:
@@ -174,14 +174,21 @@ def assess(dump, flights):
             stretch.unknown = True  # room for records that left no trace
         stretches.append(stretch)
     lost_gaps = {x for s in stretches for x in s.frames}
-    return DumpCheck(dump.path, dump.logger_id, len(dump.records),
-                     sum(r.salvaged for r in dump.records), dump.size, dump.header_problem,
-                     stretches, sum(n for _fl, _a, n in lost_gaps))
+    return DumpCheck(path=dump.path, logger_id=dump.logger_id, records=len(dump.records),
+                     salvaged=sum(r.salvaged for r in dump.records), size=dump.size,
+                     header_problem=dump.header_problem, stretches=stretches,
+                     frames_lost=sum(n for _fl, _a, n in lost_gaps))
+
+
+def load(path):
+    """(Dump, flights, damaged pages) of a dump file: everything `info` and convert need."""
+    dump = read_dump(path)
+    pages = [info for info, _rec in dump.best_pages()]
+    flights, damaged = decode_pages(pages)
+    return dump, flights, damaged
 
 
 def check(path):
     """Read the dump at `path` end to end and assess its damage; writes nothing."""
-    from .convert import load
-
     dump, flights, _damaged = load(path)
     return assess(dump, flights)

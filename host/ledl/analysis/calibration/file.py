@@ -28,7 +28,7 @@ import math
 import re
 import tomllib
 
-from ..errors import CalibrationError
+from ...errors import CalibrationError
 
 CONVERSIONS = ("linear", "polynomial", "table")
 MAX_ORDER = 3
@@ -100,11 +100,6 @@ class Entry:
     @property
     def date_text(self):
         return _date_text(self.date)
-
-    def describe(self):
-        return f"{self.channel} entry of {self.date_text}" + (
-            f" ({self.method})" if self.method else "")
-
 
 @dataclasses.dataclass
 class CalFile:
@@ -330,7 +325,7 @@ def add_entries(path, entries, logger_id=None, reference_channel="vref"):
 
 
 def _write_text(path, text):
-    from ..store.atomic import atomic_path
+    from ...store.atomic import atomic_path
 
     with atomic_path(path, True) as tmp:
         tmp.write_text(text)
