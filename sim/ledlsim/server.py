@@ -80,7 +80,8 @@ class SimLogger:
         self.link = Path(link) if link else None
         # behind a buffer the logger's UART sends as fast as the buffer takes (line.py)
         self._logger_kw = dict(baud=0 if buffer else baud, speed=speed, flights=flights,
-                               start_time=start_time, logger_id=logger_id, extra_args=extra_args, firmware=firmware,
+                               start_time=start_time, logger_id=logger_id,
+                               extra_args=extra_args, firmware=firmware,
                                micropython_args=micropython_args,
                                workdir=self._tmp.name, ready_timeout=ready_timeout)
         self._faults = (faults_to_logger, faults_to_host)

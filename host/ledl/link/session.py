@@ -41,9 +41,10 @@ class Session:
 
     # --- connecting ----------------------------------------------------------------------
     def connect(self):
-        """End any stream a dead host left running (its packets kept in `stale`), IDENTIFY (at the port's baud, else at
-        baud_max, else, when bytes came at the wrong speed, at the other speeds: an
-        interrupted session may have left the logger there), then speed up if allowed.
+        """End any stream a dead host left running (its packets kept in `stale`),
+        IDENTIFY (at the port's baud, else at baud_max, else, when bytes came at the
+        wrong speed, at the other speeds: an interrupted session may have left the
+        logger there), then speed up if allowed.
 
         NoLogger (fail at once, naming the port) when no ledl packet came back at all."""
         start, t0 = self.link.baud, time.monotonic()
