@@ -16,7 +16,9 @@ import tempfile
 import threading
 from pathlib import Path
 
+from ledlsim import faults as fault_mod
 from ledlsim import line as line_mod
+from ledlsim.faults import from_args as faults_from_args  # noqa: F401  (its old home)
 from ledlsim import ground, signals
 from ledlsim.logger_proc import FIRMWARE_MAIN, LoggerDied, LoggerProcess
 from ledlsim.signals import DEFAULT_LOGGER_ID  # noqa: F401 (its old home; still named here)
@@ -35,8 +37,9 @@ class SimLogger:
                  faults_to_host=(), faults_to_logger=(), source=None,
                  firmware=FIRMWARE_MAIN, extra_args=(), micropython_args=(),
                  ready_timeout=None, encoding=None, sheet=None, rig_faults=(), params=None,
-                 axes=None):
+                 axes=None, buffer=0):
         self.baud, self.speed, self.flights = baud, speed, list(flights)
+        self.buffer = buffer  # bytes a serial server / radio holds ahead of the line
         self._tmp = tempfile.TemporaryDirectory(prefix="ledlsim-")
         self.memory_path = Path(memory) if memory else Path(self._tmp.name) / "memory.bin"
         if source is None:  # a flight-model scenario is planned for the first flight's length
@@ -68,8 +71,10 @@ class SimLogger:
         if self.truth and not signals.supports_truth(self.source):
             raise ValueError(f"scenario {scenario!r} cannot write a truth file")
         self.link = Path(link) if link else None
-        self._logger_kw = dict(baud=baud, speed=speed, flights=flights, start_time=start_time,
-                               logger_id=logger_id, extra_args=extra_args, firmware=firmware,
+        # behind a buffer the logger's UART sends as fast as the buffer takes (line.py)
+        self._logger_kw = dict(baud=0 if buffer else baud, speed=speed, flights=flights,
+                               start_time=start_time, logger_id=logger_id,
+                               extra_args=extra_args, firmware=firmware,
                                micropython_args=micropython_args,
                                workdir=self._tmp.name, ready_timeout=ready_timeout)
         self._faults = (faults_to_logger, faults_to_host)
@@ -98,7 +103,8 @@ class SimLogger:
         self.logger.start()
         self.line = line_mod.Line(master, self.logger.uart_fd, self.baud, self.speed,
                                   *self._faults, host_tty=slave,
-                                  logger_tty=self.logger.uart_tty).start()
+                                  logger_tty=self.logger.uart_tty,
+                                  host_buffer=self.buffer).start()
         self._make_link()
 
     def _make_link(self):
@@ -187,21 +193,6 @@ class SimLogger:
 # --- the command line -------------------------------------------------------------------
 
 
-def _rate(text):
-    value = float(text)
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError("a probability between 0 and 1")
-    return value
-
-
-def _window(text):
-    try:
-        at, ms = text.split(":")
-        return float(at), float(ms) / 1000
-    except ValueError:
-        raise argparse.ArgumentTypeError("AT:MS, e.g. 12.5:300") from None
-
-
 def _param(text):
     name, sep, value = text.partition("=")
     if not sep or not name.strip():
@@ -248,21 +239,13 @@ def build_parser():
                         "repeatable")
     p.add_argument("--axes", choices=("lateral", "longitudinal"), help="the gyro and "
                    "accelerometer mount, flown and written into the channel table (SIM.md)")
+    p.add_argument("--buffer", type=int, default=0, metavar="BYTES",
+                   help="a serial server or radio link holding up to BYTES between the "
+                        "logger and the paced line: the logger sends as fast as it takes "
+                        "them, the line drains it at --baud (default 0: none)")
     ground.add_arguments(p)  # --ground-crew, --sensor-fault, --battery-mv
-    faults = p.add_argument_group("faults on the line (seeded by --fault-seed)")
-    for name, what in (("ber", "bit error rate"), ("drop", "probability a byte is lost"),
-                       ("insert", "probability of a spurious byte after a byte"),
-                       ("burst", "probability a byte starts an error burst")):
-        faults.add_argument(f"--{name}", type=_rate, default=0.0, metavar="P",
-                            help=f"{what}, both directions")
-        for d in ("to-host", "to-logger"):
-            faults.add_argument(f"--{name}-{d}", type=_rate, metavar="P",
-                                help=f"{what}, {d.replace('-', ' ')} only")
-    faults.add_argument("--burst-length", type=int, default=8, metavar="BYTES")
-    faults.add_argument("--silence", type=_window, action="append", default=[],
-                        metavar="AT:MS", help="the line goes dead for MS milliseconds at "
-                        "AT simulated seconds after serving starts (repeatable)")
-    faults.add_argument("--unplug", type=_window, action="append", default=[],
+    faults = fault_mod.add_arguments(p)  # --ber, --drop, ..., --silence, --fault-seed
+    faults.add_argument("--unplug", type=fault_mod.window, action="append", default=[],
                         metavar="AT:MS", help="the USB-serial adapter is pulled out at AT "
                         "simulated seconds and plugged back in MS ms later: the pty "
                         "vanishes and a new one appears (use --link for a stable name)")
@@ -271,30 +254,10 @@ def build_parser():
     faults.add_argument("--usr2", choices=("cable", "usb"), default="cable",
                         help="what SIGUSR2 toggles: the RS-232 cable (silence, default) or "
                         "the USB adapter (the port vanishes)")
-    faults.add_argument("--fault-seed", type=int, default=1)
     p.add_argument("--firmware", default=str(FIRMWARE_MAIN), help=argparse.SUPPRESS)
     p.add_argument("--ready-timeout", type=float, help=argparse.SUPPRESS)
     p.add_argument("--firmware-arg", action="append", default=[], help=argparse.SUPPRESS)
     return p
-
-
-def faults_from_args(args, direction):
-    """The Fault list for one direction ('to_host' or 'to_logger') from parsed options."""
-    seed = args.fault_seed * 2 + (direction == "to_logger")
-    makers = {"ber": line_mod.BitErrors, "drop": line_mod.DropBytes,
-              "insert": line_mod.InsertBytes}
-    out = []
-    for i, name in enumerate(("ber", "drop", "insert", "burst")):
-        specific = getattr(args, f"{name}_{direction}")
-        rate = getattr(args, name) if specific is None else specific
-        if rate:
-            if name == "burst":
-                out.append(line_mod.Bursts(rate, args.burst_length, seed=seed * 10 + i))
-            else:
-                out.append(makers[name](rate, seed=seed * 10 + i))
-    if args.silence:
-        out.append(line_mod.Silence(args.silence))
-    return out
 
 
 def _say(text):
@@ -368,11 +331,11 @@ def main(argv=None):
             scenario=args.scenario, seed=args.seed, start_time=args.start_time,
             logger_id=args.logger_id, link=args.link, truth=args.truth, encoding=args.encoding,
             sheet=args.sheet, rig_faults=args.rig_fault,
-            faults_to_host=faults_from_args(args, "to_host"),
-            faults_to_logger=faults_from_args(args, "to_logger"),
+            faults_to_host=fault_mod.from_args(args, "to_host"),
+            faults_to_logger=fault_mod.from_args(args, "to_logger"),
             firmware=args.firmware, extra_args=ground.firmware_args(args),
             ready_timeout=args.ready_timeout, params=args.param, axes=args.axes,
-            source=source)
+            source=source, buffer=args.buffer)
         with sim:
             print(sim.port, flush=True)
             print(f"ledl sim: serving on {sim.port} at {args.baud} baud, speed {args.speed}, "
