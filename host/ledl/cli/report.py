@@ -2,7 +2,8 @@
 (registered by importing this module in cli/__init__.py)."""
 import click
 
-from .common import InputPath, cli
+from ..errors import Exit
+from .common import InputPath, _Failure, cli
 
 
 @cli.command("report")
@@ -20,18 +21,23 @@ def report(path, out):
 
     Example: ledl report flights/305419896
     """
-    click.echo(f"debrief report: {write_report(path, out)}")
+    exit_if_skipped(write_report(path, out))
 
 
 def write_report(path, out=None):
-    """build_report, with the flights it skipped (damaged) each said on stderr; then
-    exit DATA_LOST (8) after the pack is written. Returns the index page."""
-    from ..analysis.debrief.report import ReportIncomplete, build_report
+    """build_report, printing the index page and, on stderr, each flight it left out
+    (a damaged file of a folder). Returns the Report."""
+    from ..analysis.debrief.report import build_report
 
-    try:
-        return build_report(path, out)
-    except ReportIncomplete as exc:
-        for line in exc.skipped:
-            click.echo(f"warning: flight skipped: {line}", err=True)
-        click.echo(f"debrief report: {exc.index}")
-        raise
+    done = build_report(path, out)
+    for why in done.skipped:
+        click.echo(f"warning: flight skipped: {why}", err=True)
+    click.echo(f"debrief report: {done.index}")
+    return done
+
+
+def exit_if_skipped(done):
+    """Exit DATA_LOST (8) when the pack is written without some flights."""
+    if done.skipped:
+        raise _Failure(f"{done.index} written without {len(done.skipped)} damaged "
+                       "flight(s)", Exit.DATA_LOST)

@@ -22,7 +22,8 @@ moves up.
 import math
 
 SIZES = (2048, 1024, 512, 256, 128, 64, 32)
-OVERHEAD = 16  # framing (10) + seq and offset (6)
+FRAMING = 10  # sync, header and CRC of every packet (PROTOCOL.md Packets)
+OVERHEAD = FRAMING + 6  # + seq and offset in front of the data
 MEMORY = 24.0  # packets: the estimate's exponential memory, at least ...
 MEMORY_BITS = 8 * 12288.0  # ... and at least 12 KiB of line: small packets see few errors
 MIN_EVIDENCE = 4.0  # packets seen before the size may move
@@ -30,6 +31,8 @@ GAIN = 1.03  # a new size must promise 3 % more payload per wire byte (1 % waver
 # on the simulated line at 1e-5: each move that proves wrong costs a lost packet)
 START = 512  # the first packets: 0.90 at BER 1e-4 (256: 0.92), ~1.5 % on a clean line
 PRIOR = 0.5  # errors assumed before any is seen
+PRIME_MIN = 256  # wire bytes a packet needs to say something about the line (a short
+# reply at 1e-4 is clean 97 % of the time: a few of them would only feed the prior)
 
 
 def efficiency(chunk, ber):
@@ -59,6 +62,15 @@ class ChunkPolicy:
         self.since_change += 1
         self.since_error = self.since_error + 1 if outcome == "clean" else 0
         self._decide()
+
+    def prime(self, packets):
+        """Start from what the line has already shown: stream packets received before
+        the first request (a dead host's stream, kept by the session). Packets that
+        arrived are the survivors, so this leans optimistic; the losses show soon."""
+        for packet in packets:
+            wire = len(packet.payload) + FRAMING
+            if wire >= PRIME_MIN:
+                self.observe(wire, "clean")
 
     def ber(self):
         """Estimated bit error rate, with PRIOR errors' worth of doubt (0 before any
