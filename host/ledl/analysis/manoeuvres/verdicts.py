@@ -16,7 +16,7 @@ import numpy as np
 
 from ...formats import ADC_MAX, ADC_MIN, FILL_VALUE
 from ...vocab import ACCEL_AXIS_NAMES, RATE_AXIS_NAMES
-from .departures import noise_level, threshold_for, trim_values
+from .departures import noise_level, threshold_for, trim_values, typical_activity
 
 ESTIMATION, QUALITATIVE, REFLY = "estimation", "qualitative", "refly"
 RANK = {ESTIMATION: 0, QUALITATIVE: 1, REFLY: 2}
@@ -24,8 +24,18 @@ LEAD_S, TAIL_S = 5.0, 5.0
 # Smallest input peak (degrees) that estimation needs [seed Table 5 inputs: 2-5 deg]
 MIN_INPUT_DEG = {"elevator": 1.0, "rudder": 2.0, "aileron": 2.0}
 MIN_INPUT_THRESHOLDS = 3.0      # uncalibrated: peak >= this many detection thresholds
-MIN_RESPONSE_SNR = 5.0             # response rms over its white-noise level
-TURBULENCE_RATIO = 0.5          # response before / during the input
+# The response must stand above what the channel does without an input -- sensor noise,
+# turbulence and pedalling together, the flight's trimmed activity or the lead-in's if
+# livelier: the input-driven part (rms, that activity taken out) at least this many times
+# it. Measured across Table 5's conditions (6.7-8.9 m/s, gliding and pedalling, seeds
+# 0-2): rudder inputs 1.9-20, aileron->roll rate 0-1.3 (the seed's "poor roll axis gyro
+# data"), elevator->normal acceleration 0-1.3 (docs/REPORT.md "Verdicts").
+MIN_RESPONSE_SNR = 1.5
+# The pilot's corrections in the lead-in are in the measured input the fit is driven by
+# (output error and filter error take the input as recorded); they spoil the manoeuvre
+# only when they are a fair part of it: lead-in rms departure over the input's rms.
+# Measured 0.02-0.11 on the flight model at 6.7-8.9 m/s (docs/REPORT.md).
+TRIM_CORRECTION_RATIO = 0.3
 AIRSPEED_STEADY = 0.5           # m/s standard deviation in the lead-in
 # the response each input is judged by, in order of preference
 RESPONSES = {"elevator": ("pitch", "normal"), "rudder": ("yaw", "lateral"),
@@ -72,6 +82,11 @@ def response_snr(x):
     noise = noise_level(x)
     spread = np.nanstd(x)
     return float(spread / noise) if noise > 0 else float("inf") if spread > 0 else 0.0
+
+
+def _rms(d):
+    d = np.asarray(d, float)
+    return float(np.sqrt(np.nanmean(d ** 2))) if np.isfinite(d).sum() > 2 else 0.0
 
 
 def activity(x):
@@ -181,7 +196,26 @@ def _check_excitation(j, fl, m, win, cache):
             j.add(QUALITATIVE, f"too little excitation: {c} input mostly outside 0.1-3 Hz")
 
 
-def _check_responses(j, fl, m, win, lead):
+def _quiet_activity(fl, name, cache):
+    """The channel's activity with no input (rms over 5-s windows of trimmed flight:
+    sensor noise, turbulence, pedalling), computed once a flight."""
+    key = ("quiet", name)
+    if key not in cache:
+        x = fl.channels[name]
+        cache[key] = typical_activity(x - np.nanmedian(x), fl.rate_hz) \
+            if np.isfinite(x).any() else 0.0
+    return cache[key]
+
+
+def excess_snr(during, reference):
+    """rms of the part of a response above a reference activity (powers subtract), over
+    that activity: how far the input's effect stands above what happens without it."""
+    if reference <= 0:
+        return float("inf") if during > 0 else 0.0
+    return float(np.sqrt(max(during ** 2 - reference ** 2, 0.0)) / reference)
+
+
+def _check_responses(j, fl, m, win, lead, cache):
     if m.type == "steady_turn":
         return
     for c in m.inputs[:1] if m.type != "dutch_roll" else m.inputs:
@@ -194,23 +228,29 @@ def _check_responses(j, fl, m, win, lead):
             j.add(QUALITATIVE, f"no {wanted}-rate gyro on this flight: judged by "
                   f"{_label(fl, name)}")
         x = fl.channels[name]
-        snr = response_snr(x[win])
-        if snr < MIN_RESPONSE_SNR:
-            j.add(QUALITATIVE, f"poor response SNR: {_label(fl, name)} {snr:.0f} "
-                  f"(needs {MIN_RESPONSE_SNR:g})")
-        before, during = activity(x[lead]), activity(x[win])
-        if during > 0 and before > TURBULENCE_RATIO * during:
-            unit = fl.units.get(name, "")
+        quiet, before, during = _quiet_activity(fl, name, cache), activity(x[lead]), \
+            activity(x[win])
+        snr = excess_snr(during, max(quiet, before))
+        if snr >= MIN_RESPONSE_SNR:
+            continue
+        unit = fl.units.get(name, "")
+        if before > quiet:
             j.add(QUALITATIVE, f"turbulence before the input: {_label(fl, name)} moved "
-                  f"{before:.2g} {unit} rms with no input ({during:.2g} during)")
+                  f"{before:.2g} {unit} rms with no input ({during:.2g} during; response "
+                  f"SNR {snr:.1f}, needs {MIN_RESPONSE_SNR:g})")
+        else:
+            j.add(QUALITATIVE, f"poor response SNR: {_label(fl, name)} {snr:.1f} above "
+                  f"its {quiet:.2g} {unit} rms without input (needs {MIN_RESPONSE_SNR:g})")
 
 
-def _check_trim(j, fl, m, lead, cache):
+def _check_trim(j, fl, m, lead, win, cache):
     for c in m.inputs:
-        full, thr = _departure(fl, c, cache)
-        d = full[lead]
-        if np.isfinite(d).any() and np.nanmax(np.abs(d)) > thr:
-            j.add(QUALITATIVE, f"trim not steady: {c} moved before the input")
+        full, _ = _departure(fl, c, cache)
+        before, during = _rms(full[lead]), _rms(full[win])
+        if during > 0 and before > TRIM_CORRECTION_RATIO * during:
+            unit = fl.units.get(c, "count")
+            j.add(QUALITATIVE, f"trim not steady: {c} corrections {before:.2g} {unit} rms "
+                  f"before the input, {before / during:.0%} of the input's {during:.2g}")
     v = fl.channels.get("airspeed")
     if v is not None and fl.units.get("airspeed") == "m/s":
         spread = activity(v[lead])
@@ -230,8 +270,8 @@ def judge(fl, m, cache=None):
     _check_channels(j, fl, m, _window(t, m.start - LEAD_S, m.end + TAIL_S))
     _check_excitation(j, fl, m, _window(t, m.start, m.end), cache)
     if m.inputs:
-        _check_responses(j, fl, m, win, lead)
-        _check_trim(j, fl, m, lead, cache)
+        _check_responses(j, fl, m, win, lead, cache)
+        _check_trim(j, fl, m, lead, _window(t, m.start, m.end), cache)
     return Verdict(j.verdict, j.reasons)
 
 
