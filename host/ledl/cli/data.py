@@ -4,6 +4,7 @@ from pathlib import Path
 import click
 
 from ..errors import Exit
+from .campaign import catalogue_after
 from .common import (_Failure, _annotate, _calibration, _client, baud_option,
                      calibration_option, cli)
 
@@ -26,9 +27,10 @@ def convert(dump, out, force, calibration):
     """
     from ..store.convert import convert as run_convert
 
-    exit_if_lost(_print_convert(run_convert(dump, out, force=force,
-                                            calibration=_calibration(calibration),
-                                            annotate=_annotate())))
+    report = run_convert(dump, out, force=force, calibration=_calibration(calibration),
+                         annotate=_annotate())
+    catalogue_after(report.out_dir)
+    exit_if_lost(_print_convert(report))
 
 
 def exit_if_lost(check):

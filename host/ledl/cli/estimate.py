@@ -3,6 +3,7 @@ from pathlib import Path
 
 import click
 
+from .campaign import catalogue_after
 from .common import cli
 
 
@@ -107,3 +108,4 @@ def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_ite
     written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save)
     for what, path in written:
         click.echo(f"{what}: {path}")
+    catalogue_after(*paths)

@@ -5,6 +5,7 @@ import click
 
 from ..errors import Exit
 from ..vocab import BODY_AXES
+from .campaign import catalogue_after
 from .common import (_Failure, _annotate, _calibration, _client, baud_max_option, baud_option,
                      calibration_option, cli, port_option)
 from .data import _print_convert, exit_if_lost
@@ -64,6 +65,7 @@ def download(port, baud, out, everything, force, chunk, no_convert, trace, baud_
             from ..analysis.debrief.report import build_report
 
             click.echo(f"debrief report: {build_report(report.dump_path.parent)}")
+        catalogue_after(report.dump_path.parent)
     if report.unread or (report.planned and not report.config_read):
         raise _Failure(f"{len(report.unread)} pages not read; run download again", Exit.LINK)
     if not no_convert:

@@ -2,6 +2,7 @@
 (registered by importing this module in cli/__init__.py)."""
 import click
 
+from .campaign import catalogue_after
 from .common import cli
 
 
@@ -24,3 +25,4 @@ def report(path, out):
 
     index = build_report(path, out)
     click.echo(f"debrief report: {index}")
+    catalogue_after(path)
