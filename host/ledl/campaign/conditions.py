@@ -17,7 +17,7 @@ import re
 
 import numpy as np
 
-from ..analysis.frequency.spectra import welch_psd
+from ..analysis.frequency.spectra import SEGMENT_S
 
 LEAD_S = 5.0                      # s before an input: the trim it starts from
 PEDAL_BAND = (1.5, 2.6)           # Hz: the seed's ~2 Hz cadence, with room either way
@@ -25,6 +25,7 @@ PEDAL_PROMINENCE = 10.0           # peak over its neighbourhood (0.1-0.5 Hz away
 PEDAL_AGREE_HZ = 0.1              # channels seeing "the same" line
 PEDAL_CHANNELS = 4                # of the 8 below at least this many (measured on the
 #                                   flight model: 6-8 of 8 pedalling, 0 gliding)
+MIN_SEGMENT = 128                 # samples (6.4 s): 0.16 Hz resolution, enough for a line
 SPECTRUM_CHANNELS = ("rwing", "lwing", "tail_up", "tail_side", "gyro1", "gyro2", "accel1",
                      "accel2")
 TOWED = re.compile(r"\btow", re.I)
@@ -79,23 +80,37 @@ def _line(freq, psd):
     return float(freq[i]), float(psd[i] / floor) if floor > 0 else float("inf")
 
 
+def _spectra(channels, rate_hz):
+    """(freq, psd rows) of the SPECTRUM_CHANNELS the flight has, by Welch (the debrief's
+    segment length) over its longest stretch where all of them have data: one call."""
+    from scipy.signal import welch
+
+    names = [n for n in SPECTRUM_CHANNELS if channels.get(n) is not None]
+    if len(names) < PEDAL_CHANNELS:
+        return None, None
+    x = np.vstack([channels[n] for n in names])
+    ok = np.isfinite(x).all(axis=0)
+    edges = np.flatnonzero(np.diff(np.r_[0, ok.astype(np.int8), 0]))
+    if not edges.size:
+        return None, None
+    a, b = max(zip(edges[::2], edges[1::2]), key=lambda ab: ab[1] - ab[0])
+    nper = min(int(SEGMENT_S * rate_hz), b - a)
+    if nper < MIN_SEGMENT:
+        return None, None
+    return welch(x[:, a:b], fs=rate_hz, nperseg=nper, detrend="linear", axis=-1)
+
+
 def pedalling(channels, rate_hz):
     """(powered, line Hz): True with the line's frequency when enough channels show one
     sharp line together, False when they do not, None when too few channels to tell."""
-    seen, looked = [], 0
-    for name in SPECTRUM_CHANNELS:
-        x = channels.get(name)
-        if x is None:
-            continue
-        freq, psd = welch_psd(x, rate_hz)
-        if freq is None:
-            continue
-        looked += 1
-        f, prominence = _line(freq, psd)
+    freq, psd = _spectra(channels, rate_hz)
+    if freq is None:
+        return None, None
+    seen = []
+    for row in psd:
+        f, prominence = _line(freq, row)
         if f is not None and prominence >= PEDAL_PROMINENCE:
             seen.append(f)
-    if looked < PEDAL_CHANNELS:
-        return None, None
     if len(seen) >= PEDAL_CHANNELS:
         mid = float(np.median(seen))
         agree = [f for f in seen if abs(f - mid) <= PEDAL_AGREE_HZ]

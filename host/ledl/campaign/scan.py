@@ -12,11 +12,13 @@ FormatError when the file cannot be read as a flight (the caller skips and repor
 import dataclasses
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 
-from ..analysis.flightdata import load_flight
+from ..analysis.flightdata import FlightData, _axis, _is_channel, _text
 from ..errors import FormatError
+from ..formats import FILL_VALUE
 from . import conditions, tags as flight_tags
 
 MANOEUVRE_COLUMNS = ("manoeuvre_start_time", "manoeuvre_end_time", "manoeuvre_type",
@@ -35,27 +37,28 @@ class FlightRecord:
     made_by: str
 
 
-def _text(v):
-    return v.decode("utf-8", "replace") if isinstance(v, bytes) else str(v)
-
-
-def manoeuvre_table(path):
-    """The manoeuvre table's columns of a flight file ({} when it has none)."""
+def manoeuvre_table(source):
+    """The manoeuvre table's columns of a flight file (a path or an open h5py.File; {}
+    when it has none)."""
     import h5py
 
-    with h5py.File(path, "r") as h5:
-        if "manoeuvre_type" not in h5:
-            return {}
-        n = h5["manoeuvre_type"].shape[0]
-        out = {}
-        for name in MANOEUVRE_COLUMNS:
-            if name in h5 and h5[name].shape == (n,):
-                values = h5[name][...]
-                out[name] = [_text(v) for v in values] if values.dtype.kind in "OSU" \
-                    else [float(v) for v in values]
-            else:
-                out[name] = [""] * n
-        return out
+    if not isinstance(source, h5py.File):
+        with h5py.File(source, "r") as h5:
+            return manoeuvre_table(h5)
+    h5 = source
+    if "manoeuvre_type" not in h5:
+        return {}
+    n = h5["manoeuvre_type"].shape[0]
+    out = {}
+    for name in MANOEUVRE_COLUMNS:
+        d = h5.get(name)
+        if d is not None and d.shape == (n,):
+            values = d[...]
+            out[name] = [_text(v) for v in values] if values.dtype.kind in "OSU" \
+                else [float(v) for v in values]
+        else:
+            out[name] = [""] * n
+    return out
 
 
 def mount(axes):
@@ -89,11 +92,58 @@ def _estimates(path):
     return rows
 
 
+def _read(h5, path):
+    """What the catalogue needs of a flight file in one opening: every channel's units,
+    axis and calibration date, but the values only of the channels conditions.measure
+    reads (the airspeed, the strain gauges and the inertial sensors); load_flight would
+    read all 16 and their counts twins, most of the catalogue's time on 150 flights."""
+    if "time" not in h5:
+        raise FormatError(f"{path}: no `time` variable: not a ledl flight file")
+    time = np.asarray(h5["time"][...], np.float64)
+    n = len(time)
+    attrs = {k: _plain(v) for k, v in h5.attrs.items()}
+    data = {k: d for k, d in h5.items() if hasattr(d, "shape") and _is_channel(k, d, n)}
+    names = list(data)
+    units = {k: _text(d.attrs.get("units", "count")) for k, d in data.items()}
+    axes = {k: _axis(data[k].attrs) if k.startswith(("gyro", "accel")) else "none"
+            for k in names}
+    dates = {k: _text(data[k].attrs.get("calibration_date", "")) for k in names
+             if units[k] not in ("count", "counts")}
+    wanted = set(conditions.SPECTRUM_CHANNELS) | {"airspeed"}
+    channels = {k: _values(data[k]) for k in names if k in wanted}
+    fl = FlightData(Path(path), time, dict.fromkeys(names), units, axes,
+                    np.zeros(_rows(h5, "mark_time")), np.zeros((_rows(h5, "gap_frames"), 2)),
+                    attrs, calibration_dates=dates)
+    summary = fl.calibration_summary()       # it needs the names only
+    fl.channels = channels
+    return fl, summary
+
+
+def _rows(h5, name):
+    return h5[name].shape[0] if name in h5 and hasattr(h5[name], "shape") else 0
+
+
+def _plain(v):
+    v = _text(v) if isinstance(v, bytes) else v
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def _values(d):
+    raw = d[...]
+    x = raw.astype(np.float64)
+    if raw.dtype.kind == "i":
+        x[raw == FILL_VALUE] = np.nan
+    return x
+
+
 def read_flight(path, key):
     """The FlightRecord of the flight file at `path`, keyed `key` in the catalogue."""
+    import h5py
+
     try:
-        fl = load_flight(path)
-        table = manoeuvre_table(path)
+        with h5py.File(path, "r") as h5:
+            fl, calibration = _read(h5, path)
+            table = manoeuvre_table(h5)
         estimates = _estimates(path)
     except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
         raise FormatError(f"{path}: cannot read it as a flight ({exc})") from None
@@ -117,7 +167,7 @@ def read_flight(path, key):
         start_time=str(a.get("start_time") or "unknown"),
         start_unix=_num(a.get("start_time_unix")), duration_s=round(fl.duration_s, 3),
         frames=len(fl.time), lost_frames=_int(a.get("lost_frames")) or 0,
-        gaps=len(fl.gaps), marks=len(fl.marks), calibration=fl.calibration_summary(),
+        gaps=len(fl.gaps), marks=len(fl.marks), calibration=calibration,
         firmware=str(a.get("firmware") or "unknown"), notes=str(a.get("notes") or ""),
         mount=mount(fl.axes), trim_speed=_round(cond.trim_speed),
         speed_low=_round(cond.speed_low), speed_high=_round(cond.speed_high),

@@ -23,6 +23,5 @@ def report(path, out):
     """
     from ..analysis.debrief.report import build_report
 
-    index = build_report(path, out)
-    click.echo(f"debrief report: {index}")
+    click.echo(f"debrief report: {build_report(path, out).index}")
     catalogue_after(path)
