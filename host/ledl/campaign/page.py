@@ -63,10 +63,6 @@ def day_pages(root, keys):
     return out
 
 
-def _flight_label(f):
-    return f"logger {f.get('logger_id', '?')} · flight {f.get('number', '?')}"
-
-
 def _link(root, key, text, anchor=""):
     href = flight_page(root, key)
     return f'<a href="{_e(href + anchor)}">{_e(text)}</a>' if href else _e(text)

@@ -155,7 +155,8 @@ def figure(ders, title=""):
             ax.axhline(k * d.prediction, color="tab:red", ls="--", lw=1.2, label="QUADPAN")
         ax.errorbar(v, k * y, yerr=k * e, fmt="o", ms=4, color="k", ecolor="0.4", capsize=2,
                     lw=1, label="one flight ±2σ")
-        ratio = "" if d.scatter_over_bound is None else f", scatter/bound {d.scatter_over_bound:.2f}"
+        ratio = "" if d.scatter_over_bound is None else \
+            f", scatter/bound {d.scatter_over_bound:.2f}"
         ax.set_title(f"{d.name} (n={d.n}{ratio})", fontsize=9,
                      color="tab:red" if d.flagged else "k")
         ax.set_xlim(lo, hi)

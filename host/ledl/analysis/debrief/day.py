@@ -8,6 +8,7 @@ def day_page(pages, skipped):
              if m.verdict == "refly"]
     parts = ["<h1>Debrief: flights and manoeuvres</h1>",
              f"<p class=small>{len(pages)} flight(s); made by ledl report.</p>",
+             '<p><a href="../../campaign/index.html">The campaign</a> (ledl campaign OUT)</p>',
              "<h2>To re-fly</h2>"]
     parts.append("<ul>" + "".join(
         f'<li><a href="{p.name}.html#m{k}">{e(p.title)}, {k}. '
