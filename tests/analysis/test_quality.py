@@ -100,3 +100,51 @@ def test_too_little_excitation_is_qualitative(tmp_path):
     doublet = found[0]
     assert doublet.type == "rudder_doublet" and doublet.verdict == "qualitative"
     assert any("too little excitation" in r for r in doublet.reasons)
+
+
+# --- across the matrix's conditions (seed Table 5: 15 and 18 mph and between) ----------
+def _flown(tmp_path, speed, seed):
+    """A calibrated `day` flight at a trim speed (`--param airframe.speed=...`)."""
+    from ledlmodel import Params, scenario_source
+    from reference import reference_samples
+
+    src = scenario_source("day", seed=seed, params=Params().with_flat({"airframe.speed": speed}))
+    samples = reference_samples(src.next_ticks(int(round(src.seconds * src.tick_hz))))
+    marks = [t / src.tick_hz for t in src.event_marks]
+    return _judged(tmp_path, samples, marks)
+
+
+@pytest.mark.parametrize("speed, seed", [(6.7, 2), (8.9, 1)])
+def test_rudder_inputs_are_for_estimation_at_every_speed(tmp_path, speed, seed):
+    # the pilot's trim corrections before an input are part of the measured input the
+    # fit is driven by: they must not make a 15 mph column empty (issue 24)
+    found = _flown(tmp_path, speed, seed)
+    rudder = [m for m in found if m.type in ("rudder_doublet", "rudder_sweep", "steady_turn")]
+    assert len(rudder) == 4
+    assert all(m.verdict == "estimation" for m in rudder), [(m.type, m.reasons) for m in rudder]
+
+
+def test_corrections_as_large_as_the_input_mean_trim_not_steady(tmp_path):
+    samples, truth = flightgen.model_counts("day", seed=0)
+    first = truth["marks"][0]
+    # the pilot pumping the rudder +-3 deg at 0.5 Hz through the 5 s before the doublet
+    i0, i1 = int((first - 5) * 20), int(first * 20)
+    t = np.arange(i1 - i0) / 20
+    per_deg = 4096 / 3.3 * 0.075                       # rudder pot: 0.075 V per degree
+    samples[i0:i1, RUDDER] += np.round(3 * per_deg * np.sin(2 * np.pi * 0.5 * t)).astype(
+        np.int16)
+    found = _judged(tmp_path, samples, truth["marks"])
+    doublet = next(m for m in found if abs(m.start - first) < 0.1)   # (the pumping is
+    assert doublet.type == "rudder_doublet" and doublet.verdict == "qualitative"  # found too)
+    assert any("trim not steady: rudder corrections" in r for r in doublet.reasons)
+
+
+def test_a_response_lost_in_noise_is_qualitative(tmp_path):
+    samples, truth = flightgen.model_counts("day", seed=0)
+    rng = np.random.default_rng(3)
+    # a yaw gyro whose noise is ten times the doublet's response
+    samples[:, GYRO1] = 2048 + np.round(rng.normal(0, 400, len(samples))).astype(np.int16)
+    found = _judged(tmp_path, samples, truth["marks"])
+    doublet = found[0]
+    assert doublet.type == "rudder_doublet" and doublet.verdict == "qualitative"
+    assert any("poor response SNR: yaw rate" in r for r in doublet.reasons), doublet.reasons

@@ -100,7 +100,7 @@ def write_synthetic(path, number, speed=7.8, powered=False, verdicts=None, secon
     return path
 
 
-def campaign_folder(root, n, logger_id=7, seed=0, with_estimates=True):
+def campaign_folder(root, n, logger_id=7, seed=0, with_estimates=True, seconds=200.0):
     """n flights in root/<logger-id>/: speeds 6.7/7.8/8.9 in turn, every other one
     powered, a few verdicts refly or qualitative; estimates of Cn_beta and Cy_beta with
     honest bounds around a truth (Cn_beta 0.0002, Cy_beta -0.004)."""
@@ -121,7 +121,8 @@ def campaign_folder(root, n, logger_id=7, seed=0, with_estimates=True):
                                          "Cy_beta": (-0.004 + rng.normal(0, by), by),
                                          "Cl_p": (-0.79, None)}, speed)}
         paths.append(write_synthetic(Path(root) / str(logger_id) / f"flight-{k:03d}.h5", k,
-                                     speed, powered, verdicts, seed=seed, logger_id=logger_id,
+                                     speed, powered, verdicts, seconds, seed=seed,
+                                     logger_id=logger_id,
                                      notes="towed glide" if not powered else "",
                                      estimates=est))
     return paths
