@@ -52,14 +52,15 @@ def root_of(path):
 
 
 def flight_files(root):
-    """Flight files under root, sorted (never the debrief's or temporary copies)."""
+    """Flight files of the campaign folder, sorted: OUT/flight-*.h5 and
+    OUT/<folder>/flight-*.h5 (a logger's), never deeper (OUT may be a home folder), never
+    the debrief's or the campaign page's own folders or hidden ones."""
     root = Path(root)
-    out = []
-    for dirpath, dirs, files in os.walk(root):
-        dirs[:] = sorted(d for d in dirs if d not in SKIP_DIRS and not d.startswith("."))
-        out += [Path(dirpath) / f for f in files
-                if f.startswith("flight-") and f.endswith(".h5")]
-    return sorted(out)
+    found = list(root.glob("flight-*.h5"))
+    for sub in root.iterdir():
+        if sub.is_dir() and sub.name not in SKIP_DIRS and not sub.name.startswith("."):
+            found += sub.glob("flight-*.h5")
+    return sorted(p for p in found if p.is_file())
 
 
 def sha256(path):

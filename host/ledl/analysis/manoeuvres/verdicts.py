@@ -27,14 +27,16 @@ MIN_INPUT_THRESHOLDS = 3.0      # uncalibrated: peak >= this many detection thre
 # The response must stand above what the channel does without an input -- sensor noise,
 # turbulence and pedalling together, the flight's trimmed activity or the lead-in's if
 # livelier: the input-driven part (rms, that activity taken out) at least this many times
-# it. Measured across Table 5's conditions (6.7-8.9 m/s, gliding and pedalling, seeds
-# 0-2): rudder inputs 1.9-20, aileron->roll rate 0-1.3 (the seed's "poor roll axis gyro
-# data"), elevator->normal acceleration 0-1.3 (docs/REPORT.md "Verdicts").
+# it. Measured on `day` flights at 6.7, 7.8 and 8.9 m/s, gliding and pedalling, seeds 0-2
+# (bench/verdict_matrix.py): rudder doublets 5.0-18.8, rudder sweeps 1.9-7.1, the dutch
+# roll's rudder 3.6-13.7; aileron -> roll rate 0.7-1.6 (the seed's "poor roll axis gyro
+# data"), elevator -> normal acceleration 0-1.5 (docs/REPORT.md "Verdicts").
 MIN_RESPONSE_SNR = 1.5
 # The pilot's corrections in the lead-in are in the measured input the fit is driven by
 # (output error and filter error take the input as recorded); they spoil the manoeuvre
 # only when they are a fair part of it: lead-in rms departure over the input's rms.
-# Measured 0.02-0.11 on the flight model at 6.7-8.9 m/s (docs/REPORT.md).
+# Measured on the same flights 0.002-0.21 (a pilot correcting up to the input); 0.37 on
+# one sweep flown out of a turn's recovery (qualitative).
 TRIM_CORRECTION_RATIO = 0.3
 AIRSPEED_STEADY = 0.5           # m/s standard deviation in the lead-in
 # the response each input is judged by, in order of preference
