@@ -126,3 +126,16 @@ def test_convert_updates_the_catalogue_and_replaces_rows(tmp_path):
         assert keys == ["305419896/flight-001.h5", "305419896/flight-002.h5"]
         assert db.execute("SELECT COUNT(*) FROM provenance").fetchone()[0] == 2
         db.close()
+
+
+def test_the_day_page_links_to_the_campaign_page_once_there_is_one(tmp_path):
+    from types import SimpleNamespace
+
+    from ledl.analysis.debrief.day import _campaign_link
+
+    page = SimpleNamespace(html=tmp_path / "7" / "report" / "flight-001.html")
+    assert _campaign_link([page]) == []
+    (tmp_path / "campaign").mkdir()
+    (tmp_path / "campaign" / "index.html").write_text("campaign")
+    link, = _campaign_link([page])
+    assert 'href="../../campaign/index.html"' in link

@@ -101,7 +101,7 @@ def tag(flight, tags, remove):
 @click.option("--model", default="lag", show_default=True,
               help="Which estimates to roll up (ledl estimate --model).")
 def campaign(out, init, force, json_path, model):
-    """The campaign page: coverage of the test card, re-fly list, Table 6.
+    """Test-card coverage, what to re-fly, Table 6 across flights.
 
     Write OUT/campaign/index.html: the test card's coverage (Table 5's layout, each
     point's status derived from the manoeuvres flown and their verdicts), what to fly
@@ -171,7 +171,7 @@ FIND_COLUMNS = ("flight", "number", "type", "start", "end", "verdict", "trim_spe
 @click.option("--json", "as_json", is_flag=True, help="JSON on standard output.")
 @click.option("--csv", "as_csv", is_flag=True, help="CSV on standard output.")
 def find(out, kind, verdict, speed, tags, as_json, as_csv):
-    """Find manoeuvres across the campaign (type, verdict, speed, tag).
+    """Find manoeuvres across the campaign.
 
     Manoeuvres across every flight of the catalogue OUT/campaign.sqlite in one call
     (updated first when files changed).
@@ -211,7 +211,7 @@ def find(out, kind, verdict, speed, tags, as_json, as_csv):
 @click.option("--out", "-o", "out", type=click.Path(dir_okay=False),
               help="Figure file (.png, .svg, .pdf); default compare-TYPE.png here.")
 def compare(flights, kind, out):
-    """One manoeuvre type overlaid across flights, configurations side by side.
+    """One manoeuvre type across flights, side by side.
 
     Overlay one manoeuvre type across flights (inputs and responses on shared axes,
     time from each input's start, change from the trim before it) and print the

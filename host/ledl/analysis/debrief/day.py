@@ -8,7 +8,7 @@ def day_page(pages, skipped):
              if m.verdict == "refly"]
     parts = ["<h1>Debrief: flights and manoeuvres</h1>",
              f"<p class=small>{len(pages)} flight(s); made by ledl report.</p>",
-             '<p><a href="../../campaign/index.html">The campaign</a> (ledl campaign OUT)</p>',
+             *_campaign_link(pages),
              "<h2>To re-fly</h2>"]
     parts.append("<ul>" + "".join(
         f'<li><a href="{p.name}.html#m{k}">{e(p.title)}, {k}. '
@@ -28,6 +28,16 @@ def day_page(pages, skipped):
         parts.append(f'<h2>{e(p.title)}</h2><a href="{p.name}.html">'
                      f'<img src="{p.name}/strip.png" alt="{e(p.title)} strip chart"></a>')
     return page("ledl debrief", "\n".join(parts))
+
+
+def _campaign_link(pages):
+    """A link to OUT/campaign/index.html (ledl campaign, docs/CAMPAIGN.md) when this is a
+    logger folder's report (OUT/<id>/report/) and the campaign page is there."""
+    out = pages[0].html.parent if pages else None
+    if out is None or not (out.parent.parent / "campaign" / "index.html").is_file():
+        return []
+    return ['<p><a href="../../campaign/index.html">The campaign</a>: every flight, the test '
+            "card's coverage, Table 6 across flights</p>"]
 
 
 def _flights_table(pages):
