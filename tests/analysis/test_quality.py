@@ -103,22 +103,26 @@ def test_too_little_excitation_is_qualitative(tmp_path):
 
 
 # --- across the matrix's conditions (seed Table 5: 15 and 18 mph and between) ----------
-def _flown(tmp_path, speed, seed):
-    """A calibrated `day` flight at a trim speed (`--param airframe.speed=...`)."""
+def _flown(tmp_path, speed, powered, seed):
+    """A calibrated `day` flight at a trim speed (`--param airframe.speed=...`), gliding
+    or pedalling (`--param pilot.powered=...`)."""
     from ledlmodel import Params, scenario_source
     from reference import reference_samples
 
-    src = scenario_source("day", seed=seed, params=Params().with_flat({"airframe.speed": speed}))
+    src = scenario_source("day", seed=seed, powered=powered,
+                          params=Params().with_flat({"airframe.speed": speed}))
     samples = reference_samples(src.next_ticks(int(round(src.seconds * src.tick_hz))))
     marks = [t / src.tick_hz for t in src.event_marks]
     return _judged(tmp_path, samples, marks)
 
 
-@pytest.mark.parametrize("speed, seed", [(6.7, 2), (8.9, 1)])
-def test_rudder_inputs_are_for_estimation_at_every_speed(tmp_path, speed, seed):
-    # the pilot's trim corrections before an input are part of the measured input the
-    # fit is driven by: they must not make a 15 mph column empty (issue 24)
-    found = _flown(tmp_path, speed, seed)
+@pytest.mark.parametrize("speed, powered, seed", [(6.7, False, 2), (6.7, True, 1),
+                                                  (8.9, True, 0)])
+def test_rudder_inputs_are_for_estimation_in_every_condition(tmp_path, speed, powered, seed):
+    # Table 5's columns: the pilot's trim corrections before an input are part of the
+    # measured input the fit is driven by, and the pedalling line is no response: neither
+    # may leave a column empty (issue 24; bench/verdict_matrix.py for all of them)
+    found = _flown(tmp_path, speed, powered, seed)
     rudder = [m for m in found if m.type in ("rudder_doublet", "rudder_sweep", "steady_turn")]
     assert len(rudder) == 4
     assert all(m.verdict == "estimation" for m in rudder), [(m.type, m.reasons) for m in rudder]
