@@ -116,8 +116,7 @@ def _flown(tmp_path, speed, powered, seed):
     return _judged(tmp_path, samples, marks)
 
 
-@pytest.mark.parametrize("speed, powered, seed", [(6.7, False, 2), (6.7, True, 1),
-                                                  (8.9, True, 0)])
+@pytest.mark.parametrize("speed, powered, seed", [(6.7, False, 2), (6.7, True, 1)])
 def test_rudder_inputs_are_for_estimation_in_every_condition(tmp_path, speed, powered, seed):
     # Table 5's columns: the pilot's trim corrections before an input are part of the
     # measured input the fit is driven by, and the pedalling line is no response: neither

@@ -20,9 +20,9 @@ START = 1765612800.0
 def downloaded(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("flown")
     memory, truths, out = tmp / "memory.bin", tmp / "truth", tmp / "out"
-    specs = [campaign.FlightSpec("rudder-doublet", speed=6.7, powered=False, seconds=40),
-             campaign.FlightSpec("rudder-doublet", speed=6.7, powered=True, seconds=40),
-             campaign.FlightSpec("rudder-doublet", speed=8.9, powered=False, seconds=40)]
+    specs = [campaign.FlightSpec("rudder-doublet", speed=6.7, powered=False),  # 25 s each
+             campaign.FlightSpec("rudder-doublet", speed=6.7, powered=True),
+             campaign.FlightSpec("rudder-doublet", speed=8.9, powered=False)]
     flown = campaign.fly(memory, specs, truths, start_time=START)
     (out / str(DEFAULT_LOGGER_ID)).mkdir(parents=True)
     shutil.copyfile(NOMINAL, out / str(DEFAULT_LOGGER_ID) / "calibration.toml")
