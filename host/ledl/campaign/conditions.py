@@ -24,7 +24,8 @@ PEDAL_BAND = (1.5, 2.6)           # Hz: the seed's ~2 Hz cadence, with room eith
 PEDAL_PROMINENCE = 10.0           # peak over its neighbourhood (0.1-0.5 Hz away), power
 PEDAL_AGREE_HZ = 0.1              # channels seeing "the same" line
 PEDAL_CHANNELS = 4                # of the 8 below at least this many (measured on the
-#                                   flight model: 6-8 of 8 pedalling, 0 gliding)
+#                                   flight model, 5 scenarios at 6.7 and 8.9 m/s, 2 seeds:
+#                                   5-8 of 8 pedalling, at most 1 gliding)
 MIN_SEGMENT = 128                 # samples (6.4 s): 0.16 Hz resolution, enough for a line
 SPECTRUM_CHANNELS = ("rwing", "lwing", "tail_up", "tail_side", "gyro1", "gyro2", "accel1",
                      "accel2")
@@ -97,7 +98,9 @@ def _spectra(channels, rate_hz):
     nper = min(int(SEGMENT_S * rate_hz), b - a)
     if nper < MIN_SEGMENT:
         return None, None
-    return welch(x[:, a:b], fs=rate_hz, nperseg=nper, detrend="linear", axis=-1)
+    # the mean taken out of each segment, not a line: the same peaks for a 2 Hz line in
+    # 25.6-s segments, at a fifth of the cost (scipy fits the line per segment)
+    return welch(x[:, a:b], fs=rate_hz, nperseg=nper, detrend="constant", axis=-1)
 
 
 def pedalling(channels, rate_hz):
