@@ -6,12 +6,33 @@ structures of formats.py (construct Containers: attribute access, e.g. `.logger_
 import json
 import struct
 import time
+import typing
 
 from .. import formats as f
 from ..errors import DeviceError, FormatError, LinkError
-from .port import Link, device_error
+from .port import REPLY_SIZE, RETRIES, Link, device_error
 
 R = f.Reply
+CONFIG_REPLY_SIZE = f.MAX_PAYLOAD  # GET/SET_CONFIG: the 16-channel JSON is 1438 bytes
+# (~1.5 s at 9600), more with longer names: the reply timeout is budgeted for a full packet
+ABORT_AGAIN_S = 2.0  # an ABORT unanswered while a stale stream flows is sent again
+# after this (it may have been lost), then at doubling intervals ...
+ABORT_AGAIN_MAX_S = 16.0  # ... up to this; each costs 10 bytes and an OK of 10 bytes
+FLIGHTS_REPLY_SIZE = 2 + 20 * f.FLIGHTS_PER_REPLY  # PROTOCOL.md 0x83: count, 20-byte entries
+STREAM_OVERRUN = 2  # a stream generator gives up after twice its wire time ...
+STREAM_SLACK_S = 5.0  # ... plus this (a stream far past its length has gone wrong)
+STALE_STREAM_BYTES = 2 * f.MEMORY_SIZE  # more stale stream than any read can carry
+# (the whole memory, framing included) means something other than a logger streaming
+
+
+class Stopped(typing.NamedTuple):
+    flight: int
+    frames: int
+
+
+class Marked(typing.NamedTuple):
+    frame: int
+    mark: int
 
 
 def _parse(struct, packet):
@@ -63,7 +84,7 @@ class Client:
     def __exit__(self, *exc):
         self.close()
 
-    def _call(self, cmd, payload=b"", expect=R.OK, reply_size=64, retries=2):
+    def _call(self, cmd, payload=b"", expect=R.OK, reply_size=REPLY_SIZE, retries=RETRIES):
         expect = expect if isinstance(expect, tuple) else (expect,)
         return self.link.command(cmd, payload, expect, reply_size, retries)
 
@@ -83,21 +104,22 @@ class Client:
         while True:
             arg = struct.pack("<H", len(out)) if out else b""
             page = _parse(f.Flights, self._call(f.Cmd.LIST_FLIGHTS, arg, expect=R.FLIGHTS,
-                                                reply_size=2 + 20 * f.FLIGHTS_PER_REPLY))
+                                                reply_size=FLIGHTS_REPLY_SIZE))
             out.extend(page)
             if len(page) < f.FLIGHTS_PER_REPLY:
                 return out
 
     def get_config(self):
-        # the JSON with the whole channel table is ~1.4 KB: budget the reply as a full packet
-        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
+        return _json(self._call(f.Cmd.GET_CONFIG, expect=R.CONFIG,
+                                reply_size=CONFIG_REPLY_SIZE))
 
     def set_config(self, changes):
         """Merge `changes` (dict) into the configuration; returns the new configuration."""
         body = json.dumps(changes, separators=(",", ":")).encode()
-        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG, reply_size=f.MAX_PAYLOAD))
+        return _json(self._call(f.Cmd.SET_CONFIG, body, expect=R.CONFIG,
+                                reply_size=CONFIG_REPLY_SIZE))
 
-    def ping(self, data=b"ledl", retries=2):
+    def ping(self, data=b"ledl", retries=RETRIES):
         reply = self._call(f.Cmd.PING, bytes(data), expect=R.PONG, reply_size=len(data),
                            retries=retries)
         if reply.payload != bytes(data):
@@ -107,18 +129,37 @@ class Client:
     def abort(self):
         self._call(f.Cmd.ABORT)
 
-    def end_stream(self):
+    def end_stream(self, keep=None):
         """End a READ stream an earlier session left running (a host killed mid-stream:
         the logger would go on streaming for minutes, each reply waiting behind a
-        stream packet). ABORT is answered after the packet on the wire, so the wait is
-        one packet time at most; a silent line ends it sooner. True when answered."""
+        stream packet). ABORT is answered after the packet on the wire; a silent line
+        ends the wait sooner. True when answered.
+
+        Behind a deep buffer (a serial server, a radio link) the answer comes only after
+        what the buffer holds of the old stream, a minute or more: the wait goes on as
+        long as the logger's packets keep coming (each proves it is there), the ABORT
+        is sent again now and then in case it was lost, and `keep(packet)` gets every
+        stream packet on the way, verified data the caller may use."""
         link = self.link
-        seq = link.send(f.Cmd.ABORT)
-        deadline = time.monotonic() + link.reply_timeout(0, 0) + link.gap_timeout(f.PAGE_SIZE)
+        asked = {link.send(f.Cmd.ABORT)}
+        wait = link.reply_timeout(0, 0) + link.gap_timeout(f.PAGE_SIZE)  # one packet
         idle = link.reply_timeout(0, 16)
+        now = time.monotonic()
+        deadline, again, every = now + wait, now + ABORT_AGAIN_S, ABORT_AGAIN_S
+        budget = link.bytes_in + STALE_STREAM_BYTES
         while (packet := link.receive(deadline, idle)) is not None:
-            if packet.seq == seq and packet.type in (R.OK, R.ERROR):
+            if packet.seq in asked and packet.type in (R.OK, R.ERROR):
                 return True
+            if packet.type < R.OK or link.bytes_in > budget:
+                continue  # an echo of a command is no sign of a logger
+            if keep is not None and packet.type in STREAM_DATA:
+                keep(packet)
+            now = time.monotonic()
+            deadline = now + wait
+            if now >= again:
+                asked.add(link.send(f.Cmd.ABORT))
+                every = min(2 * every, ABORT_AGAIN_MAX_S)
+                again = now + every
         return False
 
     def hello(self):
@@ -148,14 +189,14 @@ class Client:
         return _parse(f.StartOk, self._call(f.Cmd.START, retries=0)).flight
 
     def stop(self):
-        """Stop recording; returns (flight, frames)."""
+        """Stop recording; returns Stopped(flight, frames)."""
         ok = _parse(f.StopOk, self._call(f.Cmd.STOP, retries=0))
-        return ok.flight, ok.frames
+        return Stopped(flight=ok.flight, frames=ok.frames)
 
     def mark(self):
-        """Record a pilot mark; returns (frame, mark number)."""
+        """Record a pilot mark; returns Marked(frame, mark number)."""
         ok = _parse(f.MarkOk, self._call(f.Cmd.MARK, retries=0))
-        return ok.frame, ok.mark
+        return Marked(frame=ok.frame, mark=ok.mark)
 
     def erase(self, through_seq=f.ERASE_ALL, token=None):
         """Erase pages with seq <= through_seq (fetching a token first); returns pages erased."""
@@ -198,7 +239,8 @@ class Client:
         gap = link.gap_timeout(chunk)
         seq = link.send(cmd, args)
         first_wait = link.reply_timeout(len(args), 0) + gap
-        deadline = time.monotonic() + first_wait + 2 * expected_bytes * link.byte_time + 5
+        deadline = time.monotonic() + first_wait + \
+            STREAM_OVERRUN * expected_bytes * link.byte_time + STREAM_SLACK_S
         idle = first_wait
         while (packet := link.receive(deadline, idle)) is not None:
             if packet.seq != seq:
