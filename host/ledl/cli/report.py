@@ -3,6 +3,7 @@
 import click
 
 from ..errors import Exit
+from .campaign import catalogue_after
 from .common import InputPath, _Failure, cli
 
 
@@ -21,7 +22,9 @@ def report(path, out):
 
     Example: ledl report flights/305419896
     """
-    exit_if_skipped(write_report(path, out))
+    done = write_report(path, out)
+    catalogue_after(path)
+    exit_if_skipped(done)
 
 
 def write_report(path, out=None):
