@@ -147,6 +147,24 @@ def test_spectrum_finds_a_known_peak():
     assert abs(spectra.find_peaks(f, p)[0] - 2.267) < 0.05
 
 
+def test_numpy_welch_and_peaks_are_scipys():
+    """spectra.py does without scipy.signal (its import is a third of the pack's time):
+    the same spectra and the same peaks, plateaus included."""
+    from scipy.signal import find_peaks, welch
+
+    rng = np.random.default_rng(7)
+    for n, nper in ((6200, 512), (333, 100), (64, 17)):
+        x = np.cumsum(rng.normal(size=n)) + 3 * np.sin(0.3 * np.arange(n))
+        f1, p1 = welch(x, fs=20.0, nperseg=nper, detrend="linear")
+        f2, p2 = spectra._welch(x, 20.0, nper)
+        assert np.array_equal(f1, f2) and np.allclose(p1, p2, rtol=1e-10, atol=0)
+    for _ in range(20):
+        y = np.round(rng.normal(size=200), 1)           # ties: flat tops and bases
+        idx, props = find_peaks(y, prominence=0.3)
+        mine, prominences = spectra._prominent_peaks(y, 0.3)
+        assert np.array_equal(idx, mine) and np.allclose(props["prominences"], prominences)
+
+
 def test_same_flight_same_png_bytes(flights, tmp_path):
     fl, found, *_ = flights
     a = figures.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "a.png")

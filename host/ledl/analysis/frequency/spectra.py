@@ -1,8 +1,11 @@
 """Power spectra of the strain-gauge and rate channels, the structural modes of the
 seed's Table 4 beside the peaks found in flight.
 
-Welch (scipy.signal.welch) over the flight's stretches without gaps, averaged weighted
-by their length, so a gap never smears a step into the spectrum.
+Welch over the flight's stretches without gaps, averaged weighted by their length, so a
+gap never smears a step into the spectrum. Welch and the peak prominences are numpy
+versions of scipy.signal's `welch` (Hann, half overlap, density) and `find_peaks`
+(`prominence=`), the same numbers (tests/analysis/test_report.py compares them): importing
+scipy.signal costs 0.8 s, a third of the debrief pack's time.
 """
 import dataclasses
 
@@ -51,8 +54,6 @@ def _stretches(x, n_min):
 
 def welch_psd(x, rate_hz, segment_s=SEGMENT_S):
     """(freq, psd) of x, NaN gaps skipped; (None, None) when too little data."""
-    from scipy.signal import welch
-
     x = np.asarray(x, float)
     nper = int(segment_s * rate_hz)
     spans = _stretches(x, nper)
@@ -63,22 +64,61 @@ def welch_psd(x, rate_hz, segment_s=SEGMENT_S):
         return None, None
     total, weight, freq = 0.0, 0, None
     for a, b in spans:
-        freq, p = welch(x[a:b], fs=rate_hz, nperseg=nper, detrend="linear")
+        freq, p = _welch(x[a:b], rate_hz, nper)
         total = total + p * (b - a)
         weight += b - a
     return freq, total / weight
 
 
+def _welch(x, rate_hz, nper):
+    """scipy.signal.welch(x, rate_hz, nperseg=nper, detrend="linear"): periodic Hann
+    window, half-overlapping segments, each detrended, one-sided density."""
+    step = nper - nper // 2
+    segs = np.lib.stride_tricks.sliding_window_view(x, nper)[::step]
+    t = np.arange(nper) - (nper - 1) / 2
+    segs = segs - segs.mean(axis=1, keepdims=True)
+    segs = segs - np.outer(segs @ t / (t @ t), t)
+    window = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(nper) / nper)
+    p = np.abs(np.fft.rfft(segs * window, axis=1)) ** 2 / (rate_hz * (window @ window))
+    p[:, 1:(nper + 1) // 2] *= 2           # one-sided: all but DC (and Nyquist, even n)
+    return np.fft.rfftfreq(nper, 1 / rate_hz), p.mean(axis=0)
+
+
+def _prominent_peaks(y, minimum):
+    """(indices, prominences) of y's local maxima at least `minimum` prominent, as
+    scipy.signal.find_peaks(y, prominence=minimum): a flat top counts at its middle."""
+    idx, prom = [], []
+    i, last = 1, len(y) - 1
+    while i < last:
+        if y[i - 1] < y[i]:
+            ahead = i + 1
+            while ahead < last and y[ahead] == y[i]:
+                ahead += 1
+            if y[ahead] < y[i]:
+                peak = (i + ahead - 1) // 2
+                p = y[peak] - max(_base(y[peak::-1], y[peak]), _base(y[peak:], y[peak]))
+                if p >= minimum:
+                    idx.append(peak)
+                    prom.append(p)
+                i = ahead
+        i += 1
+    return np.array(idx, int), np.array(prom)
+
+
+def _base(side, top):
+    """Lowest point of `side` (starting at the peak) before it rises above the peak."""
+    higher = np.flatnonzero(side > top)
+    return side[:higher[0] if len(higher) else len(side)].min()
+
+
 def find_peaks(freq, psd, band=PEAK_BAND, n=8):
     """Peak frequencies in band, strongest (by prominence in log power) first."""
-    from scipy.signal import find_peaks as scipy_peaks
-
     sel = (freq >= band[0]) & (freq <= band[1]) & (psd > 0)
     if sel.sum() < 3:
         return []
     f, lp = freq[sel], np.log10(psd[sel])
-    idx, props = scipy_peaks(lp, prominence=0.3)
-    order = np.argsort(props["prominences"])[::-1][:n]
+    idx, prominences = _prominent_peaks(lp, 0.3)
+    order = np.argsort(prominences)[::-1][:n]
     return [float(f[i]) for i in idx[order]]
 
 
