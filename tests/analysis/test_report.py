@@ -7,6 +7,7 @@ import re
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from matplotlib.collections import LineCollection, PolyCollection
 
 import dayflights as flightgen
 from ledl.analysis import figures
@@ -72,17 +73,26 @@ def test_strip_chart_panels_units_marks_gaps_and_manoeuvres(flights):
     assert "Normal accel\n[m/s²]" in labels and "Wing bending\n[N m]" in labels
     assert "Airspeed\n[m/s]" in labels
     assert fig.axes[-1].get_xlabel() == "time since flight start [s]"
-    # one shared time axis
-    assert all(ax.get_shared_x_axes().joined(fig.axes[0], ax) for ax in fig.axes)
+    # one time axis: the same limits everywhere, ticks labelled on the bottom panel only,
+    # grid lines at those ticks on every panel
+    ticks = list(fig.axes[-1].get_xticks())
+    assert len(ticks) >= 5 and all(len(ax.get_xticks()) == 0 for ax in fig.axes[:-1])
+    for ax in fig.axes:
+        assert ax.get_xlim() == fig.axes[-1].get_xlim()
+        grid = next(c for c in ax.collections if c.get_zorder() == plots.GRID["zorder"])
+        assert [seg[0][0] for seg in grid.get_segments()] == ticks
     legend = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert legend == ["yaw rate r (gyro1)", "roll rate p (gyro2)"]
     top = fig.axes[0]
-    spans = [p for p in top.patches]
-    colours = {tuple(np.round(p.get_facecolor()[:3], 3)) for p in spans}
+    spans = [(tuple(np.round(c.get_facecolor()[k][:3], 3)), p) for c in top.collections
+             if isinstance(c, PolyCollection) for k, p in enumerate(c.get_paths())]
     assert len(spans) == len(found) + 1  # every manoeuvre shaded, plus the gap
-    assert len(colours) >= 2
-    dashed = [ln for ln in top.get_lines() if ln.get_linestyle() == "--"]
-    assert len(dashed) == len(fl.marks)
+    assert len({colour for colour, _ in spans}) >= 2
+    gap = next(p for colour, p in spans if colour == (0.69, 0.69, 0.69))
+    assert gap.vertices[:, 0].min() == pytest.approx(fl.gaps[0][0])
+    dashed = [c for c in top.collections if isinstance(c, LineCollection)
+              and c.get_linestyle()[0][1] is not None]
+    assert len(dashed) == 1 and len(dashed[0].get_segments()) == len(fl.marks)
     # counts-only flight: the same panels in counts
     assert _ylabels(plots.strip_chart(raw, raw_found))[0] == "Controls\n[counts]"
 

@@ -77,13 +77,26 @@ def layout(fl, panels):
     return [(t, names) for t, names in rows if names]
 
 
-def _few_ticks(ax):
-    """Five y ticks and nine x ticks are plenty; matplotlib's tick objects are most of a
-    figure's drawing time."""
-    from matplotlib.ticker import MaxNLocator
+# matplotlib's own grid look (rcParams grid.*, lines 0.4 wide at 0.6 alpha), drawn as one
+# collection a panel where a grid line would otherwise be a tick object of its own
+GRID = dict(colors="#b0b0b0", linewidths=0.4, alpha=0.6, zorder=1.5)
 
-    ax.yaxis.set_major_locator(MaxNLocator(5))
-    ax.xaxis.set_major_locator(MaxNLocator(9))
+
+def _time_axis(axes, t0, t1):
+    """One time axis for a stack of panels: nine ticks labelled on the bottom panel, grid
+    lines at them on every panel. The upper panels get no x tick objects at all (a tick
+    is a mark, a grid line and two labels: most of a figure's drawing time)."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
+
+    xs = [x for x in MaxNLocator(9).tick_values(t0, t1) if t0 <= x <= t1]
+    for ax in axes:
+        ax.set_xlim(t0, t1)
+        ax.xaxis.set_major_locator(NullLocator())
+        ax.add_collection(LineCollection([[(x, 0), (x, 1)] for x in xs],
+                                         transform=ax.get_xaxis_transform(), **GRID),
+                          autolim=False)
+    axes[-1].xaxis.set_major_locator(FixedLocator(xs))
 
 
 def _plot_panel(ax, fl, title, names, sl):
@@ -96,24 +109,38 @@ def _plot_panel(ax, fl, title, names, sl):
         ax.plot(t, fl.channels[name][sl], lw=0.9, label=label)
     ylabel = title if len(units) > 1 else f"{title}\n[{unit_label(units.pop())}]"
     ax.set_ylabel(ylabel)
-    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.yaxis.grid(True, lw=0.4, alpha=0.6)
     if len(names) > 1 or len(ax.get_lines()) > 0:
         ax.legend(loc="upper right", ncol=min(4, len(names)), framealpha=0.8)
 
 
 def _decorate(axes, fl, manoeuvres, t0, t1, label_manoeuvres=True):
-    """Gaps shaded grey, marks as dashed lines, manoeuvres in their verdict colour."""
+    """Gaps shaded grey, marks as dashed lines, manoeuvres in their verdict colour (a
+    collection of each per panel)."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    def bands(spans):
+        return [[(a, 0), (a, 1), (b, 1), (b, 0)] for a, b in spans]
+
+    gaps = [(g0, g1) for g0, g1 in fl.gaps if g1 >= t0 and g0 <= t1]
+    shown = [m for m in manoeuvres if m.end >= t0 and m.start <= t1]
+    marks = [tm for tm in fl.marks if t0 <= tm <= t1]
     for ax in axes:
-        for g0, g1 in fl.gaps:
-            if g1 >= t0 and g0 <= t1:
-                ax.axvspan(g0, g1, color=GAP_COLOUR, alpha=0.6, hatch="//", lw=0)
-        for m in manoeuvres:
-            if m.end >= t0 and m.start <= t1:
-                ax.axvspan(m.start, m.end, color=VERDICT_COLOURS.get(m.verdict, "#7f7f7f"),
-                           alpha=0.18, lw=0)
-        for k, tm in enumerate(fl.marks):
-            if t0 <= tm <= t1:
-                ax.axvline(tm, color=MARK_COLOUR, ls="--", lw=0.9)
+        across = ax.get_xaxis_transform()     # x in data, y from bottom (0) to top (1)
+        if gaps:
+            ax.add_collection(PolyCollection(bands(gaps), transform=across, hatch="//",
+                                             facecolors=GAP_COLOUR, edgecolors=GAP_COLOUR,
+                                             alpha=0.6, linewidths=0), autolim=False)
+        if shown:
+            ax.add_collection(PolyCollection(
+                bands((m.start, m.end) for m in shown), transform=across, alpha=0.18,
+                linewidths=0, facecolors=[VERDICT_COLOURS.get(m.verdict, "#7f7f7f")
+                                          for m in shown]), autolim=False)
+        if marks:
+            ax.add_collection(LineCollection([[(tm, 0), (tm, 1)] for tm in marks],
+                                             transform=across, colors=MARK_COLOUR,
+                                             linestyles="--", linewidths=0.9),
+                              autolim=False)
     top = axes[0]
     room = (t1 - t0) / 50  # labels closer than this would overlap: the later is left out
     last = -np.inf
@@ -139,7 +166,7 @@ def _blank(fig):
     """Empty the axes of a figure made by _time_panels for drawing again: its Axes and
     their tick objects (most of a figure's cost) are kept."""
     for ax in fig.axes:
-        for artist in [*ax.lines, *ax.patches, *ax.texts]:
+        for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections]:
             artist.remove()
         if ax.get_legend():
             ax.get_legend().remove()
@@ -151,6 +178,8 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
                  reuse=None):
     """reuse: a dict in which figures are kept by layout and drawn again when the next
     call has the same panels (a report's manoeuvre figures); save before the next call."""
+    from matplotlib.ticker import MaxNLocator
+
     rows = layout(fl, panels)
     key = (width, tuple((t, tuple(n)) for t, n in rows))
     with style():
@@ -159,18 +188,19 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
             axes = _blank(fig)
         else:
             fig = new_figure(width, 0.4 + 1.55 * max(1, len(rows)))
-            axes = fig.subplots(max(1, len(rows)), 1, sharex=True, squeeze=False)[:, 0]
+            axes = fig.subplots(max(1, len(rows)), 1, squeeze=False)[:, 0]
+            for ax in axes:
+                ax.yaxis.set_major_locator(MaxNLocator(5))   # five are plenty
             if reuse is not None:
                 reuse[key] = fig
         sl = slice(*np.searchsorted(fl.time, [t0, t1 + 1e-9]))
         for ax, (ptitle, names) in zip(axes, rows):
             _plot_panel(ax, fl, ptitle, names, sl)
-            _few_ticks(ax)
             ax.relim()
             ax.autoscale_view()
+        _time_axis(list(axes), t0, t1)
         _decorate(list(axes), fl, manoeuvres, t0, t1, label_manoeuvres)
         axes[-1].set_xlabel("time since flight start [s]")
-        axes[0].set_xlim(t0, t1)
         fig.suptitle(title, fontsize=11, y=1 - 0.12 / fig.get_figheight(), va="top")
     return fig
 
@@ -223,6 +253,21 @@ def kept_manoeuvre_figure(fl, m, number):
     return manoeuvre_figure(fl, m, number, reuse=_KEPT)
 
 
+def _minor_log_grid(ax):
+    """The 2..9 lines of each decade of a log y axis as one collection: as minor ticks
+    they were 60 tick objects a panel, most of the figure's drawing time."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.ticker import LogLocator, NullLocator
+
+    lo, hi = ax.get_ylim()                    # autoscaled now; the lines do not move it
+    ys = [y for y in LogLocator(subs=np.arange(2, 10)).tick_values(lo, hi) if lo <= y <= hi]
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.add_collection(LineCollection([[(0, y), (1, y)] for y in ys],
+                                     transform=ax.get_yaxis_transform(),
+                                     **dict(GRID, linewidths=0.3, alpha=0.5)),
+                      autolim=False)
+
+
 def spectra_figure(fl, spectra, modes):
     """Welch PSDs per panel, Table 4 modes as numbered lines, found peaks as dots."""
     by_name = {s.channel: s for s in spectra}
@@ -245,7 +290,8 @@ def spectra_figure(fl, spectra, modes):
                             fontsize=7, color="#444444")
             u = unit_label(units.pop()) if len(units) == 1 else "units"
             ax.set_ylabel(f"{title}\nPSD [({u})²/Hz]")
-            ax.grid(True, which="both", lw=0.3, alpha=0.5)
+            ax.grid(True, lw=0.3, alpha=0.5)
+            _minor_log_grid(ax)
             ax.legend(loc="upper right", ncol=2)
         axes[-1].set_xlabel("frequency [Hz]  (dotted: Table 4 modes by number; dots: peaks found)")
         axes[0].set_xlim(0.0, min(6.0, fl.rate_hz / 2))

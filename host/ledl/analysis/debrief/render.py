@@ -37,10 +37,11 @@ class Rendered(NamedTuple):
 
 def render(pages, workers=None):
     """pages: [(context, [section function])] -> [Rendered], in the same order.
-    workers: processes to use (default: the cores this process may run on)."""
+    workers: processes to use (default: $LEDL_REPORT_WORKERS, else the cores this
+    process may run on)."""
     pages = list(pages)
     tasks = [(ctx, fn) for ctx, fns in pages for fn in fns]
-    n = min(workers or _cores(), len(tasks))
+    n = min(workers or int(os.environ.get("LEDL_REPORT_WORKERS") or 0) or _cores(), len(tasks))
     with style():
         if n <= 1 or "fork" not in multiprocessing.get_all_start_methods():
             return [_render_here(ctx, fns) for ctx, fns in pages]

@@ -10,6 +10,7 @@ read and analysed here, then all pages' sections and figures are rendered at onc
 (render.py, on every core), then the pages are written, the day page last.
 """
 import tempfile
+import time
 from pathlib import Path
 from typing import NamedTuple
 
@@ -23,6 +24,7 @@ class Report(NamedTuple):
     index: Path           # OUT/index.html
     pages: list           # flight.FlightPage of each flight reported
     skipped: list         # "why" of each flight left out (a damaged file of a folder)
+    timings: dict         # phase -> (wall s, CPU s with the workers'): bench_report.py
 
     def __str__(self):    # as the index path: the download hook prints it
         return str(self.index)
@@ -69,6 +71,7 @@ def build_report(path, out=None, workers=None):
     skipped (and listed) when there are others; alone, its error is raised.
     workers: processes for rendering (default: every core)."""
     out = Path(out) if out else default_out(path)
+    clock = _Clock()
     with tempfile.TemporaryDirectory(prefix="ledl-report-") as tmp:
         files = _flight_files(path, tmp)
         out.mkdir(parents=True, exist_ok=True)
@@ -80,8 +83,11 @@ def build_report(path, out=None, workers=None):
                 if len(files) == 1:
                     raise
                 skipped.append(str(exc))
+        clock.lap("read and analyse")
+        rendered = render([(c, SECTIONS) for c in contexts], workers)
+        clock.lap("sections and figures")
         pages = []
-        for ctx, done in zip(contexts, render([(c, SECTIONS) for c in contexts], workers)):
+        for ctx, done in zip(contexts, rendered):
             if done.error is None:
                 pages.append(write(ctx, done))
             elif len(files) == 1:
@@ -89,4 +95,28 @@ def build_report(path, out=None, workers=None):
             else:
                 skipped.append(str(done.error))
     index = write_page(out / "index.html", day_page(pages, skipped))
-    return Report(index, pages, skipped)
+    clock.lap("pages")
+    return Report(index, pages, skipped, clock.laps)
+
+
+class _Clock:
+    """Wall and CPU time (this process's and its finished workers') per phase."""
+
+    def __init__(self):
+        self.laps = {}
+        self.last = self._now()
+
+    @staticmethod
+    def _now():
+        try:
+            import resource
+        except ImportError:       # not POSIX: this process only
+            return time.perf_counter(), time.process_time()
+        cpu = sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
+                                                    resource.getrusage(resource.RUSAGE_CHILDREN)))
+        return time.perf_counter(), cpu
+
+    def lap(self, phase):
+        now = self._now()
+        self.laps[phase] = (now[0] - self.last[0], now[1] - self.last[1])
+        self.last = now
