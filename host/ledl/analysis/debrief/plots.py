@@ -181,7 +181,7 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
     from matplotlib.ticker import MaxNLocator
 
     rows = layout(fl, panels)
-    key = (width, tuple((t, tuple(n)) for t, n in rows))
+    key = (width, len(rows))       # a kept figure serves any layout of as many panels
     with style():
         if reuse is not None and key in reuse:
             fig = reuse[key]
@@ -228,14 +228,24 @@ def strip_chart(fl, manoeuvres, title=""):
     return _time_panels(fl, panels, 0.0, t1, 12.0, title or "Whole flight", manoeuvres)
 
 
-def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0, reuse=None):
-    """One manoeuvre like the seed's Fig. 6: the inputs used on top, responses below.
-    reuse: see _time_panels (a report passes one dict for all its manoeuvres)."""
+def manoeuvre_panels(fl, m):
+    """The panels of m's figure: the inputs used, then the responses of their axis."""
     controls = list(m.inputs) or [c for c in ("elevator", "rudder", "aileron")
                                   if c in fl.channels]
     family = LONGITUDINAL_PANELS if m.inputs and set(m.inputs) <= {"elevator"} \
         else LATERAL_PANELS
-    panels = (("Controls", tuple(controls)),) + family
+    return (("Controls", tuple(controls)),) + family
+
+
+def manoeuvre_batch(fl, m):
+    """Manoeuvre figures of one batch can be drawn again on one kept figure."""
+    return f"manoeuvre figure of {len(layout(fl, manoeuvre_panels(fl, m)))} panels"
+
+
+def manoeuvre_figure(fl, m, number, lead_s=5.0, tail_s=10.0, reuse=None):
+    """One manoeuvre like the seed's Fig. 6: the inputs used on top, responses below.
+    reuse: see _time_panels (a report passes one dict for all its manoeuvres)."""
+    panels = manoeuvre_panels(fl, m)
     t0 = max(0.0, m.start - lead_s)
     t1 = min(float(fl.time[-1]), m.end + tail_s)
     title = f"{number}. {m.type.replace('_', ' ')}  {m.start:.1f}–{m.end:.1f} s  " \

@@ -11,17 +11,16 @@ number and found again on the other side (_SHARED, inherited by the fork).
 With one core, one task, or no fork (not POSIX), everything runs here in order: the
 same pages and figures.
 """
-import concurrent.futures as cf
 import io
 import multiprocessing
 import os
 import pickle
-import signal
 from typing import NamedTuple
 
 from ...errors import LedlError
 from ...store.atomic import atomic_path
 from ..figures import save, style
+from . import pool
 
 _SHARED = {}     # id -> object: what a page's tasks refer to, by reference
 _TASKS = []      # (context, section function) of the render running
@@ -89,35 +88,31 @@ def _render_forked(pages, n):
     page_of = {id(ctx): k for k, (ctx, _) in enumerate(pages)}
     sections = [{} for _ in pages]         # page -> {task number: Section}
     errors = [None] * len(pages)
-    context = multiprocessing.get_context("fork")
-    with cf.ProcessPoolExecutor(n, mp_context=context, initializer=_worker_start) as pool:
-        pending = {pool.submit(_section_task, i): ("section", i) for i in range(len(_TASKS))}
-        while pending:
-            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-            for fut in done:
-                kind, i = pending.pop(fut)
-                page = page_of[id(_TASKS[i][0])]
-                result = _loads(fut.result())      # a crash (a bug) is raised here
-                if isinstance(result, LedlError):
-                    errors[page] = errors[page] or result
-                elif kind == "section" and result is not None:
-                    sections[page][i] = result
-                    for job in result.figures:     # drawn as soon as a worker is free
-                        pending[pool.submit(_figure_task, _dumps(job))] = ("figure", i)
+
+    def done(task, blob):
+        kind, i = task.key
+        page = page_of[id(_TASKS[i][0])]
+        result = _loads(blob)
+        if isinstance(result, LedlError):
+            errors[page] = errors[page] or result
+        elif kind == "section" and result is not None:
+            sections[page][i] = result
+            return [pool.Task(_figure_task, _dumps(job), job.batch, ("figure", i))
+                    for job in result.figures]
+        return None
+
+    pool.run(n, [pool.Task(_section_task, i, None, ("section", i))
+                 for i in range(len(_TASKS))], done)
     out = []
     for k in range(len(pages)):
-        done = [s for _, s in sorted(sections[k].items())]
-        out.append(Rendered([], [], errors[k]) if errors[k] else Rendered(done, _images(done)))
+        found = [s for _, s in sorted(sections[k].items())]
+        out.append(Rendered([], [], errors[k]) if errors[k] else Rendered(found, _images(found)))
     return out
 
 
 def _images(sections):
     """The files a page's sections made, in page order."""
     return [p for s in sections for p in [job.path for job in s.figures] + list(s.files)]
-
-
-def _worker_start():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
 
 
 def _section_task(i):

@@ -22,6 +22,8 @@ class FigureJob(NamedTuple):
     args: tuple
     path: Path
     src: str              # the path as the page refers to it (relative to the page)
+    batch: str = None     # jobs of one batch are drawn by one worker where they can be
+                          # (figures of one layout drawn again on the worker's kept one)
 
     def img(self, alt):
         return img(self.src, alt)
@@ -49,9 +51,10 @@ class FlightContext:
         """Where this page's figures and files go."""
         return self.out_dir / self.name
 
-    def figure(self, filename, draw, *args):
+    def figure(self, filename, draw, *args, batch=None):
         """A FigureJob for NAME/filename: `ctx.figure("spectra.png", spectra_figure, ...)`."""
-        return FigureJob(draw, args, self.img_dir / filename, f"{self.name}/{filename}")
+        return FigureJob(draw, args, self.img_dir / filename, f"{self.name}/{filename}",
+                         batch)
 
     def src(self, path):
         """How the page refers to a file of img_dir."""

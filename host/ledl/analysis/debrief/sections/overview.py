@@ -46,7 +46,9 @@ def manoeuvre_figures(ctx):
     """A heading, the verdict's reasons and a figure per manoeuvre (the seed's Fig. 6)."""
     parts, jobs = [], []
     for k, m in enumerate(ctx.manoeuvres, 1):
-        job = ctx.figure(f"manoeuvre-{k:02d}.png", plots.kept_manoeuvre_figure, ctx.fl, m, k)
+        # one batch a layout: a worker draws the next on the figure it kept
+        job = ctx.figure(f"manoeuvre-{k:02d}.png", plots.kept_manoeuvre_figure, ctx.fl, m, k,
+                         batch=plots.manoeuvre_batch(ctx.fl, m))
         jobs.append(job)
         reasons = "; ".join(m.reasons) or "all checks passed"
         parts.append(f'<h2 id="m{k}">{k}. {e(m.type.replace("_", " "))} '
