@@ -82,20 +82,32 @@ def layout(fl, panels):
 GRID = dict(colors="#b0b0b0", linewidths=0.4, alpha=0.6, zorder=1.5)
 
 
-def _time_axis(axes, t0, t1):
-    """One time axis for a stack of panels: nine ticks labelled on the bottom panel, grid
-    lines at them on every panel. The upper panels get no x tick objects at all (a tick
-    is a mark, a grid line and two labels: most of a figure's drawing time)."""
+def _grid(ax, xs=(), ys=()):
+    """Grid lines at xs (data x, full height) and ys (data y, full width), one collection."""
     from matplotlib.collections import LineCollection
+
+    for lines, transform in (([[(x, 0), (x, 1)] for x in xs], ax.get_xaxis_transform()),
+                             ([[(0, y), (1, y)] for y in ys], ax.get_yaxis_transform())):
+        if lines:
+            ax.add_collection(LineCollection(lines, transform=transform, **GRID),
+                              autolim=False)
+
+
+def _grid_axes(axes, t0, t1):
+    """One time axis for a stack of panels, nine ticks labelled on the bottom panel; five
+    y ticks a panel; the grid lines at the ticks drawn as one collection a panel. The
+    upper panels get no x tick objects at all, no tick draws a grid line (a tick is a
+    mark, a grid line and two labels: most of a figure's drawing time)."""
     from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
 
     xs = [x for x in MaxNLocator(9).tick_values(t0, t1) if t0 <= x <= t1]
     for ax in axes:
         ax.set_xlim(t0, t1)
         ax.xaxis.set_major_locator(NullLocator())
-        ax.add_collection(LineCollection([[(x, 0), (x, 1)] for x in xs],
-                                         transform=ax.get_xaxis_transform(), **GRID),
-                          autolim=False)
+        lo, hi = ax.get_ylim()                 # autoscaled now; the grid does not move it
+        ys = [y for y in MaxNLocator(5).tick_values(lo, hi) if lo <= y <= hi]
+        ax.yaxis.set_major_locator(FixedLocator(ys))
+        _grid(ax, xs, ys)
     axes[-1].xaxis.set_major_locator(FixedLocator(xs))
 
 
@@ -109,7 +121,6 @@ def _plot_panel(ax, fl, title, names, sl):
         ax.plot(t, fl.channels[name][sl], lw=0.9, label=label)
     ylabel = title if len(units) > 1 else f"{title}\n[{unit_label(units.pop())}]"
     ax.set_ylabel(ylabel)
-    ax.yaxis.grid(True, lw=0.4, alpha=0.6)
     if len(names) > 1 or len(ax.get_lines()) > 0:
         ax.legend(loc="upper right", ncol=min(4, len(names)), framealpha=0.8)
 
@@ -178,8 +189,6 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
                  reuse=None):
     """reuse: a dict in which figures are kept by layout and drawn again when the next
     call has the same panels (a report's manoeuvre figures); save before the next call."""
-    from matplotlib.ticker import MaxNLocator
-
     rows = layout(fl, panels)
     key = (width, len(rows))       # a kept figure serves any layout of as many panels
     with style():
@@ -189,8 +198,6 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
         else:
             fig = new_figure(width, 0.4 + 1.55 * max(1, len(rows)))
             axes = fig.subplots(max(1, len(rows)), 1, squeeze=False)[:, 0]
-            for ax in axes:
-                ax.yaxis.set_major_locator(MaxNLocator(5))   # five are plenty
             if reuse is not None:
                 reuse[key] = fig
         sl = slice(*np.searchsorted(fl.time, [t0, t1 + 1e-9]))
@@ -198,7 +205,7 @@ def _time_panels(fl, panels, t0, t1, width, title, manoeuvres, label_manoeuvres=
             _plot_panel(ax, fl, ptitle, names, sl)
             ax.relim()
             ax.autoscale_view()
-        _time_axis(list(axes), t0, t1)
+        _grid_axes(list(axes), t0, t1)
         _decorate(list(axes), fl, manoeuvres, t0, t1, label_manoeuvres)
         axes[-1].set_xlabel("time since flight start [s]")
         fig.suptitle(title, fontsize=11, y=1 - 0.12 / fig.get_figheight(), va="top")
