@@ -3,6 +3,7 @@ Figure objects), the same flight gives the same PNG bytes, the HTML refers only 
 that exist, and `ledl report` takes a flight file, a dump or a logger folder."""
 import html.parser
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from ledl.analysis import figures
 from ledl.analysis.debrief import plots
 from ledl.analysis.frequency import spectra
 from ledl.analysis.flightdata import load_flight
-from ledl.analysis.debrief import render
+from ledl.analysis.debrief import pool, render
 from ledl.analysis.debrief.flight import render_flight
 from ledl.analysis.debrief.report import build_report
 from ledl.analysis.debrief.section import FlightContext, Section
@@ -116,6 +117,29 @@ def test_a_flight_whose_header_was_lost_still_gets_a_page(tmp_path):
     page = render_flight(path, tmp_path / "one", "flight-003")   # one page alone
     assert page.html.read_text() == (index.parent / "flight-003.html").read_text()
     assert [p.name for p in page.images] == ["strip.png"]   # no named strains: no spectra
+
+
+def test_the_estimates_saved_with_a_flight_get_their_section(tmp_path):
+    from ledl.analysis.debrief.flight import context
+    from ledl.analysis.debrief.sections import estimate
+    from ledl.analysis.estimate.results import write_hdf5
+
+    samples, truth = flightgen.model_counts("day", seed=0)
+    path = flightgen.write(tmp_path / "flight-001.h5", samples[:1200])
+    ctx = context(path, tmp_path / "r", "flight-001")
+    assert estimate.section(ctx) is None               # nothing saved: nothing shown
+    cn = dict(prior=0.001, estimate=0.0012, cr_bound=0.0001, fixed=False, identified=True)
+    write_hdf5(path, {"lag": {"parameters": {"Cn_beta": cn}, "converged": True, "notes": [],
+                              "residuals": {"r": {"rms": 0.1, "units": "degree/s"}},
+                              "high_correlations": []}})
+    plot = tmp_path / "flight-001-estimate-lag.png"      # the fit plot, beside the flight
+    figures.save(_line_figure(SimpleNamespace(y=[0.0, 1.0])), plot)
+    sec = estimate.section(ctx)
+    text = "".join(sec.parts)
+    assert "Stability derivatives" in text and "Cn_beta" in text and "0.0012" in text
+    assert sec.files == [ctx.img_dir / "flight-001-estimate-lag.png"]
+    assert sec.files[0].read_bytes() == plot.read_bytes()
+    assert 'src="flight-001/flight-001-estimate-lag.png"' in text
 
 
 def test_manoeuvre_figure_has_the_inputs_on_top(flights):
@@ -245,8 +269,6 @@ def _fails_on_bad(ctx):
 def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
     """In order here (1) or in forked workers (2): the parts in section order, a section
     with nothing to show left out, a failing page reported alone, figures written."""
-    from types import SimpleNamespace
-
     ctxs = [FlightContext(tmp_path / f"{n}.h5", SimpleNamespace(y=np.arange(10.0) * k), [],
                           tmp_path, n, n) for k, n in enumerate(("a", "bad", "c"))]
     done = render.render([(c, (_with_figure, _nothing, _fails_on_bad)) for c in ctxs], workers)
@@ -258,8 +280,6 @@ def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
 
 
 def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
-    from types import SimpleNamespace
-
     big = SimpleNamespace(y=np.zeros(1_000_000))
     ctx = FlightContext(tmp_path / "f.h5", big, [], tmp_path, "f", "f")
     job = ctx.figure("line.png", _line_figure, ctx.fl)
@@ -270,3 +290,30 @@ def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
         assert len(blob) < 1000 and render._loads(blob).args[0] is big
     finally:
         render._SHARED.clear()
+
+
+def _crashes(ctx):
+    raise ValueError("a bug in a section")
+
+
+def _dies(ctx):
+    import os
+
+    os._exit(3)
+
+
+def test_a_worker_that_crashes_or_dies_is_an_error_not_a_hang(tmp_path):
+    ctx = FlightContext(tmp_path / "f.h5", SimpleNamespace(y=np.arange(3.0)), [], tmp_path,
+                        "f", "f")
+    with pytest.raises(pool.WorkerFailed, match="ValueError: a bug in a section"):
+        render.render([(ctx, (_with_figure, _crashes))], 2)
+    with pytest.raises(pool.WorkerFailed, match="died"):
+        render.render([(ctx, (_dies, _nothing))], 2)
+
+
+def test_a_free_worker_keeps_to_its_batch():
+    me, other = SimpleNamespace(batches={"a"}), SimpleNamespace(batches={"b"})
+    queue = [pool.Task(None, 0, "b"), pool.Task(None, 1, "c"), pool.Task(None, 2),
+             pool.Task(None, 3, "a")]
+    for expected in (3, 2, 1, 0):  # its own batch, none, one nobody started, another's
+        assert queue.pop(pool._pick(queue, me, [me, other])).arg == expected
