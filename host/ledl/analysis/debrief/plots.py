@@ -121,7 +121,12 @@ def _plot_panel(ax, fl, title, names, sl):
         ax.plot(t, fl.channels[name][sl], lw=0.9, label=label)
     ylabel = title if len(units) > 1 else f"{title}\n[{unit_label(units.pop())}]"
     ax.set_ylabel(ylabel)
-    if len(names) > 1 or len(ax.get_lines()) > 0:
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    kept = ax.get_legend()       # a kept figure's: still right when the labels are the same
+    if kept and [t.get_text() for t in kept.get_texts()] != labels:
+        kept.remove()
+        kept = None
+    if labels and not kept:
         ax.legend(loc="upper right", ncol=min(4, len(names)), framealpha=0.8)
 
 
@@ -175,12 +180,11 @@ def _decorate(axes, fl, manoeuvres, t0, t1, label_manoeuvres=True):
 
 def _blank(fig):
     """Empty the axes of a figure made by _time_panels for drawing again: its Axes and
-    their tick objects (most of a figure's cost) are kept."""
+    their tick objects (most of a figure's cost) are kept, and the legends, which
+    _plot_panel keeps where the same lines are drawn again (the colour cycle restarts)."""
     for ax in fig.axes:
         for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections]:
             artist.remove()
-        if ax.get_legend():
-            ax.get_legend().remove()
         ax.set_prop_cycle(None)
     return list(fig.axes)
 
