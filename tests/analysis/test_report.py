@@ -279,6 +279,26 @@ def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
     assert done[2].images[0].read_bytes()[:4] == b"\x89PNG"
 
 
+def _with_a_page(ctx):
+    fig = ctx.figure("own.png", _line_figure, ctx.fl)
+    name = ctx.page_name("own")
+    return Section([f'<a href="{name}">more</a>'], [fig],
+                   pages={name: ("Own page", f'<a href="{ctx.name}.html">back</a>'
+                                             + fig.img("own figure"))})
+
+
+def test_a_section_may_add_a_page_of_its_own(tmp_path):
+    from ledl.analysis.debrief.flight import write
+
+    ctx = FlightContext(tmp_path / "f.h5", SimpleNamespace(y=np.arange(4.0)), [], tmp_path,
+                        "flight-001", "Flight")
+    done, = render.render([(ctx, (_with_a_page,))], 2)
+    page = write(ctx, done)
+    assert page.pages == [tmp_path / "flight-001-own.html"]
+    assert "Own page" in page.pages[0].read_text()
+    _assert_links_resolve(tmp_path)
+
+
 def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
     big = SimpleNamespace(y=np.zeros(1_000_000))
     ctx = FlightContext(tmp_path / "f.h5", big, [], tmp_path, "f", "f")

@@ -28,6 +28,7 @@ class FlightPage:
     fl: object
     manoeuvres: list
     images: list
+    pages: list = dataclasses.field(default_factory=list)   # sections' own pages
 
 
 def context(h5_path, out_dir, name):
@@ -39,9 +40,11 @@ def context(h5_path, out_dir, name):
 
 def write(ctx, done):
     """The page of a rendered flight (render.Rendered), written whole."""
+    pages = [write_page(ctx.out_dir / name, markup.page(title, body))
+             for s in done.sections for name, (title, body) in s.pages.items()]
     body = "\n".join(part for s in done.sections for part in s.parts)
     path = write_page(ctx.out_dir / f"{ctx.name}.html", markup.page(ctx.title, body))
-    return FlightPage(ctx.name, path, ctx.title, ctx.fl, ctx.manoeuvres, done.images)
+    return FlightPage(ctx.name, path, ctx.title, ctx.fl, ctx.manoeuvres, done.images, pages)
 
 
 def render_flight(h5_path, out_dir, name, workers=None):

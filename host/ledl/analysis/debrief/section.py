@@ -34,6 +34,8 @@ class Section:
     parts: list                                        # HTML strings, in page order
     figures: list = dataclasses.field(default_factory=list)   # FigureJobs
     files: list = dataclasses.field(default_factory=list)     # files it wrote itself
+    pages: dict = dataclasses.field(default_factory=dict)     # pages of its own:
+    # {ctx.page_name(...): (title, body HTML)}, written whole with the flight's page
 
 
 @dataclasses.dataclass(eq=False)
@@ -55,6 +57,11 @@ class FlightContext:
         """A FigureJob for NAME/filename: `ctx.figure("spectra.png", spectra_figure, ...)`."""
         return FigureJob(draw, args, self.img_dir / filename, f"{self.name}/{filename}",
                          batch)
+
+    def page_name(self, what):
+        """A page of the section's own beside the flight's: flight-001-<what>.html (its
+        figures' src work the same from there)."""
+        return f"{self.name}-{what}.html"
 
     def src(self, path):
         """How the page refers to a file of img_dir."""
