@@ -199,6 +199,20 @@ def test_numpy_welch_and_peaks_are_scipys():
         assert np.array_equal(idx, mine) and np.allclose(props["prominences"], prominences)
 
 
+def test_saved_png_has_savefigs_pixels(flights, tmp_path):
+    import io
+
+    from PIL import Image
+
+    fl, found, *_ = flights
+    fig = plots.manoeuvre_figure(fl, found[0], 1)
+    mine = np.asarray(Image.open(figures.save(fig, tmp_path / "a.png")))
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    assert mine.shape[1:] == (1000, 4) and np.array_equal(mine, np.asarray(Image.open(buf)))
+    assert figures.save(fig, tmp_path / "a.svg").read_text().startswith("<?xml")
+
+
 def test_same_flight_same_png_bytes(flights, tmp_path):
     fl, found, *_ = flights
     a = figures.save(plots.manoeuvre_figure(fl, found[0], 1), tmp_path / "a.png")

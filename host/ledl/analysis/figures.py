@@ -33,20 +33,52 @@ def new_figure(width, height):
 
 
 def save(fig, path, dpi=100):
-    """PNG without a timestamp or version (deterministic bytes); zlib level 3 (level 6
-    took a quarter of the report's time for 10 % smaller files). Written to a temporary
-    file and renamed: the figure replaces an older one only whole."""
+    """The figure in the format its extension names; PNG without a timestamp or version
+    (deterministic bytes, _png). Written to a temporary file and renamed: the figure
+    replaces an older one only whole."""
     from ..store.atomic import atomic_path
 
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
     if fmt not in fig.canvas.get_supported_filetypes():
         raise FormatError(f"{path}: matplotlib cannot write .{fmt} files (use .png, .svg "
                           "or .pdf)")
-    extra = dict(metadata={"Software": None}, pil_kwargs={"compress_level": 3}) \
-        if fmt == "png" else {}
     with atomic_path(path, force=True) as tmp:
-        fig.savefig(tmp, format=fmt, dpi=dpi, **extra)
+        if fmt == "png":
+            tmp.write_bytes(_png(fig, dpi))
+        else:
+            fig.savefig(tmp, format=fmt, dpi=dpi)
     return path
+
+
+PNG_LEVEL = 3   # zlib: level 6 took a quarter of the report's time for 5 % smaller files
+
+
+def _png(fig, dpi):
+    """The figure drawn on its Agg canvas as PNG bytes: the same pixels as savefig's PNG,
+    rows left unfiltered. Pillow's encoder, which savefig uses, tries five filters on
+    every row: 70 % of its time, and plots (mostly flat colour) compress better without."""
+    import struct
+    import zlib
+
+    import numpy as np
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data \
+            + struct.pack(">I", zlib.crc32(kind + data))
+
+    kept = fig.dpi
+    fig.dpi = dpi
+    try:
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        height, width, _ = rgba.shape
+        rows = np.zeros((height, 1 + 4 * width), np.uint8)   # each row: filter 0, pixels
+        rows[:, 1:] = rgba.reshape(height, -1)
+    finally:
+        fig.dpi = kept
+    header = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)  # 8-bit RGBA
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_LEVEL)) + chunk(b"IEND", b""))
 
 
 def style():
