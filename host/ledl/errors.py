@@ -15,6 +15,7 @@ class Exit(enum.IntEnum):
     BUSY = 7                # the port, the logger's folder or a file held by another program
     DATA_LOST = 8           # damage cost data (everything recoverable is written)
     NO_GO = 9               # ledl preflight said NO-GO
+    NOT_CONVERGED = 10      # ledl estimate: a fit did not converge (its JSON says so)
     INTERRUPTED = 130       # Ctrl-C
 
 

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 import flightgen as fg
 from ledl.analysis.estimate import flight as fl
-from ledl.analysis.estimate import model as m
+from ledl.analysis.estimate import lateral, model as m
 from ledl.analysis.estimate import oe, problem as pb
 from ledl.cli import cli
 
@@ -86,8 +86,8 @@ def test_output_filter_applied_only_where_the_input_lacks_it():
     assert pb._lag(F, "p", "auto") == pytest.approx(0.0204)
     assert pb._lag(F, "beta", "on") == 0.0296 and pb._lag(F, "beta", "off") == 0.0
     # the appended lag is a first-order filter of the output
-    ss = m.matrices("rigid", {n: v[0] for n, v in m.AERO.items()},
-                    m.Aircraft(), m.condition(m.Aircraft()), ("r",))
+    ss = lateral.matrices("rigid", {n: v[0] for n, v in lateral.AERO.items()},
+                          m.Aircraft(), m.condition(m.Aircraft()), ("r",))
     ev = np.sort(np.linalg.eigvals(m.with_output_filter(ss, [0.1]).A).real)
     assert np.any(np.isclose(ev, -10.0))
 
@@ -142,7 +142,7 @@ def test_bad_input_is_one_line_and_a_nonzero_exit(stiff_flight, tmp_path):
     junk = tmp_path / "junk.h5"
     junk.write_bytes(b"not hdf5")
     r = _invoke(junk)
-    assert r.exit_code == 1 and "not a readable HDF5" in r.output
+    assert r.exit_code == 1 and "not an HDF5 file" in r.output
     # uncalibrated rudder
     path = fg.write_flight(tmp_path / "flight-002.h5", frames)
     with h5py.File(path, "a") as h5:

@@ -1,9 +1,11 @@
 """`ledl estimate`: stability derivatives from calibrated flights (docs/ESTIMATION.md)."""
+import math
 from pathlib import Path
 
 import click
 
-from .common import cli
+from ..errors import Exit
+from .common import _Failure, cli
 
 
 def _names(text):
@@ -18,6 +20,8 @@ def _window(text):
         start, end = float(a), float(b)
     except ValueError:
         raise click.BadParameter("START:END in seconds, e.g. 12.5:30") from None
+    if not (math.isfinite(start) and math.isfinite(end)):
+        raise click.BadParameter("START and END must be finite numbers of seconds")
     if not sep or end <= start:
         raise click.BadParameter("START:END with END after START")
     return start, end
@@ -28,11 +32,15 @@ def _prior(items):
     for item in items:
         name, sep, value = item.partition("=")
         try:
-            out[name.strip()] = float(value)
+            number = float(value)
         except ValueError:
             raise click.BadParameter(f"NAME=NUMBER, not {item!r}", param_hint="--prior")
-        if not sep:
+        if not sep or not name.strip():
             raise click.BadParameter(f"NAME=NUMBER, not {item!r}", param_hint="--prior")
+        if not math.isfinite(number):
+            raise click.BadParameter(f"{item!r}: the value must be a finite number",
+                                     param_hint="--prior")
+        out[name.strip()] = number
     return out
 
 
@@ -44,6 +52,8 @@ def _flights(paths):
             if not found:
                 raise click.BadParameter(f"{p}: no flight-*.h5 files in this folder")
             out += found
+        elif not p.is_file():
+            raise click.BadParameter(f"{p}: not a flight file")
         else:
             out.append(p)
     return out
@@ -51,16 +61,23 @@ def _flights(paths):
 
 @cli.command()
 @click.argument("flights", nargs=-1, required=True, type=click.Path(exists=True))
+@click.option("--axis", type=click.Choice(["lateral", "longitudinal"]),
+              help="Fit this axis only (default: every axis the manoeuvres excite: rudder "
+                   "and aileron lateral, elevator longitudinal).")
 @click.option("--model", "kind", type=click.Choice(["lag", "rigid"]), default="lag",
               show_default=True, help="rigid: the seed's rigid-body equations; lag: with a "
-              "first-order lag tau between rudder and its forces.")
+              "first-order lag between each control and its forces.")
+@click.option("--method", type=click.Choice(["auto", "output-error", "filter-error"]),
+              default="auto", show_default=True,
+              help="auto: output error where the residuals say the air was still, filter "
+                   "error (process noise, a Kalman filter in the loop) where it was not.")
 @click.option("--compare/--no-compare", default=False,
               help="Also fit the other model and show both side by side (Table 6).")
-@click.option("--manoeuvre", "numbers", type=int, multiple=True, metavar="N",
-              help="Row N (from 0) of the flight's manoeuvre table, which the report "
-                   "shows as manoeuvre N+1 (repeatable). Default: every "
-                   "rudder doublet judged usable for estimation, or, without a table, the "
-                   "rudder doublets found in the data.")
+@click.option("--manoeuvre", "numbers", type=click.IntRange(min=1), multiple=True,
+              metavar="N", help="Manoeuvre N of the flight's table, numbered from 1 as "
+              "the report numbers them (repeatable). Default: every doublet judged "
+              "usable for estimation, or, without a table, the control inputs found in "
+              "the data.")
 @click.option("--window", metavar="START:END", help="Fit this time window (s) instead.")
 @click.option("--free", "free", metavar="NAMES", help="Comma-separated parameters to "
               "estimate instead of the model's default set (see docs/ESTIMATION.md).")
@@ -74,23 +91,26 @@ def _flights(paths):
               help="TOML file overriding the aircraft constants (mass, inertias, rho, "
                    "sensor positions; docs/ESTIMATION.md).")
 @click.option("--outputs", metavar="NAMES",
-              help="Outputs to fit (default: all recorded of beta,p,r,ay,tail_side).")
+              help="Outputs to fit (default: every one recorded of beta,p,r,ay,tail_side "
+                   "(lateral) and alpha,q,nz,airspeed (longitudinal)).")
 @click.option("--output-filter", type=click.Choice(["auto", "on", "off"]), default="auto",
               show_default=True, help="Recording filter on the model outputs: auto applies "
-              "only what the rudder channel did not also go through.")
+              "only what the control channels did not also go through.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False),
-              help="Write the result as JSON here.")
+              help="Write the result as JSON here (a second axis: beside it, "
+                   "NAME-longitudinal.json).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Fit plot (PNG) here (default: next to the flight).")
 @click.option("--save/--no-save", default=True, show_default=True,
               help="Save JSON and plot next to the flight (several flights: in their "
                    "folder) and, for one flight, the group `estimate/<model>` in its HDF5.")
-def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_items,
-             priors_file, aircraft_file, outputs, output_filter, json_path, plot_path,
-             save):
+def estimate(flights, axis, kind, method, compare, numbers, window, free, also, fix,
+             prior_items, priors_file, aircraft_file, outputs, output_filter, json_path,
+             plot_path, save):
     """Estimate stability derivatives, with corrected bounds.
 
-    Estimate lateral stability derivatives by output error, with corrected bounds.
+    Lateral (rudder, aileron) and longitudinal (elevator) derivatives by output error
+    in still air and filter error in turbulence. Exit 10 when a fit did not converge.
 
     Example: ledl estimate OUT/7/flight-003.h5 --model lag --compare
     """
@@ -99,11 +119,17 @@ def estimate(flights, kind, compare, numbers, window, free, also, fix, prior_ite
     paths = _flights(flights)
     request = run.Request(
         kind=kind, compare=compare, numbers=tuple(numbers), window=_window(window),
-        free=_names(free) or None, also=_names(also), fix=_names(fix),
-        priors=_prior(prior_items), priors_file=priors_file, aircraft_file=aircraft_file,
-        outputs=_names(outputs) or None, output_filter=output_filter)
+        axis=axis, method=method, free=_names(free) or None, also=_names(also),
+        fix=_names(fix), priors=_prior(prior_items), priors_file=priors_file,
+        aircraft_file=aircraft_file, outputs=_names(outputs) or None,
+        output_filter=output_filter)
     done = run.run(paths, request)
     click.echo(done.text)
-    written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save)
+    written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save,
+                       inputs=(priors_file, aircraft_file))
     for what, path in written:
         click.echo(f"{what}: {path}")
+    if not done.converged:
+        bad = [k for k, d in done.data.items() if not d["converged"]]
+        raise _Failure(f"the fit did not converge ({', '.join(bad)}): not stored in the "
+                       "flight file; see the notes above", Exit.NOT_CONVERGED)

@@ -1,96 +1,18 @@
-"""The seed's lateral-directional equations (pEst, Sec. III), rigid and with rudder lag.
+"""What every estimation model shares: the aircraft's constants, the flight condition a
+manoeuvre is linearised about, linear state-space models and their exact discretisation.
 
-Written from the seed's text, not from any simulator. The seed works in degrees with
-R = 57.3 deg/rad: beta and rudder derivatives are per degree, rate derivatives per radian
-of pb/2V (b/(2VR) times a rate in deg/s). Here the states are radians and SI and the
-derivatives keep the seed's units, so R appears where a per-degree derivative meets a
-radian. Linearised about wings-level flight at alpha0 on a flight path gamma0
-(theta0 = alpha0 + gamma0); the inertia-coupling products qr, pq of the seed are second
-order and drop:
-
-    beta' = sin(a0) p - cos(a0) r + qS/(mV) Cy + g/V cos(th0) phi + g/V sin(g0) beta
-    p'    = qSb Cl / Ix          r' = qSb Cn / Iz          phi' = p + tan(th0) r
-    C.    = C.0 + C.beta R beta + b/2V (C.p p + C.r r) + C.dr R d + C.da R da
-    lag:    x_lag' = (dr - x_lag) / tau,  d = x_lag   (rigid: d = dr)
-
-Outputs, in the recorded units (the seed's z = [beta, p, r, a_y, tail side]):
-
-    beta (degree)     R (beta + x_vane r / V)          vane x_vane ahead of the CG
-    p, r (degree/s)   R p, R r
-    ay (m s-2)        qS/m Cy + r' x_a - p' z_a + g bias_ay      (f + w' x r_a)
-    tail_side (N m)   qS l R (Cy_dr d + Cy_beta beta) + bias     (the seed's equation)
-
-plus each output's bias (`bias_<output>`; bias_ay in g as Table 6).
+The models themselves are written from the seed's equations (lateral.py) and from the
+textbook short period (longitudinal.py), never from a simulator's code. States are
+radians and SI; outputs are in the units the flight file records.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 import math
 
 import numpy as np
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
-from ...vocab import G0
-
 R = 180.0 / math.pi
-STATES = ("beta", "p", "r", "phi")
-INPUTS = ("rudder", "aileron")
-OUTPUTS = ("beta", "p", "r", "ay", "tail_side")
-OUTPUT_UNITS = {"beta": "degree", "p": "degree/s", "r": "degree/s", "ay": "m s-2",
-                "tail_side": "N m"}
-BIAS_UNITS = {"beta": "degree", "p": "degree/s", "r": "degree/s", "ay": "g",
-              "tail_side": "N m"}
-
-# Every model parameter, seed units, with its prior (the seed's QUADPAN column of Table
-# 6 where it has one) and a typical size (what "order one" means when scaling, and the
-# yardstick for "not identified"). Rate derivatives without a QUADPAN value: strip-
-# theory guesses for a slow, high-aspect-ratio glider, stated as such in ESTIMATION.md.
-AERO = {
-    #  name      prior      typical
-    "Cy0":     (0.0,       0.01),
-    "Cy_beta": (-0.0070,   0.005),
-    "Cy_p":    (0.0,       0.02),     # fin: 2 z_f/b |Cy_beta| ~ 0.013 per rad
-    "Cy_r":    (0.0,       0.1),      # fin: 2 l_f/b |Cy_beta| ~ 0.08 per rad
-    "Cy_dr":   (0.0053,    0.004),
-    "Cy_da":   (0.0,       0.002),
-    "Cl0":     (0.0,       0.001),
-    "Cl_beta": (-0.0017,   0.001),
-    "Cl_p":    (-0.79,     0.5),
-    "Cl_r":    (0.211,     0.2),
-    "Cl_dr":   (0.0,       0.0005),
-    "Cl_da":   (0.0,       0.003),
-    "Cn0":     (0.0,       0.0002),
-    "Cn_beta": (0.00065,   0.0005),
-    "Cn_p":    (0.0,       0.05),
-    "Cn_r":    (-0.05,     0.05),
-    "Cn_dr":   (-0.00095,  0.001),
-    "Cn_da":   (0.0,       0.0015),
-    "tau":     (0.3,       0.1),      # s; the seed's starting value
-    # s: a first-order lag on the tail-side gauge alone (the boom bending between the
-    # fin's load and the gauge; not in the seed's equations, estimated on request)
-    "tail_lag": (0.0,      0.05),
-    # m: where the sideslip vane effectively reads, ahead of the CG (prior: the
-    # aircraft file's vane_x); estimable like a lag, since sidewash moves it too
-    "vane_x":  (None,      2.0),      # vane booms are 0-3 m long
-}
-BIAS_TYPICAL = {"beta": 1.0, "p": 0.5, "r": 0.5, "ay": 0.01, "tail_side": 5.0}
-INITIAL_TYPICAL = 1.0 / R          # rad: a degree, or a degree per second
-
-# What each model estimates unless told otherwise: Table 6's list plus Cn_r (yaw damping
-# carries a rudder doublet and QUADPAN gives no value) and the tail-side bias, less
-# Cl_p (the seed's lag fit kept it at QUADPAN's -0.79: roll subsidence takes ~0.06 s,
-# so a doublet sees only Cl_beta/Cl_p and Cl_r/Cl_p) and Cy0 (a side force at zero
-# sideslip looks exactly like the accelerometer's bias plus a bank angle). The lag
-# model also estimates the tail gauge's own lag (tail_lag): without it the boom's
-# bending, which only the gauge sees, is read as aerodynamic lag (+0.01 s on tau).
-# Both estimate where the sideslip vane effectively reads (vane_x): a vane's r x / V
-# term is 1 deg at 5 deg/s, and its effective position (sidewash) is rarely known.
-FREE = {
-    "rigid": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0",
-              "Cn_beta", "Cn_r", "Cn_dr", "vane_x", "bias_ay", "bias_tail_side"),
-    "lag": ("Cy_beta", "Cy_dr", "Cl0", "Cl_beta", "Cl_r", "Cn0", "Cn_beta", "Cn_r",
-            "Cn_dr", "tau", "tail_lag", "vane_x", "bias_ay", "bias_tail_side"),
-}
-MODELS = tuple(FREE)
 
 
 @dataclass(frozen=True)
@@ -100,20 +22,54 @@ class Aircraft:
     area: float = 31.0              # S, m^2 [seed T1]
     mass: float = 110.0             # kg gross [seed II]
     Ix: float = 3920.0              # kg m^2 with apparent mass (T3 prints 392: lost digit)
+    Iy: float = 340.0               # kg m^2 with apparent mass [seed T3]
     Iz: float = 2910.0              # kg m^2 with apparent mass [seed T3]
+    # the air carried along in heave: "approximately twice the wing weight" (22.3 kg)
+    # [seed II, T1]; it divides the normal force (the seed: include it consistently)
+    heave_apparent_mass: float = 44.6
     rho: float = 1.17               # kg/m^3, dawn at ~700 m (set it for the day)
     lift_to_drag: float = 36.0      # glide path gamma0 = -atan(1/(L/D)) [seed II]
     powered: bool = False           # level flight (gamma0 = 0) instead of a glide
     speed: float = 7.8              # m/s, used only when no airspeed channel is recorded
     alpha0_deg: float = 2.0         # used only when no alpha channel is recorded
+    # the flight's height: the vertical gusts' scale L_w (MIL-F-8785C at low altitude:
+    # L_w = h), so the roll and vertical gusts stay correlated for h / V seconds
+    # [seed III: "typically flies at 3-4 m"]
+    altitude: float = 3.5
+    # d(downwash)/d(alpha) at the tail: splits the pitch damping a short period sees
+    # (Cm_q + Cm_alphadot) into its two parts, Cm_alphadot = eps Cm_q; lifting line for
+    # the seed's aspect ratio, 2 CL_alpha / (pi A) = 2 x 6 / (pi 39.4) ~ 0.1
+    downwash_gradient: float = 0.1
     tail_arm: float = 2.5           # l: tail-side strain gauge to rudder hinge, m
     vane_x: float = 1.5             # sideslip vane ahead of the CG, m
-    accel_x: float = -0.25          # lateral accelerometer position from the CG, m (body)
+    alpha_vane_x: float = 1.5       # angle-of-attack vane ahead of the CG, m
+    accel_x: float = -0.25          # accelerometer position from the CG, m (body axes)
     accel_z: float = -0.35
 
     def replace(self, **kw):
-        import dataclasses
-        return dataclasses.replace(self, **kw)
+        return replace(self, **kw)
+
+    def problems(self):
+        """What makes these constants unusable (non-finite, or a mass, inertia, density,
+        size or speed that is not positive), as short phrases; empty when all is well."""
+        out = []
+        positive = ("span", "area", "mass", "Ix", "Iy", "Iz", "rho", "lift_to_drag",
+                    "speed", "altitude")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool):
+                continue
+            if not math.isfinite(v):
+                out.append(f"{f.name} = {v} is not a number")
+            elif f.name in positive and v <= 0:
+                out.append(f"{f.name} = {v:g} must be positive")
+            elif f.name in ("heave_apparent_mass", "downwash_gradient") and v < 0:
+                out.append(f"{f.name} = {v:g} must not be negative")
+        return out
+
+    @property
+    def chord(self):
+        return self.area / self.span
 
 
 @dataclass(frozen=True)
@@ -156,85 +112,6 @@ class Discrete:
     C: np.ndarray
     D: np.ndarray
     k: np.ndarray
-
-
-def n_states(kind):
-    return len(STATES) + (1 if kind == "lag" else 0)
-
-
-def matrices(kind, theta, ac, cond, outputs=OUTPUTS):
-    """The continuous StateSpace (states rad, inputs rad, outputs in recorded units).
-
-    theta: mapping of every AERO name to its value (seed units). Biases are not here.
-    """
-    V = cond.speed
-    qS = 0.5 * ac.rho * V * V * ac.area
-    b2v = ac.span / (2.0 * V)
-    n = n_states(kind)
-    lag = kind == "lag"
-    ib, ip, ir, iphi = range(4)
-    idr = 4 if lag else None
-
-    def coef(c):                   # row over states, row over inputs of one coefficient
-        xs, us = np.zeros(n), np.zeros(len(INPUTS))
-        xs[ib] = theta[f"{c}_beta"] * R
-        xs[ip] = theta[f"{c}_p"] * b2v
-        xs[ir] = theta[f"{c}_r"] * b2v
-        if lag:
-            xs[idr] = theta[f"{c}_dr"] * R
-        else:
-            us[0] = theta[f"{c}_dr"] * R
-        us[1] = theta[f"{c}_da"] * R
-        return xs, us
-
-    A, B = np.zeros((n, n)), np.zeros((n, len(INPUTS)))
-    cy, cl, cn = coef("Cy"), coef("Cl"), coef("Cn")
-    ky, kl, kn = qS / (ac.mass * V), qS * ac.span / ac.Ix, qS * ac.span / ac.Iz
-    A[ib] = ky * cy[0]
-    B[ib] = ky * cy[1]
-    A[ib, ip] += math.sin(cond.alpha0)
-    A[ib, ir] -= math.cos(cond.alpha0)
-    A[ib, iphi] += G0 / V * math.cos(cond.theta0)
-    A[ib, ib] += G0 / V * math.sin(cond.gamma0)
-    A[ip], B[ip] = kl * cl[0], kl * cl[1]
-    A[ir], B[ir] = kn * cn[0], kn * cn[1]
-    A[iphi, ip] = 1.0
-    A[iphi, ir] = math.tan(cond.theta0)
-    if lag:
-        tau = max(theta["tau"], 1e-4)
-        A[idr, idr] = -1.0 / tau
-        B[idr, 0] = 1.0 / tau
-    # constant terms (C.0) enter like an input held at 1
-    e = np.zeros(n)
-    e[ib], e[ip], e[ir] = ky * theta["Cy0"], kl * theta["Cl0"], kn * theta["Cn0"]
-
-    rows_C, rows_D, const = [], [], []
-    for name in outputs:
-        c, d, k = np.zeros(n), np.zeros(len(INPUTS)), 0.0
-        if name == "beta":
-            x_v = theta.get("vane_x")
-            c[ib], c[ir] = R, R * (ac.vane_x if x_v is None else x_v) / V
-        elif name == "p":
-            c[ip] = R
-        elif name == "r":
-            c[ir] = R
-        elif name == "ay":
-            c = qS / ac.mass * cy[0] + ac.accel_x * A[ir] - ac.accel_z * A[ip]
-            d = qS / ac.mass * cy[1] + ac.accel_x * B[ir] - ac.accel_z * B[ip]
-            k = qS / ac.mass * theta["Cy0"] + ac.accel_x * e[ir] - ac.accel_z * e[ip]
-        elif name == "tail_side":
-            kt = qS * ac.tail_arm * R
-            c[ib] = kt * theta["Cy_beta"]
-            if lag:
-                c[idr] = kt * theta["Cy_dr"]
-            else:
-                d[0] = kt * theta["Cy_dr"]
-        else:
-            raise ValueError(f"unknown output {name!r}")
-        rows_C.append(c)
-        rows_D.append(d)
-        const.append(k)
-    return StateSpace(A=A, B=B, e=e, C=np.array(rows_C), D=np.array(rows_D), k=np.array(const))
 
 
 def with_output_filter(ss, lags):
@@ -287,19 +164,22 @@ def discretize(ss, dt):
 def simulate(dm, x0, u):
     """Outputs (n, ny) of the Discrete model dm for inputs u (n, nu) from state x0 at the
     first sample."""
-    n = len(u)
-    Ad = dm.Ad
-    x = np.asarray(x0, float)
     drive = u[:-1] @ dm.B0.T + u[1:] @ dm.B1.T + dm.ed
+    return run_states(dm.Ad, x0, drive) @ dm.C.T + u @ dm.D.T + dm.k
+
+
+def run_states(Ad, x0, drive):
+    """States (n, nx) of x[k+1] = Ad x[k] + drive[k] from x[0] = x0 (drive: (n-1, nx))."""
+    x = np.asarray(x0, float)
     X = _modal_run(Ad, x, drive)
     if X is None:                         # (nearly) defective: the plain recursion
-        X = np.empty((n, len(x0)))
+        X = np.empty((len(drive) + 1, len(x)))
         X[0] = x
         AdT = Ad.T
-        for i in range(n - 1):
+        for i in range(len(drive)):
             x = x @ AdT + drive[i]
             X[i + 1] = x
-    return X @ dm.C.T + u @ dm.D.T + dm.k
+    return X
 
 
 def _modal_run(Ad, x0, drive):

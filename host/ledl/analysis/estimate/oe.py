@@ -26,6 +26,7 @@ from scipy.linalg import toeplitz
 from scipy.optimize import least_squares
 from threadpoolctl import threadpool_limits
 
+SETTLED = 0.1                 # of a bound: a relaxation that moves no parameter more is done
 STATUS = {0: "iteration limit", 1: "gradient", 2: "cost change", 3: "step size",
           4: "step size and cost change"}
 
@@ -160,7 +161,7 @@ def fit(problem, **kw):
         return _fit(problem, **kw)
 
 
-def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
+def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
          unidentified_ratio=1.0, max_lag=None, min_lag=None, inner_tol=1e-6):
     p = problem
     scale = np.asarray(p.scale, float)
@@ -171,9 +172,11 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     evaluations = 0
     cost_prev = None
     reason, converged, k = "not started", False, 0
+    theta_prev = theta.copy()
     for k in range(1, max_relax + 1):
         w = 1.0 / np.sqrt(R)
         base = theta.copy()
+        theta_prev = base
 
         def f(x):
             return _stack_weighted(p.residuals(base + scale * x), w)
@@ -215,7 +218,13 @@ def _fit(problem, max_relax=12, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     unidentified = [p.names[i] for i in order
                     if not np.isfinite(ratio[i]) or ratio[i] > unidentified_ratio]
     allr = np.vstack(res)
+    step = np.abs(theta - theta_prev) / np.maximum(np.maximum(cr, crc), 1e-300)
     settled = "R settled after" if converged else "stopped after"
+    if not converged and sol.status > 0 and np.all(step[np.isfinite(step)] < SETTLED):
+        # R still drifts (a model that misses part of the response), but the last
+        # relaxation moved no parameter by a tenth of its bound: nothing left to gain
+        converged = True
+        settled = f"parameters moved < {SETTLED} of their bounds in the last of"
     return Fit(names=list(p.names), theta=theta, cr=cr, cr_corrected=crc, correlation=corr,
                R=R, rms=np.sqrt(np.mean(allr ** 2, axis=0)), cost=float(cost_prev),
                relaxations=k, evaluations=evaluations, converged=converged,

@@ -1,9 +1,9 @@
-"""Manoeuvres + the lateral model -> an output-error problem, and its solution.
+"""Manoeuvres + an axis's model -> the problem an engine solves, and what it found.
 
-Shared across manoeuvres: the aerodynamic parameters (derivatives, C.0, tau). Per
-manoeuvre: the initial state (beta, p, r, phi; the lag starts at the recorded rudder)
-and the output biases. Estimated parameters whose corrected bound exceeds their typical
-size are reported as not identified and the fit is repeated with them held at prior.
+Shared across manoeuvres: the aerodynamic parameters (derivatives, C.0, lags). Per
+manoeuvre: the initial state and the output biases. `estimate` (estimator.py) drives the
+engines; this module holds what both engines share: the segments, the parameter layout,
+one manoeuvre's model at a parameter vector, and the output-error problem.
 """
 from dataclasses import dataclass, field
 
@@ -12,50 +12,61 @@ import numpy as np
 from . import EstimateError
 from . import model as m
 from . import oe
+from .model import R
 
-INITIAL = ("beta0", "p0", "r0", "phi0")
 MIN_SAMPLES = 40
-CORRELATION_WINDOW_S = 1.0   # at least this many seconds of residual lags in the correction
 
 
 @dataclass
 class Segment:
     label: str
     time: np.ndarray              # s
-    u: np.ndarray                 # (n, 2) rudder, aileron, rad
+    u: np.ndarray                 # (n, n_inputs) control deflections, rad
     z: np.ndarray                 # (n, ny) measured outputs, model units
     cond: m.Condition
     lags: np.ndarray              # (ny,) output filter time constants to apply, s
+    record_filter: float = 0.0    # the recording filter's time constant on the inputs, s
+
+    @property
+    def dt(self):
+        return float(np.median(np.diff(self.time)))
 
 
 @dataclass
 class Estimate:
-    kind: str
+    axis: str                     # "lateral" or "longitudinal"
+    kind: str                     # "lag" or "rigid"
     outputs: list
     segments: list
     values: dict                  # every AERO name and bias: value used (estimate/prior)
     free: list                    # names estimated (shared and per-manoeuvre biases)
     unidentified: list            # names asked for but not identified (held at prior)
     priors: dict
-    fit: oe.Fit
+    fit: oe.Fit                   # the model parameters' fit (either engine)
     per_segment: list             # [{name: (estimate, corrected bound, plain bound)}]
     shared: dict                  # name -> (estimate, corrected bound, plain bound)
-    model_outputs: list           # [(n, ny)] fitted model outputs per segment
+    model_outputs: list           # [(n, ny)] the model's own outputs per segment
     output_filter: str
     aircraft: m.Aircraft = None
     notes: list = field(default_factory=list)
+    method: str = "output-error"
+    method_reason: str = ""
+    noise: dict = field(default_factory=dict)       # filter error: q and Rm estimates
+    predictions: list = None      # filter error: one-step predicted outputs per segment
+    active_inputs: tuple = ()
 
 
-def segments(flight, wins, aircraft, outputs=None, output_filter="auto"):
-    """Cut the flight into Segments; outputs default to every model output recorded."""
+def segments(flight, wins, aircraft, axis, outputs=None, output_filter="auto"):
+    """Cut the flight into Segments for an axis; outputs default to every one of the
+    axis's outputs that is recorded."""
     sig = flight.signals
-    outs = [o for o in (outputs or m.OUTPUTS) if o in sig]
-    missing = [o for o in (outputs or ()) if o not in sig]
+    outs = [o for o in (outputs or axis.OUTPUTS) if o in sig and o in axis.OUTPUTS]
+    missing = [o for o in (outputs or ()) if o in axis.OUTPUTS and o not in sig]
     if missing:
         raise EstimateError(f"{flight.path}: no channel for output(s) {', '.join(missing)}")
     if not outs:
-        raise EstimateError(f"{flight.path}: none of the outputs {', '.join(m.OUTPUTS)} "
-                            "is recorded in engineering units")
+        raise EstimateError(f"{flight.path}: none of the {axis.NAME} outputs "
+                            f"{', '.join(axis.OUTPUTS)} is recorded in engineering units")
     t = flight.time
     out = []
     for label, a, b in wins:
@@ -63,24 +74,27 @@ def segments(flight, wins, aircraft, outputs=None, output_filter="auto"):
         if sel.size < MIN_SAMPLES:
             raise EstimateError(f"{label} ({a:.2f}-{b:.2f} s): {sel.size} samples, "
                                 f"need at least {MIN_SAMPLES}")
-        u = np.column_stack([sig["rudder"][sel],
-                             sig["aileron"][sel] if "aileron" in sig else np.zeros(sel.size)])
+        u = np.column_stack([sig[c][sel] if c in sig else np.zeros(sel.size)
+                             for c in axis.INPUTS])
         z = np.column_stack([sig[o][sel] for o in outs])
         if not (np.isfinite(u).all() and np.isfinite(z).all()):
             raise EstimateError(f"{label} ({a:.2f}-{b:.2f} s) has missing samples "
                                 "(a gap): pick another window")
         V = np.mean(sig["airspeed"][sel]) if "airspeed" in sig else None
         a0 = np.mean(sig["alpha"][sel]) if "alpha" in sig else None
+        if V is not None and not V > 0:
+            raise EstimateError(f"{label}: mean airspeed {V:.2f} m/s: not flying")
         cond = m.condition(aircraft, V, a0)
-        lags = np.array([_lag(flight, o, output_filter) for o in outs])
-        out.append(Segment(label, t[sel], u / m.R, z, cond, lags))
+        lags = np.array([_lag(flight, o, output_filter, axis.INPUTS[0]) for o in outs])
+        out.append(Segment(label, t[sel], u / R, z, cond, lags,
+                           flight.filters.get(axis.INPUTS[0], 0.0)))
     return out, outs
 
 
-def _lag(flight, output, mode):
+def _lag(flight, output, mode, reference="rudder"):
     """The recording filter still to be applied to a model output.
 
-    The model is driven by the recorded rudder, which went through the logger's filter
+    The model is driven by the recorded controls, which went through the logger's filter
     like every response; for a linear model the filter commutes, so only the part of an
     output's filter that the input did not have is applied ("auto"). "on" applies the
     output's full recorded filter, "off" none.
@@ -90,35 +104,41 @@ def _lag(flight, output, mode):
         return 0.0
     if mode == "on":
         return d_out
-    return max(d_out - flight.filters.get("rudder", 0.0), 0.0)
+    return max(d_out - flight.filters.get(reference, 0.0), 0.0)
+
+
+def initial_names(axis):
+    return tuple(f"{s}0" for s in axis.STATES)
 
 
 class Layout:
     """The parameter vector: shared free aero names, then per segment initial states
     and free biases."""
 
-    def __init__(self, kind, outputs, nseg, free, values, z0):
-        self.kind, self.outputs, self.nseg = kind, outputs, nseg
-        self.shared = [n for n in m.AERO if n in free and (n != "tau" or kind == "lag")]
+    def __init__(self, axis, kind, outputs, segs, free, values):
+        self.axis, self.kind, self.outputs, self.nseg = axis, kind, outputs, len(segs)
+        self.initial = initial_names(axis)
+        self.shared = [n for n in axis.AERO if n in free]
         self.biases = [o for o in outputs if f"bias_{o}" in free]
-        self.names, start, scale, self.slots = [], [], [], []
+        self.names, start, scale = [], [], []
         for n in self.shared:
             self.names.append(n)
             # a lag is started off its bound of 0, where its sensitivity is one-sided
-            start.append(max(values[n], 0.05) if n in ("tau", "tail_lag") else values[n])
-            scale.append(m.AERO[n][1])
-        for i in range(nseg):
-            for j, n in enumerate(INITIAL):
+            start.append(max(values[n], 0.05) if n in axis.LAGS else values[n])
+            scale.append(axis.AERO[n][1])
+        for i, seg in enumerate(segs):
+            x0 = axis.initial_state(seg.z[0], outputs)
+            for j, n in enumerate(self.initial):
                 self.names.append(f"{n}[{i}]")
-                start.append(z0[i][j])
-                scale.append(m.INITIAL_TYPICAL)
+                start.append(x0[j])
+                scale.append(1.0 / R)      # a degree, a degree per second (or 1 m/s)
             for o in self.biases:
                 self.names.append(f"bias_{o}[{i}]")
-                start.append(values[f"bias_{o}"])
-                scale.append(m.BIAS_TYPICAL[o])
+                start.append(values[f"bias_{o}"] if f"bias_{o}" in values else 0.0)
+                scale.append(axis.BIAS_TYPICAL[o])
         self.start, self.scale = np.array(start, float), np.array(scale, float)
         self.n_shared = len(self.shared)
-        self.per = len(INITIAL) + len(self.biases)
+        self.per = len(self.initial) + len(self.biases)
 
     def unpack(self, theta, values):
         th = dict(values)
@@ -126,8 +146,8 @@ class Layout:
         segs = []
         for i in range(self.nseg):
             k = self.n_shared + i * self.per
-            x0 = theta[k:k + len(INITIAL)]
-            bias = dict(zip(self.biases, theta[k + len(INITIAL):k + self.per]))
+            x0 = theta[k:k + len(self.initial)]
+            bias = dict(zip(self.biases, theta[k + len(self.initial):k + self.per]))
             segs.append((x0, bias))
         return th, segs
 
@@ -135,42 +155,73 @@ class Layout:
         k = self.n_shared + i * self.per
         return range(k, k + self.per)
 
+    def owners(self):
+        """Per parameter: -1 shared, i: segment i's own (initial state or bias)."""
+        out = np.full(len(self.names), -1)
+        for i in range(self.nseg):
+            out[list(self.segment_columns(i))] = i
+        return out
 
-def _bias_vector(outputs, bias, values):
+    def bounds(self):
+        lower = np.full(len(self.start), -np.inf)
+        upper = np.full(len(self.start), np.inf)
+        for n in self.shared:
+            if n in self.axis.LAGS:
+                j = self.shared.index(n)
+                lower[j], upper[j] = (0.005 if n != "tail_lag" else 0.0), 3.0
+        return lower, upper
+
+
+def bias_vector(axis, outputs, bias, values):
     out = np.zeros(len(outputs))
     for j, o in enumerate(outputs):
         b = bias.get(o, values.get(f"bias_{o}", 0.0))
-        out[j] = b * (m.G0 if o == "ay" else 1.0)
+        out[j] = b * axis.BIAS_FACTOR.get(o, 1.0)
     return out
 
 
-def _simulate(kind, th, ac, seg, outputs, x0, bias_vec):
-    ss = m.matrices(kind, th, ac, seg.cond, outputs)
-    xs = np.zeros(ss.A.shape[0])
-    xs[:4] = x0
-    if kind == "lag":
-        xs[4] = seg.u[0, 0]
-    y0 = ss.C @ xs + ss.D @ seg.u[0] + ss.k
-    lags = seg.lags.copy()
-    if "tail_side" in outputs and th.get("tail_lag", 0.0) > 0:
-        lags[outputs.index("tail_side")] += th["tail_lag"]
-    filtered = m.with_output_filter(ss, lags)
-    x_full = np.concatenate([xs, y0[lags > 0]])
-    dm = m.discretize(filtered, float(np.median(np.diff(seg.time))))
-    return m.simulate(dm, x_full, seg.u) + bias_vec
+@dataclass
+class SegmentModel:
+    """One manoeuvre's model at a parameter vector: continuous (without and with its
+    output filters), discrete, and the output lags it applies."""
+    raw: m.StateSpace
+    filtered: m.StateSpace
+    dm: m.Discrete
+    lags: np.ndarray
 
 
-def build(kind, segs, outputs, ac, free, values):
-    """The oe.Problem and its Layout."""
-    z0 = [np.array([seg.z[0, outputs.index("beta")] / m.R if "beta" in outputs else 0.0,
-                    seg.z[0, outputs.index("p")] / m.R if "p" in outputs else 0.0,
-                    seg.z[0, outputs.index("r")] / m.R if "r" in outputs else 0.0, 0.0])
-          for seg in segs]
-    lay = Layout(kind, outputs, len(segs), free, values, z0)
+def segment_model(axis, kind, th, ac, seg, outputs, gusts=False):
+    raw = axis.matrices(kind, th, ac, seg.cond, outputs, gusts=gusts)
+    lags = seg.lags + axis.output_lags(th, outputs)
+    filtered = m.with_output_filter(raw, lags)
+    return SegmentModel(raw, filtered, m.discretize(filtered, seg.dt), lags)
+
+
+def full_state(axis, kind, sm, seg, x0):
+    """The initial state of sm's states: the physical ones x0, the control lags at the
+    recorded controls, output filters at their first output, gust states at 0."""
+    xs = np.zeros(sm.raw.A.shape[0])
+    xs[:len(axis.STATES)] = x0
+    for si, ui in axis.input_lags(kind):
+        xs[si] = seg.u[0, ui]
+    y0 = sm.raw.C @ xs + sm.raw.D @ seg.u[0] + sm.raw.k
+    return np.concatenate([xs, y0[sm.lags > 0]])
+
+
+def simulate(axis, kind, th, ac, seg, outputs, x0, bias_vec):
+    sm = segment_model(axis, kind, th, ac, seg, outputs)
+    return m.simulate(sm.dm, full_state(axis, kind, sm, seg, x0), seg.u) + bias_vec
+
+
+def build(axis, kind, segs, outputs, ac, free, values):
+    """The output-error oe.Problem, its Layout and the model-outputs function."""
+    lay = Layout(axis, kind, outputs, segs, free, values)
+    n_init = len(lay.initial)
 
     def outputs_of(theta):
         th, per = lay.unpack(theta, values)
-        return [_simulate(kind, th, ac, seg, outputs, x0, _bias_vector(outputs, b, values))
+        return [simulate(axis, kind, th, ac, seg, outputs, x0,
+                         bias_vector(axis, outputs, b, values))
                 for seg, (x0, b) in zip(segs, per)]
 
     def residuals(theta):
@@ -188,68 +239,27 @@ def build(kind, segs, outputs, ac, free, values):
                 s[..., j] = -(yp - ym) / (2 * h)
         th, per = lay.unpack(theta, values)
         for i, (seg, (x0, b)) in enumerate(zip(segs, per)):
-            bias_vec = _bias_vector(outputs, b, values)
-            y = _simulate(kind, th, ac, seg, outputs, x0, bias_vec)
+            bias_vec = bias_vector(axis, outputs, b, values)
+            y = simulate(axis, kind, th, ac, seg, outputs, x0, bias_vec)
             cols = list(lay.segment_columns(i))
-            for c, j in enumerate(cols[:len(INITIAL)]):   # linear in x0: one step exact
+            for c, j in enumerate(cols[:n_init]):     # linear in x0: one step exact
                 x1 = np.array(x0, float)
                 x1[c] += lay.scale[j]
-                y1 = _simulate(kind, th, ac, seg, outputs, x1, bias_vec)
+                y1 = simulate(axis, kind, th, ac, seg, outputs, x1, bias_vec)
                 sens[i][..., j] = -(y1 - y) / lay.scale[j]
-            for o, j in zip(lay.biases, cols[len(INITIAL):]):
-                sens[i][:, outputs.index(o), j] = -(m.G0 if o == "ay" else 1.0)
+            for o, j in zip(lay.biases, cols[n_init:]):
+                sens[i][:, outputs.index(o), j] = -axis.BIAS_FACTOR.get(o, 1.0)
         return sens
 
-    lower = np.full(len(lay.start), -np.inf)
-    upper = np.full(len(lay.start), np.inf)
-    if "tau" in lay.shared:
-        j = lay.shared.index("tau")
-        lower[j], upper[j] = 0.005, 3.0
-    if "tail_lag" in lay.shared:
-        j = lay.shared.index("tail_lag")
-        lower[j], upper[j] = 0.0, 3.0
+    lower, upper = lay.bounds()
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
                       list(outputs), lower, upper)
     return prob, lay, outputs_of
 
 
-def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="auto"):
-    """Fit; parameters not identified are held at their prior and the fit repeated."""
-    if kind not in m.MODELS:
-        raise EstimateError(f"unknown model {kind!r} (lag or rigid)")
-    values = {n: v[0] for n, v in m.AERO.items()}
-    values["vane_x"] = ac.vane_x
-    values.update({f"bias_{o}": 0.0 for o in m.OUTPUTS})
-    unknown = [n for n in (priors or {}) if n not in values]
-    if unknown:
-        raise EstimateError(f"unknown parameter(s): {', '.join(unknown)}")
-    values.update(priors or {})
-    free = set(m.FREE[kind] if free is None else free)
-    bad = [n for n in free if n not in values]
-    if bad:
-        raise EstimateError(f"unknown parameter(s): {', '.join(sorted(bad))}")
-    if kind == "rigid":
-        free.discard("tau")
-        values["tau"] = 0.0
-    free = {n for n in free if not n.startswith("bias_") or n[5:] in outputs}
-    unidentified, notes = [], []
-    for _ in range(len(free) + 1):
-        prob, lay, outputs_of = build(kind, segs, outputs, ac, free, values)
-        dt = float(np.median(np.diff(segs[0].time)))
-        fit = oe.fit(prob, min_lag=int(round(CORRELATION_WINDOW_S / dt)))
-        # worst first, one at a time: parameters that only their ratios identify
-        # (Cl_beta, Cl_r, Cl_p from a doublet) must not all be dropped together
-        newly = [n.split("[")[0] for n in fit.unidentified if n.split("[")[0] in free][:1]
-        if not newly:
-            break
-        unidentified += newly
-        free -= set(newly)
-        notes.append(f"not identified by these manoeuvres (corrected bound larger than "
-                     f"the parameter's typical size), held at prior: {', '.join(newly)}")
-    th, per = lay.unpack(fit.theta, values)
-    used = {n: th[n] for n in m.AERO}
-    used.update({f"bias_{o}": values[f"bias_{o}"] for o in m.OUTPUTS})
-    shared, per_segment = {}, [{} for _ in segs]
+def split(fit, nseg):
+    """(shared, per_segment) dicts of (estimate, corrected bound, plain bound)."""
+    shared, per_segment = {}, [{} for _ in range(nseg)]
     for j, name in enumerate(fit.names):
         entry = (float(fit.theta[j]), float(fit.cr_corrected[j]), float(fit.cr[j]))
         if "[" in name:
@@ -257,10 +267,4 @@ def estimate(segs, outputs, kind, ac, free=None, priors=None, output_filter="aut
             per_segment[int(i)][base] = entry
         else:
             shared[name] = entry
-    if not fit.converged:
-        notes.append(f"did not converge: {fit.reason}")
-    return Estimate(kind=kind, outputs=list(outputs), segments=segs, values=used,
-                    free=sorted(free), unidentified=unidentified, priors=values, fit=fit,
-                    per_segment=per_segment, shared=shared,
-                    model_outputs=outputs_of(fit.theta), output_filter=output_filter,
-                    aircraft=ac, notes=notes)
+    return shared, per_segment

@@ -1,22 +1,22 @@
-"""What an estimate looks like to people and programs: a Table-6-like text, JSON, an
-HDF5 group next to the flight's data, and fit plots like the seed's Figs. 8-9."""
+"""What an estimate looks like to people and programs: a Table-6-like text, JSON with
+plain-language warnings, and an HDF5 group next to the flight's data (fit plots:
+plots.py)."""
 import json
 
 import numpy as np
 
-from ..figures import new_figure, save
-from . import model as m
+from ...store.atomic import atomic_path
+from . import AXES
 
-SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
-              "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "tau")
-UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else
-             "per rad of pb/2V" if n.endswith(("_p", "_r")) else "1") for n in m.AERO}
-UNITS["tau"] = UNITS["tail_lag"] = "s"
-UNITS["vane_x"] = "m"
-UNITS.update({f"bias_{o}": u for o, u in m.BIAS_UNITS.items()})
-MAX_COLUMNS = 4                   # manoeuvres per fit plot
-OUTPUT_LABEL = {"beta": "sideslip", "p": "roll rate", "r": "yaw rate",
-                "ay": "lateral acceleration", "tail_side": "tail side bending"}
+# a bound wider than this share of its estimate is worth a word in the debrief
+WIDE_BOUND = 0.3
+HIGH_CORRELATION = 0.9
+
+
+def result_key(axis, kind):
+    """The name a result is saved under: the lateral model's name as before issue 22
+    ("lag", "rigid"), "longitudinal-lag" etc. for the others."""
+    return kind if axis == "lateral" else f"{axis}-{kind}"
 
 
 def _num(x):
@@ -25,15 +25,16 @@ def _num(x):
 
 def parameters(est):
     """name -> {estimate, cr_bound, cr_bound_plain, fixed, identified, prior, units}."""
+    ax = AXES[est.axis]
     out = {}
-    names = list(SEED_NAMES) + [n for n in m.AERO if n not in SEED_NAMES]
+    names = list(ax.SEED_NAMES) + [n for n in ax.AERO if n not in ax.SEED_NAMES]
     for n in names:
-        if n == "tau" and est.kind == "rigid":
+        if n in ax.LAGS and est.kind == "rigid":
             out[n] = dict(estimate=0.0, cr_bound=None, cr_bound_plain=None, fixed=True,
                           identified=True, prior=0.0, units="s",
                           note="rigid model: no lag")
             continue
-        entry = dict(prior=float(est.priors[n]), units=UNITS[n])
+        entry = dict(prior=float(est.priors[n]), units=ax.UNITS[n])
         if n in est.shared:
             v, c, p = est.shared[n]
             entry.update(estimate=v, cr_bound=_num(c), cr_bound_plain=_num(p), fixed=False,
@@ -49,7 +50,7 @@ def parameters(est):
     for o in est.outputs:
         n = f"bias_{o}"
         per = [s.get(n) for s in est.per_segment]
-        entry = dict(prior=float(est.priors[n]), units=UNITS[n])
+        entry = dict(prior=float(est.priors[n]), units=ax.BIAS_UNITS[o])
         if n in est.unidentified:
             entry.update(estimate=None, cr_bound=None, fixed=True, identified=False,
                          note="not identified; held at its prior")
@@ -70,12 +71,14 @@ def parameters(est):
 
 
 def residual_stats(est):
-    """Per output: rms, cost (1/2 mean square, output units squared), noise variance R."""
+    """Per output: rms, cost (1/2 mean square, output units squared), noise variance R
+    (filter error: the measurement noise; the residuals are the innovations)."""
+    ax = AXES[est.axis]
     res = np.vstack(est.fit.residuals)
     out = {}
     for j, o in enumerate(est.outputs):
         r = res[:, j]
-        out[o] = dict(units=m.OUTPUT_UNITS[o], rms=float(np.sqrt(np.mean(r ** 2))),
+        out[o] = dict(units=ax.OUTPUT_UNITS[o], rms=float(np.sqrt(np.mean(r ** 2))),
                       cost=float(0.5 * np.mean(r ** 2)), mean=float(np.mean(r)),
                       R=float(est.fit.R[j]),
                       lag1_autocorrelation=float(_acf1(est.fit.residuals, j)))
@@ -89,41 +92,73 @@ def _acf1(parts, j):
     return num / den if den > 0 else 0.0
 
 
+def warnings(params, correlations):
+    """Plain-language warnings for a debrief: bounds wide against their estimate, pairs
+    the manoeuvres cannot tell apart, parameters the manoeuvres did not identify."""
+    out = []
+    for n, p in params.items():
+        if n.startswith("bias_"):
+            continue
+        if not p["identified"]:
+            out.append(f"{n}: these manoeuvres do not determine it; it was held at its "
+                       f"prior {p['prior']:.4g}")
+        elif p["cr_bound"] and p["estimate"] and \
+                p["cr_bound"] > WIDE_BOUND * abs(p["estimate"]):
+            out.append(f"{n}: the bound is {100 * p['cr_bound'] / abs(p['estimate']):.0f} % "
+                       "of the estimate; treat the value as a rough one (fly more "
+                       "manoeuvres, or larger inputs)")
+    for c in correlations:
+        if not (c["a"].startswith(("bias_", "beta0", "p0", "r0", "phi0", "u0", "alpha0",
+                                   "q0", "theta0"))
+                or c["b"].startswith(("bias_",))):
+            out.append(f"{c['a']} and {c['b']} move together (correlation {c['r']:+.2f}): "
+                       "the manoeuvres tell their combination better than either one")
+    return out
+
+
 def to_dict(est, flight_paths=()):
+    ax = AXES[est.axis]
     fit = est.fit
     stats = residual_stats(est)
-    return {
+    params = parameters(est)
+    corr = [dict(a=a, b=b, r=r) for a, b, r in fit.high_correlations(HIGH_CORRELATION)]
+    out = {
+        "axis": est.axis,
         "model": est.kind,
+        "method": {"name": est.method, "why": est.method_reason},
         "flights": [str(p) for p in flight_paths],
         "manoeuvres": [dict(label=s.label, start=float(s.time[0]), end=float(s.time[-1]),
                             samples=int(len(s.time)), speed=float(s.cond.speed),
-                            alpha0_deg=float(s.cond.alpha0 * m.R),
+                            alpha0_deg=float(np.degrees(s.cond.alpha0)),
                             initial_state={k: dict(estimate=v[0], cr_bound=_num(v[1]))
                                            for k, v in est.per_segment[i].items()})
                        for i, s in enumerate(est.segments)],
+        "inputs": list(est.active_inputs),
         "outputs": list(est.outputs),
-        "parameters": parameters(est),
+        "parameters": params,
         "cost": {o: s["cost"] for o, s in stats.items()},
         "residuals": stats,
-        "high_correlations": [dict(a=a, b=b, r=r) for a, b, r in fit.high_correlations()],
+        "high_correlations": corr,
         "unidentified": list(est.unidentified),
+        "warnings": warnings(params, corr),
         "converged": bool(fit.converged),
         "convergence": fit.reason,
         "relaxations": fit.relaxations,
         "evaluations": fit.evaluations,
         "output_filter": est.output_filter,
-        "conventions": "beta and rudder derivatives per degree, rate derivatives per "
-                       "radian of pb/2V (R = 57.3 deg/rad, as pEst); tau in s; bias_ay in "
-                       "g; cr_bound is the Cramer-Rao bound corrected for coloured "
-                       "residuals (Morelli & Klein 1995), 1 sigma",
+        "conventions": ax.CONVENTIONS + "; cr_bound is the Cramer-Rao bound corrected "
+                       "for coloured residuals (Morelli & Klein 1995), 1 sigma",
         "notes": list(est.notes),
     }
+    if est.noise:
+        out["process_noise"] = est.noise["process"]
+        out["measurement_noise"] = est.noise["measurement"]
+    return out
 
 
 def write_json(data, path):
-    with open(path, "w") as f:
-        json.dump(data, f, indent=1)
-        f.write("\n")
+    with atomic_path(path, force=True) as tmp:
+        tmp.write_text(json.dumps(data, indent=1) + "\n")
 
 
 def _fmt(v):
@@ -132,13 +167,28 @@ def _fmt(v):
     return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.4e}"
 
 
+ALWAYS = ("Cy0", "Cl0", "Cn0", "Cl_p", "tau", "Cm0", "tau_e")
+
+
 def table(results, priors_label="prior"):
-    """results: {model: dict from to_dict}. Table 6 layout: prior | each model."""
+    """results: {key: dict from to_dict}. Table 6 layout, one block per axis:
+    prior | each model."""
+    blocks = []
+    for axis in AXES:
+        mine = {k: d for k, d in results.items() if d.get("axis", "lateral") == axis}
+        if mine:
+            blocks.append(_table(mine, priors_label))
+    return "\n\n".join(blocks)
+
+
+def _table(results, priors_label):
     models = list(results)
     first = results[models[-1]]["parameters"]   # the lag model's priors include tau
+    some = results[models[0]]
     head = f"{'parameter':<16}{priors_label:>12}" + "".join(
-        f"{k:>26}" for k in models)
-    lines = [head, "-" * len(head)]
+        f"{results[k]['model']:>26}" for k in models)
+    lines = [f"{some.get('axis', 'lateral')} ({some.get('method', {}).get('name', '')})",
+             head, "-" * len(head)]
     for n, p0 in first.items():
         cells = []
         shown = False
@@ -157,7 +207,7 @@ def table(results, priors_label="prior"):
             cells.append(f"{cell:>26}")
         if not shown and all(results[k]["parameters"].get(n, {}).get("estimate")
                              == p0["prior"] for k in models) and not n.startswith("bias"):
-            if n not in ("Cy0", "Cl0", "Cn0", "Cl_p", "tau"):
+            if n not in ALWAYS:
                 continue              # untouched, like the seed's table leaves them out
         lines.append(f"{n:<16}{_fmt(p0['prior']):>12}" + "".join(cells))
     lines.append("")
@@ -167,9 +217,12 @@ def table(results, priors_label="prior"):
         lines.append(f"  {k:<6} " + "  ".join(
             f"{o} {s['rms']:.3g} {s['units']}" for o, s in r.items()))
     for k in models:
+        why = results[k].get("method", {}).get("why")
+        if why:
+            lines.append(f"  {k}: {results[k]['method']['name']}: {why}")
         hc = results[k]["high_correlations"]
         if hc:
-            lines.append(f"  {k}: correlations above 0.9: " + ", ".join(
+            lines.append(f"  {k}: correlations above {HIGH_CORRELATION}: " + ", ".join(
                 f"{c['a']}/{c['b']} {c['r']:+.3f}" for c in hc[:8]))
         for note in results[k]["notes"]:
             lines.append(f"  {k}: {note}")
@@ -179,18 +232,19 @@ def table(results, priors_label="prior"):
 
 
 def write_hdf5(path, results):
-    """Store each model's result in group estimate/<model> of the flight file (the
-    channels are untouched; the JSON text and a table of parameters)."""
+    """Store each result in group estimate/<key> of the flight file (the channels are
+    untouched; the JSON text and a table of parameters)."""
     import h5py
 
     with h5py.File(path, "a") as h5:
         top = h5.require_group("estimate")
-        for kind, data in results.items():
-            if kind in top:
-                del top[kind]
-            g = top.create_group(kind)
+        for key, data in results.items():
+            if key in top:
+                del top[key]
+            g = top.create_group(key)
             g.attrs["json"] = json.dumps(data)
-            g.attrs["model"] = kind
+            g.attrs["model"] = data["model"]
+            g.attrs["axis"] = data.get("axis", "lateral")
             g.attrs["converged"] = int(data["converged"])
             names = list(data["parameters"])
             est = [data["parameters"][n]["estimate"] for n in names]
@@ -208,7 +262,7 @@ def write_hdf5(path, results):
 
 
 def read_hdf5(path):
-    """{model: dict} of the estimates saved in a flight file's estimate/ group (write_hdf5);
+    """{key: dict} of the estimates saved in a flight file's estimate/ group (write_hdf5);
     empty when the flight has none."""
     import h5py
 
@@ -218,39 +272,3 @@ def read_hdf5(path):
             return {}
         return {kind: json.loads(g.attrs["json"]) for kind, g in top.items()
                 if "json" in g.attrs}
-
-
-def plot_fit(path, ests, title=""):
-    """Measured vs model per output and the rudder on top, one column per manoeuvre
-    (the seed's Figs. 8-9); ests: {model: Estimate} sharing segments."""
-    first = next(iter(ests.values()))
-    outs, segs = first.outputs, first.segments[:MAX_COLUMNS]
-    ns = len(segs)
-    if len(first.segments) > ns:
-        title = f"{title} (first {ns} of {len(first.segments)} manoeuvres)".strip()
-    fig = new_figure(4.2 * ns + 1.5, 1.7 * (len(outs) + 1) + 0.8)
-    axes = fig.subplots(len(outs) + 1, ns, sharex="col", squeeze=False)
-    styles = {"rigid": dict(color="tab:red", ls="--"), "lag": dict(color="tab:blue")}
-    for i, seg in enumerate(segs):
-        t = seg.time
-        ax = axes[0, i]
-        ax.plot(t, seg.u[:, 0] * m.R, color="k", lw=1)
-        ax.set_ylabel("rudder\n(degree)" if i == 0 else "")
-        ax.set_title(seg.label, fontsize=9)
-        for j, o in enumerate(outs):
-            ax = axes[j + 1, i]
-            z = seg.z[:, j] / (m.G0 if o == "ay" else 1.0)
-            ax.plot(t, z, color="0.35", lw=1.4, label="measured")
-            for kind, est in ests.items():
-                y = est.model_outputs[i][:, j] / (m.G0 if o == "ay" else 1.0)
-                ax.plot(t, y, lw=1.1, label=f"{kind} model", **styles.get(kind, {}))
-            unit = "g" if o == "ay" else m.OUTPUT_UNITS[o]
-            if i == 0:
-                ax.set_ylabel(f"{OUTPUT_LABEL[o]}\n({unit})", fontsize=9)
-            ax.grid(alpha=0.3)
-        axes[-1, i].set_xlabel("time (s)")
-    axes[1, 0].legend(fontsize=8, loc="best")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return save(fig, path, dpi=90)

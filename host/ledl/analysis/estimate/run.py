@@ -1,24 +1,29 @@
-"""The `ledl estimate` job: read flights, pick manoeuvres, fit, format, save."""
+"""The `ledl estimate` job: check the request, read flights, pick manoeuvres, fit each
+axis they excite, format, save."""
 from dataclasses import dataclass, field
+import math
 import os
 from pathlib import Path
 import shutil
 import tempfile
 import tomllib
 
-from . import EstimateError
+from . import AXES, EstimateError
+from . import estimator
 from . import flight as fl
 from . import model as m
 from . import problem as pb
-from . import results
+from . import plots, results
 
 
 @dataclass(frozen=True)
 class Request:
     kind: str = "lag"
     compare: bool = False
-    numbers: tuple = ()
+    numbers: tuple = ()           # manoeuvres as the report numbers them, from 1
     window: tuple = None
+    axis: str = None              # None: every axis the manoeuvres excite
+    method: str = "auto"
     free: list = None
     also: list = field(default_factory=list)
     fix: list = field(default_factory=list)
@@ -31,9 +36,14 @@ class Request:
 
 @dataclass
 class Done:
-    estimates: dict               # model -> problem.Estimate
-    data: dict                    # model -> JSON-able dict
+    estimates: dict               # result key -> problem.Estimate
+    data: dict                    # result key -> JSON-able dict
     text: str
+    main: list = field(default_factory=list)   # the asked-for model's key, per axis
+
+    @property
+    def converged(self):
+        return all(d["converged"] for d in self.data.values())
 
 
 def _toml(path):
@@ -42,6 +52,8 @@ def _toml(path):
             return tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
         raise EstimateError(f"{path}: not valid TOML ({e})") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise EstimateError(f"{path}: cannot be read ({e})") from None
 
 
 def aircraft(path=None):
@@ -55,67 +67,150 @@ def aircraft(path=None):
     if bad:
         raise EstimateError(f"{path}: unknown aircraft constant(s) {', '.join(bad)}; "
                             f"known: {', '.join(sorted(known))}")
-    try:
-        return ac.replace(**{k: (bool(v) if k == "powered" else float(v))
-                             for k, v in data.items()})
-    except (TypeError, ValueError):
-        raise EstimateError(f"{path}: aircraft constants must be numbers") from None
+    values = {}
+    for k, v in data.items():
+        if k == "powered":
+            if not isinstance(v, bool):
+                raise EstimateError(f"{path}: powered = true or false, not {v!r}")
+            values[k] = v
+        elif isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise EstimateError(f"{path}: {k} must be a number, not {v!r}")
+        else:
+            values[k] = float(v)
+    ac = ac.replace(**values)
+    wrong = ac.problems()
+    if wrong:
+        raise EstimateError(f"{path}: {'; '.join(wrong)}")
+    return ac
 
 
-def _free_set(req, kind, priors_toml):
-    free = req.free or priors_toml.get("free") or list(m.FREE[kind])
-    free = set(free) | set(req.also)
-    free -= set(req.fix)
-    return free
+def _check_prior(name, value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise EstimateError(f"{where}: {name} must be a number, not {value!r}")
+    if not math.isfinite(value):
+        raise EstimateError(f"{where}: {name} = {value}: a prior must be a finite number")
+    if any(name in a.LAGS for a in AXES.values()) and value < 0:
+        raise EstimateError(f"{where}: {name} = {value:g}: a lag cannot be negative")
+
+
+def _priors(req):
+    ptoml = _toml(req.priors_file) if req.priors_file else {}
+    table = ptoml.get("priors", ptoml)
+    if not isinstance(table, dict):
+        raise EstimateError(f"{req.priors_file}: priors must be NAME = VALUE lines")
+    priors = {}
+    for k, v in table.items():
+        if k == "free":
+            continue
+        _check_prior(k, v, req.priors_file)
+        priors[k] = float(v)
+    for k, v in req.priors.items():
+        _check_prior(k, v, "--prior")
+        priors[k] = float(v)
+    free_file = ptoml.get("free", ())
+    if not isinstance(free_file, (list, tuple)) or \
+            not all(isinstance(n, str) for n in free_file):
+        raise EstimateError(f"{req.priors_file}: free = [\"NAME\", ...]")
+    return priors, list(free_file)
+
+
+def _known(axis):
+    return set(axis.AERO) | {f"bias_{o}" for o in axis.OUTPUTS}
+
+
+def _for_axis(names, axis):
+    """The names that belong to this axis (a request may name both axes' parameters)."""
+    return [n for n in names if n in _known(axis)]
 
 
 def run(paths, req):
     ac = aircraft(req.aircraft_file)
-    ptoml = _toml(req.priors_file) if req.priors_file else {}
-    priors = {k: float(v) for k, v in ptoml.get("priors", ptoml).items()
-              if k not in ("free",) and not isinstance(v, (list, dict))}
-    priors.update(req.priors)
-    known = set(m.AERO) | {f"bias_{o}" for o in m.OUTPUTS}
+    priors, free_file = _priors(req)
+    if req.axis is not None and req.axis not in AXES:
+        raise EstimateError(f"unknown axis {req.axis!r} ({', '.join(AXES)})")
+    if req.method not in estimator.METHODS:
+        raise EstimateError(f"unknown method {req.method!r} "
+                            f"({', '.join(estimator.METHODS)})")
+    known = set().union(*(_known(a) for a in AXES.values()))
     asked = set(priors) | set(req.free or ()) | set(req.also) | set(req.fix) \
-        | set(ptoml.get("free", ()))
+        | set(free_file)
     if asked - known:
         raise EstimateError(f"unknown parameter(s): {', '.join(sorted(asked - known))}; "
                             f"known: {', '.join(sorted(known))}")
-    segs, outputs = [], None
+    by_axis = {}                  # axis -> (segments, outputs, active inputs)
     for path in paths:
         flight = fl.load(path)
-        wins = fl.windows(flight, req.numbers, req.window)
-        if not wins:
-            continue
-        s, outs = pb.segments(flight, wins, ac, req.outputs, req.output_filter)
-        if outputs is not None and outs != outputs:
-            raise EstimateError(f"{path}: records outputs {', '.join(outs)}, the other "
-                                f"flights {', '.join(outputs)}; choose --outputs")
-        outputs = outs
-        if len(paths) > 1:
-            for seg in s:
-                seg.label = f"{Path(path).stem} {seg.label}"
-        segs += s
-    if not segs:
-        raise EstimateError("no manoeuvre to fit: no rudder doublet found (use --window "
+        wins = fl.windows(flight, req.numbers, req.window, req.axis)
+        for name in AXES:
+            mine = [(w.label, w.start, w.end) for w in wins if w.axis == name]
+            if not mine:
+                continue
+            axis = AXES[name]
+            segs, outs = pb.segments(flight, mine, ac, axis, req.outputs, req.output_filter)
+            moved = {c for w in wins if w.axis == name
+                     for c in fl.moved(flight, w.start, w.end)}
+            old = by_axis.get(name)
+            if old is not None and old[1] != outs:
+                raise EstimateError(f"{path}: records {name} outputs {', '.join(outs)}, "
+                                    f"the other flights {', '.join(old[1])}; "
+                                    "choose --outputs")
+            if len(paths) > 1:
+                for seg in segs:
+                    seg.label = f"{Path(path).stem} {seg.label}"
+            prev = old or ([], outs, set())
+            by_axis[name] = (prev[0] + segs, outs, prev[2] | moved)
+    if not by_axis:
+        raise EstimateError("no manoeuvre to fit: no doublet found (use --window "
                             "START:END or --manoeuvre N)")
-    kinds = [req.kind] + ([k for k in m.MODELS if k != req.kind] if req.compare else [])
-    estimates, data = {}, {}
-    for kind in kinds:
-        est = pb.estimate(segs, outputs, kind, ac, _free_set(req, kind, ptoml), priors,
-                          req.output_filter)
-        estimates[kind] = est
-        data[kind] = results.to_dict(est, paths)
-    order = [k for k in ("rigid", "lag") if k in data]
-    text = results.table({k: data[k] for k in order})
-    head = f"{len(segs)} manoeuvre(s): " + "; ".join(
+    estimates, data, main = {}, {}, []
+    for name, (segs, outs, moved) in by_axis.items():
+        axis = AXES[name]
+        active = [c for c in axis.INPUTS if c in moved]
+        kinds = [req.kind] + ([k for k in axis.MODELS if k != req.kind]
+                              if req.compare else [])
+        method, why = req.method, None
+        for kind in kinds:         # --compare: the other model by the same method
+            free = _free_set(req, axis, kind, free_file, active)
+            est = estimator.estimate(segs, outs, axis, kind, ac, free,
+                                     {k: v for k, v in priors.items()
+                                      if k in _known(axis)},
+                                     req.output_filter, method, active)
+            if why is None:
+                method, why = est.method, f"as the {kind} model: {est.method_reason}"
+            else:
+                est.method_reason = why
+            key = results.result_key(name, kind)
+            estimates[key] = est
+            data[key] = results.to_dict(est, paths)
+            if kind == req.kind:
+                main.append(key)
+    text = results.table({k: data[k] for k in _ordered(data)})
+    head = "\n".join(f"{name}: {len(segs)} manoeuvre(s): " + "; ".join(
         f"{s.label} {s.time[0]:.1f}-{s.time[-1]:.1f} s" for s in segs)
-    return Done(estimates, data, head + "\n\n" + text)
+        for name, (segs, _, _) in by_axis.items())
+    return Done(estimates, data, head + "\n\n" + text, main)
+
+
+def _ordered(data):
+    """Rigid before lag within an axis, as Table 6."""
+    rank = {"rigid": 0, "lag": 1}
+    return sorted(data, key=lambda k: (list(AXES).index(data[k]["axis"]),
+                                       rank.get(data[k]["model"], 2)))
+
+
+def _free_set(req, axis, kind, free_file, active):
+    if req.free or free_file:
+        free = set(_for_axis(req.free or free_file, axis))
+    else:
+        free = set(axis.free_set(kind, active))
+    free |= set(_for_axis(req.also, axis))
+    free -= set(req.fix)
+    return free
 
 
 def _atomic_add_group(path, data):
-    """Add estimate/<model> groups to the flight file without risking its data: work on
-    a copy, then replace the original in one rename."""
+    """Add estimate/<key> groups to the flight file without risking its data: work on a
+    copy, then replace the original in one rename."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -131,29 +226,47 @@ def _atomic_add_group(path, data):
         raise
 
 
-def save(done, paths, json_path=None, plot_path=None, save=True):
-    """Write what was asked for; returns [(what, path)]."""
+def _beside(path, axis, first):
+    """--json/--plot FILE: the first axis's result in FILE, the others beside it."""
+    if first:
+        return str(path)
+    p = Path(path)
+    return str(p.with_name(f"{p.stem}-{axis}{p.suffix}"))
+
+
+def save(done, paths, json_path=None, plot_path=None, save=True, inputs=()):
+    """Write what was asked for; returns [(what, path)]. A fit that did not converge
+    is not stored in the flight file (its JSON and plot are written, saying so).
+    inputs: files the command reads (never written over)."""
+    protected = {Path(p).resolve() for p in list(paths) + [p for p in inputs if p]}
+    for target in (json_path, plot_path):
+        if target and Path(target).resolve() in protected:
+            raise EstimateError(f"{target} is one of this command's inputs: "
+                                "choose another output file")
     written = []
-    main = next(iter(done.data))
     single = len(paths) == 1
     if single:
-        stem = f"{Path(paths[0]).with_suffix('')}-estimate-{main}"
+        base = str(Path(paths[0]).with_suffix("")) + "-estimate"
     else:       # a joint fit: in the flights' common folder
-        stem = str(Path(os.path.commonpath([str(Path(p).resolve().parent) for p in paths]))
-                   / f"estimate-{main}")
-    if json_path is None and save:
-        json_path = f"{stem}.json"
-    if json_path:
-        results.write_json(done.data[main], json_path)
-        written.append(("json", json_path))
-    if plot_path is None and save:
-        plot_path = f"{stem}.png"
-    if plot_path:
-        results.plot_fit(plot_path, {k: done.estimates[k] for k in ("rigid", "lag")
-                                     if k in done.estimates},
-                         title="measured (grey) and fitted outputs")
-        written.append(("plot", plot_path))
-    if save and single:
+        base = str(Path(os.path.commonpath([str(Path(p).resolve().parent)
+                                             for p in paths])) / "estimate")
+    for n, key in enumerate(done.main):
+        data = done.data[key]
+        stem = f"{base}-{key}"
+        jp = _beside(json_path, data["axis"], n == 0) if json_path else \
+            (f"{stem}.json" if save else None)
+        if jp:
+            results.write_json(data, jp)
+            written.append(("json", jp))
+        pp = _beside(plot_path, data["axis"], n == 0) if plot_path else \
+            (f"{stem}.png" if save else None)
+        if pp:
+            ests = {k: done.estimates[k] for k in _ordered(done.data)
+                    if done.data[k]["axis"] == data["axis"]}
+            plots.plot_fit(pp, ests, title=f"{data['axis']}: measured (grey) and fitted "
+                           f"outputs, {data['method']['name']}")
+            written.append(("plot", pp))
+    if save and single and done.converged:
         _atomic_add_group(paths[0], done.data)
         written.append(("hdf5 group", f"{paths[0]}:/estimate/{'+'.join(done.data)}"))
     return written
