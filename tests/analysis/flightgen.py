@@ -14,6 +14,7 @@ import h5py
 import numpy as np
 
 from ledlmodel import Params, calibration, scenario_source
+from ledlmodel.sensors import AXES as MOUNTS
 
 G0 = 9.80665
 UNITS = {"N m": "N m", "deg/s": "degree/s", "g": "m s-2", "deg": "degree", "m/s": "m/s",
@@ -38,19 +39,21 @@ def firmware_samples(counts, oversample=10):
     return np.array(out, dtype=np.int16)
 
 
-def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None):
-    """Fly the flight model; returns (frames int16 (n, 16), source)."""
+def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, axes=None):
+    """Fly the flight model; returns (frames int16 (n, 16), source). axes: the gyro and
+    accelerometer mount, "lateral" (default) or "longitudinal"."""
     P = Params().with_flat(overrides or {})
-    src = scenario_source(scenario, seed=seed, seconds=seconds, params=P)
+    src = scenario_source(scenario, seed=seed, seconds=seconds, params=P, axes=axes)
     n = int(round(src.seconds * src.tick_hz))
     counts = src.next_ticks(n)
     return firmware_samples(counts), src
 
 
-def write_flight(path, frames, manoeuvres=None, drop_filter=False):
+def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes="lateral"):
     """Write frames (counts) as a calibrated flight file; manoeuvres: [(start, end, type,
-    verdict)]."""
+    verdict)]; axes: the mount the frames were flown with (sensor_axis)."""
     cal = calibration()
+    mount = {**AXES, **MOUNTS[axes]}
     t = np.arange(len(frames)) / 20.0
     with h5py.File(path, "w", track_order=True) as h5:
         header = dict(HEADER)
@@ -70,7 +73,7 @@ def write_flight(path, frames, manoeuvres=None, drop_filter=False):
             d = h5.create_dataset(name, data=value.astype(np.float64))
             d.attrs["units"] = UNITS[c["units"]]
             d.attrs["long_name"] = name
-            d.attrs["sensor_axis"] = AXES.get(name, "none")
+            d.attrs["sensor_axis"] = mount.get(name, "none")
             d.attrs["calibration"] = "flight model calibration() (test stand-in)"
             if not drop_filter:
                 d.attrs["filter_cutoff_hz"] = 4.979
@@ -99,7 +102,19 @@ def truth_parameters(src):
     return {"Cy_beta": la.Cybeta, "Cy_p": la.Cyp, "Cy_r": la.Cyr, "Cy_dr": la.Cydr,
             "Cl_beta": la.Clbeta, "Cl_p": la.Clp, "Cl_r": la.Clr, "Cl_dr": la.Cldr,
             "Cn_beta": la.Cnbeta, "Cn_p": la.Cnp, "Cn_r": la.Cnr, "Cn_dr": la.Cndr,
-            "Cy0": la.Cy0, "Cl0": la.Cl0, "Cn0": la.Cn0, "tau": la.tau_rudder}
+            "Cy0": la.Cy0, "Cl0": la.Cl0, "Cn0": la.Cn0, "tau": la.tau_rudder,
+            "Cl_da": la.Clda, "Cn_da": la.Cnda, "tau_a": la.tau_aileron,
+            "vane_x": src.cfg.vane_arm}
+
+
+def longitudinal_truth(src):
+    """The simulator's longitudinal parameters in the estimator's names (per rad):
+    Cm_q is the pitch damping a short period identifies, Cm_q + Cm_alphadot."""
+    lo = src.P.longitudinal
+    return {"CL_alpha": lo.CLalpha, "CL_q": lo.CLq, "CL_de": lo.CLde,
+            "CD_alpha": lo.CDalpha, "Cm_alpha": lo.Cmalpha,
+            "Cm_q": lo.Cmq + lo.Cmalphadot, "Cm_de": lo.Cmde, "tau_e": lo.tau_elevator,
+            "Cm0": 0.0, "alpha_vane_x": src.cfg.vane_arm}
 
 
 def installation_toml(src, path):

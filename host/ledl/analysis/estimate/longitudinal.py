@@ -51,16 +51,17 @@ BIAS_TYPICAL = {"alpha": 1.0, "q": 0.5, "nz": 0.01, "airspeed": 0.5}
 
 # name: (prior, typical size). Not in the seed: lifting-line and tail-volume estimates
 # for the seed's geometry (AR 39.4, a 3.4 m^2 stabiliser ~6 m aft), stated in
-# ESTIMATION.md; they are starting values and yardsticks, the data decide.
+# ESTIMATION.md; they are starting values, the data decide. The typical size is the
+# prior's own (a bound larger than the value itself: not identified).
 AERO = {
-    "CL_alpha":  (6.0,    2.0),     # per rad: Helmbold 2 pi A / (2 + sqrt(A^2 + 4)) + tail
-    "CL_q":      (7.0,    5.0),     # per rad of qc/2V: 2 a_t V_H
-    "CL_de":     (0.5,    0.3),     # per rad: a_t S_t / S
+    "CL_alpha":  (6.0,    6.0),     # per rad: Helmbold 2 pi A / (2 + sqrt(A^2 + 4)) + tail
+    "CL_q":      (7.0,    7.0),     # per rad of qc/2V: 2 a_t V_H
+    "CL_de":     (0.5,    0.5),     # per rad: a_t S_t / S
     "CD_alpha":  (0.1,    0.1),     # per rad: induced drag 2 CL CL_alpha / (pi e A)
     "Cm0":       (0.0,    0.01),
     "Cm_alpha":  (-1.0,   1.0),     # per rad: -static margin x CL_alpha
-    "Cm_q":      (-40.0,  20.0),    # per rad of qc/2V: Cm_q + Cm_alphadot
-    "Cm_de":     (-3.0,   2.0),     # per rad: -a_t V_H
+    "Cm_q":      (-40.0,  40.0),    # per rad of qc/2V: Cm_q + Cm_alphadot
+    "Cm_de":     (-3.0,   3.0),     # per rad: -a_t V_H
     "tau_e":     (0.3,    0.1),     # s, the elevator's lag (the seed's starting value)
     "alpha_vane_x": (None, 2.0),    # m: where the angle-of-attack vane reads
 }
@@ -74,9 +75,9 @@ CONVENTIONS = ("derivatives per radian, rate derivatives per radian of qc/2V; Cm
                "in s; bias_nz in g (absorbs the 1 g of trim)")
 
 # The short period's own derivatives, the elevator's, the vane's position and the
-# output biases; CL_q and CD_alpha stay at their priors (a doublet moves them little:
-# Z_q is a few per cent of q in alpha', and CD_alpha only acts through the phugoid).
-COMMON = ("CL_alpha", "Cm0", "Cm_alpha", "Cm_q", "alpha_vane_x", "bias_alpha", "bias_q",
+# output biases (bias_alpha is the trim: Cm0 with it would be the same thing twice);
+# CL_q and CD_alpha stay at their priors (CD_alpha acts only through the phugoid).
+COMMON = ("CL_alpha", "Cm_alpha", "Cm_q", "alpha_vane_x", "bias_alpha", "bias_q",
           "bias_nz", "bias_airspeed")
 FOR_INPUT = {"rigid": {"elevator": ("CL_de", "Cm_de")},
              "lag": {"elevator": ("CL_de", "Cm_de", "tau_e")}}
