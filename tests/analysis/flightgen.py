@@ -14,7 +14,6 @@ import h5py
 import numpy as np
 
 from ledlmodel import Params, calibration, scenario_source
-from ledlmodel.sensors import AXES as MOUNTS
 
 G0 = 9.80665
 UNITS = {"N m": "N m", "deg/s": "degree/s", "g": "m s-2", "deg": "degree", "m/s": "m/s",
@@ -41,7 +40,7 @@ def firmware_samples(counts, oversample=10):
 
 def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, axes=None):
     """Fly the flight model; returns (frames int16 (n, 16), source). axes: the gyro and
-    accelerometer mount, "lateral" (default) or "longitudinal"."""
+    accelerometer mount (None: the scenario's own; write_flight(axes=src.axes))."""
     P = Params().with_flat(overrides or {})
     src = scenario_source(scenario, seed=seed, seconds=seconds, params=P, axes=axes)
     n = int(round(src.seconds * src.tick_hz))
@@ -49,11 +48,12 @@ def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, ax
     return firmware_samples(counts), src
 
 
-def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes="lateral"):
+def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes=None):
     """Write frames (counts) as a calibrated flight file; manoeuvres: [(start, end, type,
-    verdict)]; axes: the mount the frames were flown with (sensor_axis)."""
+    verdict)]; axes: the mount ({channel: axis}, e.g. the source's .axes; default
+    lateral)."""
+    axes = {**AXES, **(axes or {})}
     cal = calibration()
-    mount = {**AXES, **MOUNTS[axes]}
     t = np.arange(len(frames)) / 20.0
     with h5py.File(path, "w", track_order=True) as h5:
         header = dict(HEADER)
@@ -73,7 +73,7 @@ def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes="lateral
             d = h5.create_dataset(name, data=value.astype(np.float64))
             d.attrs["units"] = UNITS[c["units"]]
             d.attrs["long_name"] = name
-            d.attrs["sensor_axis"] = mount.get(name, "none")
+            d.attrs["sensor_axis"] = axes.get(name, "none")
             d.attrs["calibration"] = "flight model calibration() (test stand-in)"
             if not drop_filter:
                 d.attrs["filter_cutoff_hz"] = 4.979
