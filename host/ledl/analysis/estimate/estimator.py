@@ -86,6 +86,8 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
         free -= set(axis.LAGS)
         values.update({n: 0.0 for n in axis.LAGS})
     free = {n for n in free if not n.startswith("bias_") or n[5:] in outputs}
+    free -= {n for o, names in axis.OUTPUT_PARAMS.items() if o not in outputs
+             for n in names}
     common = dict(axis=axis, kind=kind, outputs=outputs, segs=segs, ac=ac, values=values,
                   output_filter=output_filter, active_inputs=tuple(active_inputs))
     first = _output_error(free=set(free), **common)

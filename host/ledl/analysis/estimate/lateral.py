@@ -37,6 +37,21 @@ NAME = "lateral"
 STATES = ("beta", "p", "r", "phi")
 INPUTS = ("rudder", "aileron")
 OUTPUTS = ("beta", "p", "r", "ay", "tail_side")
+
+
+def default_outputs(active_inputs):
+    """The outputs fitted unless --outputs says otherwise. Not the roll gyro where the
+    ailerons move: they load the wing directly and the gyro's mount rides its first
+    asymmetric bending (Table 4, 0.88 Hz), on the flight model as large as the rigid
+    roll rate itself at +-15 deg; not the tail gauge without rudder input: it then sees
+    only sideslip through the boom's own bending (docs/ESTIMATION.md, "Ailerons")."""
+    out = list(OUTPUTS)
+    if "aileron" in active_inputs:
+        out.remove("p")
+    if "rudder" not in active_inputs:
+        out.remove("tail_side")
+    return tuple(out)
+
 OUTPUT_UNITS = {"beta": "degree", "p": "degree/s", "r": "degree/s", "ay": "m s-2",
                 "tail_side": "N m"}
 BIAS_UNITS = {"beta": "degree", "p": "degree/s", "r": "degree/s", "ay": "g",
@@ -79,13 +94,24 @@ AERO = {
     # m: where the sideslip vane effectively reads, ahead of the CG (prior: the
     # aircraft file's vane_x); estimable like a lag, since sidewash moves it too
     "vane_x":  (None,      2.0),      # vane booms are 0-3 m long
+    # the roll gyro's mount rides the first asymmetric wing bending (Table 4, mode 9):
+    # the mode, driven by the roll acceleration, adds gain x its rate to the gyro's p
+    # (s^2; the seed's "noisy roll gyro"); estimated where the ailerons roll the aircraft
+    "roll_mode_gain": (0.0,  0.01),
+    "roll_mode_zeta": (0.2,  0.2),    # its damping ratio (the air damps wing bending)
 }
 LAGS = ("tau", "tau_a", "tail_lag")    # kept positive; started off 0
+BOUNDS = {"tau": (0.005, 3.0), "tau_a": (0.005, 3.0), "tail_lag": (0.0, 3.0),
+          "roll_mode_zeta": (0.02, 2.0)}
+START_AT_TYPICAL = ("roll_mode_gain",)   # a free one at 0 would not switch its mode on
+# parameters that only an output shows (left out when it is not fitted)
+OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta")}
 SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
               "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "tau")
 UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else
              "per rad of pb/2V" if n.endswith(("_p", "_r")) else "1") for n in AERO}
-UNITS.update(tau="s", tau_a="s", tail_lag="s", vane_x="m")
+UNITS.update(tau="s", tau_a="s", tail_lag="s", vane_x="m", roll_mode_gain="s^2",
+             roll_mode_zeta="1")
 CONVENTIONS = ("beta and control derivatives per degree, rate derivatives per radian of "
                "pb/2V (R = 57.3 deg/rad, as pEst); tau, tau_a in s; bias_ay in g")
 
@@ -101,10 +127,11 @@ CONVENTIONS = ("beta and control derivatives per degree, rate derivatives per ra
 # The control terms are estimated for the controls the manoeuvres move (FOR_INPUT).
 COMMON = ("Cy_beta", "Cl0", "Cl_beta", "Cl_r", "Cn0", "Cn_beta", "Cn_r", "vane_x",
           "bias_ay", "bias_tail_side")
+ROLL_MODE = ("roll_mode_gain", "roll_mode_zeta")
 FOR_INPUT = {
-    "rigid": {"rudder": ("Cy_dr", "Cn_dr"), "aileron": ("Cl_da", "Cn_da")},
+    "rigid": {"rudder": ("Cy_dr", "Cn_dr"), "aileron": ("Cl_da", "Cn_da") + ROLL_MODE},
     "lag": {"rudder": ("Cy_dr", "Cn_dr", "tau", "tail_lag"),
-            "aileron": ("Cl_da", "Cn_da", "tau_a")},
+            "aileron": ("Cl_da", "Cn_da", "tau_a") + ROLL_MODE},
 }
 MODELS = ("lag", "rigid")
 
@@ -176,11 +203,13 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
     V = cond.speed
     qS = 0.5 * ac.rho * V * V * ac.area
     b2v = ac.span / (2.0 * V)
-    n = n_states(kind, gusts)
+    n_base = n_states(kind, gusts)
+    flex = theta.get("roll_mode_gain", 0.0) != 0.0
+    n = n_base + (2 if flex else 0)      # the wing-bending states go last
     lag = kind == "lag"
     ib, ip, ir, iphi = range(4)
     idr, ida = (4, 5) if lag else (None, None)
-    ipg = n - 1 if gusts else None
+    ipg = n_base - 1 if gusts else None
 
     def coef(c):                   # row over states, row over inputs of one coefficient
         xs, us = np.zeros(n), np.zeros(len(INPUTS))
@@ -220,6 +249,15 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
     # constant terms (C.0) enter like an input held at 1
     e = np.zeros(n)
     e[ib], e[ip], e[ir] = ky * theta["Cy0"], kl * theta["Cl0"], kn * theta["Cn0"]
+    if flex:                   # eta'' + 2 zeta w eta' + w^2 eta = w^2 p'
+        ie, ied = n_base, n_base + 1
+        w = 2.0 * math.pi * ac.roll_mode_hz
+        A[ie, ied] = 1.0
+        A[ied] += w * w * A[ip]
+        B[ied] += w * w * B[ip]
+        e[ied] += w * w * e[ip]
+        A[ied, ie] -= w * w
+        A[ied, ied] -= 2.0 * theta["roll_mode_zeta"] * w
 
     rows_C, rows_D, const = [], [], []
     for name in outputs:
@@ -229,6 +267,8 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
             c[ib], c[ir] = R, R * (ac.vane_x if x_v is None else x_v) / V
         elif name == "p":
             c[ip] = R
+            if flex:
+                c[n_base + 1] = R * theta["roll_mode_gain"]
         elif name == "r":
             c[ir] = R
         elif name == "ay":

@@ -43,6 +43,14 @@ NAME = "longitudinal"
 STATES = ("u", "alpha", "q", "theta")
 INPUTS = ("elevator",)
 OUTPUTS = ("alpha", "q", "nz", "airspeed")
+# the normal accelerometer rides the first symmetric wing bending (Table 4: 0.56 Hz),
+# which a doublet at the short period (~0.8 Hz) excites: on the flight model that
+# ringing is ~40 % of the rigid response and, fitted without the heave mode below,
+# moved CL_de by 4-5 bounds and the vane by 4 (docs/ESTIMATION.md)
+
+
+def default_outputs(active_inputs):
+    return OUTPUTS
 OUTPUT_UNITS = {"alpha": "degree", "q": "degree/s", "nz": "m s-2", "airspeed": "m/s"}
 BIAS_UNITS = {"alpha": "degree", "q": "degree/s", "nz": "g", "airspeed": "m/s"}
 GUST_OUTPUT = "alpha"         # the vane that sees the gusts (estimator.air_colour)
@@ -64,21 +72,34 @@ AERO = {
     "Cm_de":     (-3.0,   3.0),     # per rad: -a_t V_H
     "tau_e":     (0.3,    0.1),     # s, the elevator's lag (the seed's starting value)
     "alpha_vane_x": (None, 2.0),    # m: where the angle-of-attack vane reads
+    # the normal accelerometer's mount rides the first symmetric wing bending (Table 4,
+    # mode 7), which the load factor drives: the reading adds gain x the mode's
+    # acceleration (s^2)
+    "heave_mode_gain": (0.0, 0.02),
+    "heave_mode_zeta": (0.2, 0.2),
 }
 LAGS = ("tau_e",)
+BOUNDS = {"tau_e": (0.005, 3.0), "heave_mode_zeta": (0.02, 2.0)}
+START_AT_TYPICAL = ("heave_mode_gain",)
+# parameters that only an output shows (left out when it is not fitted)
+OUTPUT_PARAMS = {"nz": ("heave_mode_gain", "heave_mode_zeta")}
 SEED_NAMES = ("CL_alpha", "CL_q", "CL_de", "Cm0", "Cm_alpha", "Cm_q", "Cm_de", "tau_e")
 UNITS = {n: "per rad" for n in AERO}
 UNITS.update(CL_q="per rad of qc/2V", Cm_q="per rad of qc/2V (Cm_q + Cm_alphadot)",
-             Cm0="1", tau_e="s", alpha_vane_x="m")
+             Cm0="1", tau_e="s", alpha_vane_x="m", heave_mode_gain="s^2",
+             heave_mode_zeta="1")
 CONVENTIONS = ("derivatives per radian, rate derivatives per radian of qc/2V; Cm_q is "
                "Cm_q + Cm_alphadot (the pitch damping a short period identifies); tau_e "
                "in s; bias_nz in g (absorbs the 1 g of trim)")
 
 # The short period's own derivatives, the elevator's, the vane's position and the
-# output biases (bias_alpha is the trim: Cm0 with it would be the same thing twice);
-# CL_q and CD_alpha stay at their priors (CD_alpha acts only through the phugoid).
-COMMON = ("CL_alpha", "Cm_alpha", "Cm_q", "alpha_vane_x", "bias_alpha", "bias_q",
-          "bias_nz", "bias_airspeed")
+# output biases (bias_alpha is the trim: Cm0 with it would be the same thing twice).
+# CL_q too: the tail's lift with pitch rate is 40 % of q in alpha' on this aircraft, and
+# held at its prior (7 against the flight model's 8) it moved CL_de by 4 bounds; the
+# normal accelerometer sees it. CD_alpha stays at its prior (it acts only through the
+# phugoid).
+COMMON = ("CL_alpha", "CL_q", "Cm_alpha", "Cm_q", "alpha_vane_x", "heave_mode_gain",
+          "heave_mode_zeta", "bias_alpha", "bias_q", "bias_nz", "bias_airspeed")
 FOR_INPUT = {"rigid": {"elevator": ("CL_de", "Cm_de")},
              "lag": {"elevator": ("CL_de", "Cm_de", "tau_e")}}
 MODELS = ("lag", "rigid")
@@ -139,10 +160,12 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
     m, mz = ac.mass, ac.mass + ac.heave_apparent_mass
     CL0 = m * G0 * math.cos(cond.gamma0) / qS
     CD0 = CL0 / ac.lift_to_drag
-    n = n_states(kind, gusts)
+    n_base = n_states(kind, gusts)
+    flex = theta.get("heave_mode_gain", 0.0) != 0.0
+    n = n_base + (2 if flex else 0)      # the wing-bending states go last
     iu, ia, iq, ith = range(4)
     ide = 4 if kind == "lag" else None
-    ig = n - 1 if gusts else None
+    ig = n_base - 1 if gusts else None
     A, B, e = np.zeros((n, n)), np.zeros((n, 1)), np.zeros(n)
 
     def air(row, k):               # k times the aerodynamic alpha, a = alpha - alpha_g
@@ -181,6 +204,18 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
         A[ide, ide], B[ide, 0] = -1.0 / tau, 1.0 / tau
     if ig is not None:
         A[ig, ig] = -1.0 / gust_time(ac, cond)
+    # the load factor at the CG (m s-2): V (q - alpha')
+    n_x, n_u, n_e = -V * A[ia], -V * B[ia], -V * e[ia]
+    n_x[iq] += V
+    if flex:                   # eta'' + 2 zeta w eta' + w^2 eta = w^2 n
+        ie, ied = n_base, n_base + 1
+        w = 2.0 * math.pi * ac.heave_mode_hz
+        A[ie, ied] = 1.0
+        A[ied] += w * w * n_x
+        B[ied] += w * w * n_u
+        e[ied] += w * w * n_e
+        A[ied, ie] -= w * w
+        A[ied, ied] -= 2.0 * theta["heave_mode_zeta"] * w
 
     rows_C, rows_D, const = [], [], []
     for name in outputs:
@@ -192,10 +227,13 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
         elif name == "q":
             c[iq] = R
         elif name == "nz":
-            c = -V * A[ia] + ac.accel_x * A[iq]
-            c[iq] += V
-            d = -V * B[ia] + ac.accel_x * B[iq]
-            k = -V * e[ia] + ac.accel_x * e[iq]
+            c = n_x + ac.accel_x * A[iq]
+            d = n_u + ac.accel_x * B[iq]
+            k = n_e + ac.accel_x * e[iq]
+            if flex:
+                c = c + theta["heave_mode_gain"] * A[n_base + 1]
+                d = d + theta["heave_mode_gain"] * B[n_base + 1]
+                k = k + theta["heave_mode_gain"] * e[n_base + 1]
         elif name == "airspeed":
             c[iu] = 1.0
         else:

@@ -40,6 +40,10 @@ class Aircraft:
     # (Cm_q + Cm_alphadot) into its two parts, Cm_alphadot = eps Cm_q; lifting line for
     # the seed's aspect ratio, 2 CL_alpha / (pi A) = 2 x 6 / (pi 39.4) ~ 0.1
     downwash_gradient: float = 0.1
+    # the first wing bending modes the roll gyro's and the normal accelerometer's mounts
+    # ride (seed Table 4: mode 9 asymmetric, mode 7 symmetric), Hz
+    roll_mode_hz: float = 0.879
+    heave_mode_hz: float = 0.559
     tail_arm: float = 2.5           # l: tail-side strain gauge to rudder hinge, m
     vane_x: float = 1.5             # sideslip vane ahead of the CG, m
     alpha_vane_x: float = 1.5       # angle-of-attack vane ahead of the CG, m
@@ -54,7 +58,7 @@ class Aircraft:
         size or speed that is not positive), as short phrases; empty when all is well."""
         out = []
         positive = ("span", "area", "mass", "Ix", "Iy", "Iz", "rho", "lift_to_drag",
-                    "speed", "altitude")
+                    "speed", "altitude", "roll_mode_hz", "heave_mode_hz")
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, bool):

@@ -56,11 +56,14 @@ class Estimate:
     active_inputs: tuple = ()
 
 
-def segments(flight, wins, aircraft, axis, outputs=None, output_filter="auto"):
-    """Cut the flight into Segments for an axis; outputs default to every one of the
-    axis's outputs that is recorded."""
+def segments(flight, wins, aircraft, axis, outputs=None, output_filter="auto",
+             active_inputs=None):
+    """Cut the flight into Segments for an axis; outputs default to the axis's default
+    outputs for the inputs the manoeuvres move, those that are recorded."""
     sig = flight.signals
-    outs = [o for o in (outputs or axis.OUTPUTS) if o in sig and o in axis.OUTPUTS]
+    default = axis.default_outputs(active_inputs if active_inputs is not None
+                                   else axis.INPUTS)
+    outs = [o for o in (outputs or default) if o in sig and o in axis.OUTPUTS]
     missing = [o for o in (outputs or ()) if o in axis.OUTPUTS and o not in sig]
     if missing:
         raise EstimateError(f"{flight.path}: no channel for output(s) {', '.join(missing)}")
@@ -80,8 +83,9 @@ def segments(flight, wins, aircraft, axis, outputs=None, output_filter="auto"):
         if not (np.isfinite(u).all() and np.isfinite(z).all()):
             raise EstimateError(f"{label} ({a:.2f}-{b:.2f} s) has missing samples "
                                 "(a gap): pick another window")
-        V = np.mean(sig["airspeed"][sel]) if "airspeed" in sig else None
-        a0 = np.mean(sig["alpha"][sel]) if "alpha" in sig else None
+        trim = sel[:_lead_in(u)]          # linearised about the trim before the inputs
+        V = np.mean(sig["airspeed"][trim]) if "airspeed" in sig else None
+        a0 = np.mean(sig["alpha"][trim]) if "alpha" in sig else None
         if V is not None and not V > 0:
             raise EstimateError(f"{label}: mean airspeed {V:.2f} m/s: not flying")
         cond = m.condition(aircraft, V, a0)
@@ -89,6 +93,13 @@ def segments(flight, wins, aircraft, axis, outputs=None, output_filter="auto"):
         out.append(Segment(label, t[sel], u / R, z, cond, lags,
                            flight.filters.get(axis.INPUTS[0], 0.0)))
     return out, outs
+
+
+def _lead_in(u, quiet_deg=0.5, least=10):
+    """Samples before the controls first move by quiet_deg (at least `least`, or all of
+    them for a record that never moves)."""
+    moved = np.flatnonzero(np.max(np.abs(u - u[0]), axis=1) > quiet_deg)
+    return max(int(moved[0]) if moved.size else len(u), least)
 
 
 def _lag(flight, output, mode, reference="rudder"):
@@ -124,7 +135,10 @@ class Layout:
         for n in self.shared:
             self.names.append(n)
             # a lag is started off its bound of 0, where its sensitivity is one-sided
-            start.append(max(values[n], 0.05) if n in axis.LAGS else values[n])
+            v = max(values[n], 0.05) if n in axis.LAGS else values[n]
+            if n in axis.START_AT_TYPICAL and v == 0:
+                v = axis.AERO[n][1]
+            start.append(v)
             scale.append(axis.AERO[n][1])
         for i, seg in enumerate(segs):
             x0 = axis.initial_state(seg.z[0], outputs)
@@ -165,10 +179,9 @@ class Layout:
     def bounds(self):
         lower = np.full(len(self.start), -np.inf)
         upper = np.full(len(self.start), np.inf)
-        for n in self.shared:
-            if n in self.axis.LAGS:
-                j = self.shared.index(n)
-                lower[j], upper[j] = (0.005 if n != "tail_lag" else 0.0), 3.0
+        for j, n in enumerate(self.shared):
+            if n in self.axis.BOUNDS:
+                lower[j], upper[j] = self.axis.BOUNDS[n]
         return lower, upper
 
 

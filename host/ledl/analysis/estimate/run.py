@@ -146,9 +146,11 @@ def run(paths, req):
             if not mine:
                 continue
             axis = AXES[name]
-            segs, outs = pb.segments(flight, mine, ac, axis, req.outputs, req.output_filter)
             moved = {c for w in wins if w.axis == name
                      for c in fl.moved(flight, w.start, w.end)}
+            before = by_axis.get(name, ([], None, set()))[2]
+            segs, outs = pb.segments(flight, mine, ac, axis, req.outputs, req.output_filter,
+                                     [c for c in axis.INPUTS if c in moved | before])
             old = by_axis.get(name)
             if old is not None and old[1] != outs:
                 raise EstimateError(f"{path}: records {name} outputs {', '.join(outs)}, "
