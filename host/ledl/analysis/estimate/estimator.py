@@ -71,8 +71,9 @@ def starting_values(axis, aircraft, outputs, priors):
 
 
 def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filter="auto",
-             method="auto", active_inputs=()):
-    """Fit; parameters not identified are held at their prior and the fit repeated."""
+             method="auto", active_inputs=(), outputs_given=False):
+    """Fit; parameters not identified are held at their prior and the fit repeated.
+    outputs_given: the outputs were asked for (filter error then keeps them all)."""
     if kind not in axis.MODELS:
         raise EstimateError(f"unknown model {kind!r} ({' or '.join(axis.MODELS)})")
     if method not in METHODS:
@@ -85,9 +86,7 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
     if kind == "rigid":
         free -= set(axis.LAGS)
         values.update({n: 0.0 for n in axis.LAGS})
-    free = {n for n in free if not n.startswith("bias_") or n[5:] in outputs}
-    free -= {n for o, names in axis.OUTPUT_PARAMS.items() if o not in outputs
-             for n in names}
+    free = _for_outputs(axis, free, outputs)
     common = dict(axis=axis, kind=kind, outputs=outputs, segs=segs, ac=ac, values=values,
                   output_filter=output_filter, active_inputs=tuple(active_inputs))
     first = _output_error(free=set(free), **common)
@@ -99,6 +98,10 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
         return first
     why = ("asked for" if method == "filter-error" else
            f"turbulence: {said} (>= {COLOURED})")
+    keep = [o for o in outputs if outputs_given or o not in axis.FEM_LEAVES_OUT]
+    if keep != list(outputs):
+        common.update(segs=[_with_outputs(s, outputs, keep) for s in segs], outputs=keep)
+        free = _for_outputs(axis, free, keep)
     try:
         est = _filter_error(free=set(free), start=first, **common)
     except (np.linalg.LinAlgError, FloatingPointError) as e:
@@ -106,7 +109,24 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
         first.notes.append("filter error failed; these are output-error estimates")
         return first
     est.method_reason = why
+    if keep != list(outputs):
+        est.notes.append(f"filter error leaves out {', '.join(o for o in outputs if o not in keep)}"
+                         " (turbulence excites what the model does not have; --outputs "
+                         "keeps it)")
     return est
+
+
+def _for_outputs(axis, free, outputs):
+    """free without the biases and parameters of outputs not fitted."""
+    free = {n for n in free if not n.startswith("bias_") or n[5:] in outputs}
+    return free - {n for o, names in axis.OUTPUT_PARAMS.items() if o not in outputs
+                   for n in names}
+
+
+def _with_outputs(seg, outputs, keep):
+    idx = [outputs.index(o) for o in keep]
+    return pb.Segment(seg.label, seg.time, seg.u, seg.z[:, idx], seg.cond, seg.lags[idx],
+                      seg.record_filter)
 
 
 def _output_error(axis, kind, outputs, segs, ac, values, free, output_filter,

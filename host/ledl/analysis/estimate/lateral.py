@@ -105,7 +105,12 @@ BOUNDS = {"tau": (0.005, 3.0), "tau_a": (0.005, 3.0), "tail_lag": (0.0, 3.0),
           "roll_mode_zeta": (0.02, 2.0)}
 START_AT_TYPICAL = ("roll_mode_gain",)   # a free one at 0 would not switch its mode on
 # parameters that only an output shows (left out when it is not fitted)
-OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta")}
+OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta"), "tail_side": ("tail_lag",)}
+# outputs the filter-error method leaves out unless asked for: in turbulence the tail
+# gauge reads mostly the boom's own bending (modes 11 and 8, which gusts excite); fitted,
+# it moved vane_x and Cy_dr by ~2 bounds in calm dawn air and tau by up to 4 bounds
+# (0.44 s) at three times the turbulence (docs/ESTIMATION.md)
+FEM_LEAVES_OUT = ("tail_side",)
 SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
               "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "tau")
 UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else

@@ -83,6 +83,7 @@ BOUNDS = {"tau_e": (0.005, 3.0), "heave_mode_zeta": (0.02, 2.0)}
 START_AT_TYPICAL = ("heave_mode_gain",)
 # parameters that only an output shows (left out when it is not fitted)
 OUTPUT_PARAMS = {"nz": ("heave_mode_gain", "heave_mode_zeta")}
+FEM_LEAVES_OUT = ()
 SEED_NAMES = ("CL_alpha", "CL_q", "CL_de", "Cm0", "Cm_alpha", "Cm_q", "Cm_de", "tau_e")
 UNITS = {n: "per rad" for n in AERO}
 UNITS.update(CL_q="per rad of qc/2V", Cm_q="per rad of qc/2V (Cm_q + Cm_alphadot)",

@@ -176,7 +176,8 @@ def run(paths, req):
             est = estimator.estimate(segs, outs, axis, kind, ac, free,
                                      {k: v for k, v in priors.items()
                                       if k in _known(axis)},
-                                     req.output_filter, method, active)
+                                     req.output_filter, method, active,
+                                     outputs_given=req.outputs is not None)
             if why is None:
                 method, why = est.method, f"as the {kind} model: {est.method_reason}"
             else:
