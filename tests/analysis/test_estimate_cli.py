@@ -103,7 +103,7 @@ def test_a_fit_that_did_not_converge_is_exit_10_and_not_stored(flight, tmp_path,
                            fg.simulate(seed=1, overrides=STILL)[0])
     out = tmp_path / "e.json"
     r, _ = _run(path, "--method", "output-error", "--json", out)
-    assert r.exit_code == Exit.NOT_CONVERGED and "did not converge" in r.output
+    assert r.exit_code == Exit.NOT_CONVERGED == 11 and "did not converge" in r.output
     assert out.exists() and '"converged": false' in out.read_text()
     with h5py.File(path) as h5:
         assert "estimate" not in h5

@@ -1,11 +1,13 @@
 """`ledl estimate`: stability derivatives from calibrated flights (docs/ESTIMATION.md)."""
+import contextlib
 import math
 from pathlib import Path
 
 import click
 
 from ..errors import Exit
-from .common import _Failure, cli
+from .campaign import catalogue_after
+from .common import InputPath, _Failure, cli
 
 
 def _names(text):
@@ -60,7 +62,7 @@ def _flights(paths):
 
 
 @cli.command()
-@click.argument("flights", nargs=-1, required=True, type=click.Path(exists=True))
+@click.argument("flights", nargs=-1, required=True, type=InputPath(exists=True))
 @click.option("--axis", type=click.Choice(["lateral", "longitudinal"]),
               help="Fit this axis only (default: every axis the manoeuvres excite: rudder "
                    "and aileron lateral, elevator longitudinal).")
@@ -110,13 +112,14 @@ def estimate(flights, axis, kind, method, compare, numbers, window, free, also, 
     """Estimate stability derivatives, with corrected bounds.
 
     Lateral (rudder, aileron) and longitudinal (elevator) derivatives by output error
-    in still air and filter error in turbulence. Exit 10 when a fit did not converge.
+    in still air and filter error in turbulence. Exit 11 when a fit did not converge.
 
     Example: ledl estimate OUT/7/flight-003.h5 --model lag --compare
     """
     from ..analysis.estimate import run
 
     paths = _flights(flights)
+    _check_io(paths, (priors_file, aircraft_file), json_path, plot_path)
     request = run.Request(
         kind=kind, compare=compare, numbers=tuple(numbers), window=_window(window),
         axis=axis, method=method, free=_names(free) or None, also=_names(also),
@@ -125,11 +128,64 @@ def estimate(flights, axis, kind, method, compare, numbers, window, free, also, 
         output_filter=output_filter)
     done = run.run(paths, request)
     click.echo(done.text)
-    written = run.save(done, paths, json_path=json_path, plot_path=plot_path, save=save,
-                       inputs=(priors_file, aircraft_file))
+    with _holding(paths[0]) if save and len(paths) == 1 else contextlib.nullcontext():
+        written = run.save(done, paths, json_path=json_path, plot_path=plot_path,
+                           save=save, inputs=(priors_file, aircraft_file))
     for what, path in written:
         click.echo(f"{what}: {path}")
+    catalogue_after(*paths)
     if not done.converged:
         bad = [k for k, d in done.data.items() if not d["converged"]]
         raise _Failure(f"the fit did not converge ({', '.join(bad)}): not stored in the "
                        "flight file; see the notes above", Exit.NOT_CONVERGED)
+
+
+def _check_io(paths, files, json_path, plot_path):
+    """Before the fit: the flights pass the shared reader's checks (time finite and
+    increasing, frames there), and --json/--plot name no input, dump, flight file,
+    calibration or other precious file (store/guard.py) and a format matplotlib writes."""
+    from ..analysis.figures import check_format
+    from ..analysis.flightdata import check_flight
+    from ..store import guard
+
+    for path in paths:
+        check_flight(path)
+    for path in files:
+        if path:
+            guard.text_input(path, "TOML file")
+    inputs = [*paths, *(f for f in files if f)]
+    if json_path:
+        guard.check_target(json_path, True, inputs, replaces=(guard.ESTIMATE,))
+    if plot_path:
+        guard.check_target(plot_path, True, inputs)
+        check_format(plot_path)
+
+
+# a convert holding the folder takes seconds; the fit before it took longer: wait
+LOCK_WAIT_S = 60.0
+LOCK_POLL_S = 0.5
+
+
+@contextlib.contextmanager
+def _holding(flight):
+    """While the estimate is added to the flight file: its folder's writer lock (a
+    convert or download there first finishes, up to LOCK_WAIT_S), and the file not held
+    open by another program."""
+    import time
+
+    from ..errors import BusyError
+    from ..store import guard
+    from ..store.lock import FolderLock
+
+    deadline = time.monotonic() + LOCK_WAIT_S
+    with contextlib.ExitStack() as held:
+        while True:
+            try:
+                held.enter_context(FolderLock(Path(flight).parent))
+                break
+            except BusyError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(LOCK_POLL_S)
+        guard.check_not_busy(flight)
+        yield

@@ -2,11 +2,13 @@
 (registered by importing this module in cli/__init__.py)."""
 import click
 
-from .common import cli
+from ..errors import Exit
+from .campaign import catalogue_after
+from .common import InputPath, _Failure, cli
 
 
 @cli.command("report")
-@click.argument("path", type=click.Path(exists=True))
+@click.argument("path", type=InputPath(exists=True))
 @click.option("--out", "-o", type=click.Path(file_okay=False),
               help="Folder for index.html and its figures (default: PATH's folder/report).")
 def report(path, out):
@@ -20,6 +22,25 @@ def report(path, out):
 
     Example: ledl report flights/305419896
     """
+    done = write_report(path, out)
+    catalogue_after(path)
+    exit_if_skipped(done)
+
+
+def write_report(path, out=None):
+    """build_report, printing the index page and, on stderr, each flight it left out
+    (a damaged file of a folder). Returns the Report."""
     from ..analysis.debrief.report import build_report
 
-    click.echo(f"debrief report: {build_report(path, out).index}")
+    done = build_report(path, out)
+    for why in done.skipped:
+        click.echo(f"warning: flight skipped: {why}", err=True)
+    click.echo(f"debrief report: {done.index}")
+    return done
+
+
+def exit_if_skipped(done):
+    """Exit DATA_LOST (8) when the pack is written without some flights."""
+    if done.skipped:
+        raise _Failure(f"{done.index} written without {len(done.skipped)} damaged "
+                       "flight(s)", Exit.DATA_LOST)
