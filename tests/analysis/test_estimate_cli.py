@@ -112,7 +112,7 @@ def test_a_fit_that_did_not_converge_is_exit_10_and_not_stored(flight, tmp_path,
 def test_outputs_never_replace_inputs(flight, tmp_path):
     before = flight.read_bytes()
     r, lines = _run(flight, "--no-save", "--json", flight)
-    assert r.exit_code == Exit.ERROR and "is one of this command's inputs" in r.output
+    assert r.exit_code == Exit.ERROR and "input of this command" in r.output
     assert flight.read_bytes() == before
     ac = tmp_path / "aircraft.toml"
     ac.write_text("mass = 110\n")

@@ -130,7 +130,7 @@ def estimate(flights, axis, kind, method, compare, numbers, window, free, also, 
     click.echo(done.text)
     with _holding(paths[0]) if save and len(paths) == 1 else contextlib.nullcontext():
         written = run.save(done, paths, json_path=json_path, plot_path=plot_path,
-                           save=save, inputs=(priors_file, aircraft_file))
+                           save=save)
     for what, path in written:
         click.echo(f"{what}: {path}")
     catalogue_after(*paths)

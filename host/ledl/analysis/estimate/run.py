@@ -237,15 +237,10 @@ def _beside(path, axis, first):
     return str(p.with_name(f"{p.stem}-{axis}{p.suffix}"))
 
 
-def save(done, paths, json_path=None, plot_path=None, save=True, inputs=()):
+def save(done, paths, json_path=None, plot_path=None, save=True):
     """Write what was asked for; returns [(what, path)]. A fit that did not converge
-    is not stored in the flight file (its JSON and plot are written, saying so).
-    inputs: files the command reads (never written over)."""
-    protected = {Path(p).resolve() for p in list(paths) + [p for p in inputs if p]}
-    for target in (json_path, plot_path):
-        if target and Path(target).resolve() in protected:
-            raise EstimateError(f"{target} is one of this command's inputs: "
-                                "choose another output file")
+    is not stored in the flight file (its JSON and plot are written, saying so). The
+    targets were checked by the command (store/guard.py: never over an input)."""
     written = []
     single = len(paths) == 1
     if single:
