@@ -38,6 +38,9 @@ TYPE_AXIS = {"rudder_doublet": "lateral", "aileron_doublet": "lateral",
              "elevator_sweep": "longitudinal"}
 ESTIMATED = ("rudder_doublet", "aileron_doublet", "dutch_roll", "elevator_doublet")
 MOVED_DEG = 1.5         # a control moved in a window: this far (deg) off its median
+# a burst of input longer than this is a sweep or a turn, not a doublet (the card's
+# longest doublet, the aileron's, is 8 s of input): left to the manoeuvre table
+MAX_BURST_S = 12.0
 
 
 @dataclass
@@ -157,7 +160,7 @@ def find_bursts(flight, threshold_deg=MOVED_DEG, quiet_s=3.0):
     breaks = np.flatnonzero(np.diff(idx) > gap)
     firsts, lasts = np.r_[idx[0], idx[breaks + 1]], np.r_[idx[breaks], idx[-1]]
     return [(float(t[a]), float(t[b]), moved(flight, t[a], t[b], threshold_deg))
-            for a, b in zip(firsts, lasts)]
+            for a, b in zip(firsts, lasts) if t[b] - t[a] <= MAX_BURST_S]
 
 
 def _kind_of(controls):

@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 
-from ...store.atomic import atomic_path
+from ...store import atomic, guard
 from . import AXES
 
 # a bound wider than this share of its estimate is worth a word in the debrief
@@ -157,8 +157,10 @@ def to_dict(est, flight_paths=()):
 
 
 def write_json(data, path):
-    with atomic_path(path, force=True) as tmp:
-        tmp.write_text(json.dumps(data, indent=1) + "\n")
+    """The estimate's JSON, whole or not at all; it may replace an older estimate, never
+    another kind of file (store/guard.py)."""
+    atomic.write_text(path, json.dumps(data, indent=1) + "\n", force=True,
+                      replaces=(guard.ESTIMATE,))
 
 
 def _fmt(v):

@@ -16,6 +16,12 @@ from . import problem as pb
 from . import plots, results
 
 
+# the rate gyro an axis's manoeuvres are not fitted without, unless asked for: the
+# seed's gyros rotate between the lateral and the longitudinal mount per flight
+REQUIRED_GYRO = {"lateral": "r", "longitudinal": "q"}
+GYRO_NAMES = {"r": "yaw-rate", "q": "pitch-rate"}
+
+
 @dataclass(frozen=True)
 class Request:
     kind: str = "lag"
@@ -138,12 +144,19 @@ def run(paths, req):
         raise EstimateError(f"unknown parameter(s): {', '.join(sorted(asked - known))}; "
                             f"known: {', '.join(sorted(known))}")
     by_axis = {}                  # axis -> (segments, outputs, active inputs)
+    skipped = []
     for path in paths:
         flight = fl.load(path)
         wins = fl.windows(flight, req.numbers, req.window, req.axis)
         for name in AXES:
             mine = [(w.label, w.start, w.end) for w in wins if w.axis == name]
             if not mine:
+                continue
+            gyro = REQUIRED_GYRO[name]
+            if req.axis is None and gyro not in flight.signals:
+                skipped.append(f"{Path(path).name}: {len(mine)} {name} manoeuvre(s) not "
+                               f"fitted: no {GYRO_NAMES[gyro]} gyro (the mount was for the "
+                               f"other axis; --axis {name} fits them anyway)")
                 continue
             axis = AXES[name]
             moved = {c for w in wins if w.axis == name
@@ -162,8 +175,8 @@ def run(paths, req):
             prev = old or ([], outs, set())
             by_axis[name] = (prev[0] + segs, outs, prev[2] | moved)
     if not by_axis:
-        raise EstimateError("no manoeuvre to fit: no doublet found (use --window "
-                            "START:END or --manoeuvre N)")
+        raise EstimateError("no manoeuvre to fit: " + ("; ".join(skipped) if skipped else
+                            "no doublet found (use --window START:END or --manoeuvre N)"))
     estimates, data, main = {}, {}, []
     for name, (segs, outs, moved) in by_axis.items():
         axis = AXES[name]
@@ -191,6 +204,7 @@ def run(paths, req):
     head = "\n".join(f"{name}: {len(segs)} manoeuvre(s): " + "; ".join(
         f"{s.label} {s.time[0]:.1f}-{s.time[-1]:.1f} s" for s in segs)
         for name, (segs, _, _) in by_axis.items())
+    head += "".join(f"\n{s}" for s in skipped)
     return Done(estimates, data, head + "\n\n" + text, main)
 
 
@@ -261,8 +275,10 @@ def save(done, paths, json_path=None, plot_path=None, save=True):
         if pp:
             ests = {k: done.estimates[k] for k in _ordered(done.data)
                     if done.data[k]["axis"] == data["axis"]}
-            plots.plot_fit(pp, ests, title=f"{data['axis']}: measured (grey) and fitted "
-                           f"outputs, {data['method']['name']}")
+            still = data["method"]["name"] == "output-error"
+            plots.plot_fit(pp, ests, title=f"{data['axis']}, {data['method']['name']}: "
+                           "measured (grey) and the fitted model's own response" +
+                           ("" if still else " (without the gusts the measurement has)"))
             written.append(("plot", pp))
     if save and single and done.converged:
         _atomic_add_group(paths[0], done.data)
