@@ -177,10 +177,10 @@ def _split(p, phi):
     return phi[:nt], np.exp(phi[nt:nt + nq]), np.exp(phi[nt + nq:])
 
 
-def _derivatives(ev, p, phi, steps, lo):
+def _derivatives(ev, p, phi, steps, lo, central=True):
     """Per segment: base run, d e / d phi (n, ny, np) and d S / d phi (ny, ny, np).
-    Central differences, forward ones where the step would cross a lower bound (a noise
-    intensity at 0)."""
+    Central differences (forward ones where the step would cross a lower bound, or all
+    of them with central=False: the iterations need a direction, the bounds more)."""
     theta, q, rm = _split(p, phi)
     nseg = len(p.data)
     allseg = list(range(nseg))
@@ -202,7 +202,7 @@ def _derivatives(ev, p, phi, steps, lo):
             de[i][..., j] = (e - base[i][0]) / h
             continue
         which = allseg if j >= nt or p.owner[j] < 0 else [int(p.owner[j])]
-        signs = (1.0, -1.0) if phi[j] - h >= lo[j] else (1.0,)
+        signs = (1.0, -1.0) if central and phi[j] - h >= lo[j] else (1.0,)
         runs = []
         for sign in signs:
             ph = phi.copy()
@@ -254,7 +254,7 @@ def _fit(p, max_iter=40, tol_nll=0.01, tol_step=1e-4, min_lag=None):
     hi = np.concatenate([p.upper, np.log(Q_RANGE[1] * p.q_scale), np.full(ny, np.inf)])
     steps = np.concatenate([1e-3 * p.scale, np.full(nq + ny, LOG_STEP)])
     lam, converged, reason, k = 1e-3, False, "iteration limit", 0
-    base, de, dS = _derivatives(ev, p, phi, steps, lo)
+    base, de, dS = _derivatives(ev, p, phi, steps, lo, central=False)
     nll = _nll(base)
     for k in range(1, max_iter + 1):
         g, M, _ = _score(base, de, dS)
@@ -284,12 +284,13 @@ def _fit(p, max_iter=40, tol_nll=0.01, tol_step=1e-4, min_lag=None):
         drop = nll - trial_nll
         phi, nll = trial, trial_nll
         lam = max(lam / 10, 1e-6)
-        base, de, dS = _derivatives(ev, p, phi, steps, lo)
         # a change of 0.01 in ln L is far below the 0.5 one standard deviation of any
         # parameter is worth: the tail of a slow (linear) convergence is not waited for
         if drop < tol_nll or step < tol_step:
             converged, reason = True, ("likelihood change" if drop < tol_nll else "step size")
             break
+        base, de, dS = _derivatives(ev, p, phi, steps, lo, central=False)
+    base, de, dS = _derivatives(ev, p, phi, steps, lo)
     g, M, Me = _score(base, de, dS)
     cr, crc, corr = _bounds(p, base, de, M, Me, scale, min_lag)
     theta, q, rm = _split(p, phi)
