@@ -30,7 +30,7 @@ corrected for whatever colour the innovations keep (Morelli & Klein, as oe.py): 
 model that misses dynamics (structural modes, gusts with their own correlation) leaves
 coloured innovations and would otherwise be over-confident.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -95,7 +95,6 @@ class FemFit:
     reason: str
     residuals: list              # innovations per segment
     predictions: list            # one-step predicted outputs per segment
-    unidentified: list = field(default_factory=list)
 
 
 def riccati(Ad, C, Qd, rm):

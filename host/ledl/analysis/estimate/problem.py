@@ -52,7 +52,6 @@ class Estimate:
     method: str = "output-error"
     method_reason: str = ""
     noise: dict = field(default_factory=dict)       # filter error: q and Rm estimates
-    predictions: list = None      # filter error: one-step predicted outputs per segment
     active_inputs: tuple = ()
 
 
