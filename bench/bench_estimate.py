@@ -68,13 +68,13 @@ def timing(d, flights):
     single = fg.write_flight(Path(d) / "flight-100.h5", frames)
     sec, cpu, done = timed([single], kind="lag")
     data = done.data["lag"]
-    print(f"one doublet, {data['method']['name']}: {sec:6.2f} s wall (goal <= 10), "
+    print(f"one doublet, {data['method']}: {sec:6.2f} s wall (goal <= 10), "
           f"cpu {cpu:.2f} s, {load()}")
     paths = [day_flight(d, s) for s in range(flights)]
     sec, cpu, done = timed(paths, kind="lag")
     data = done.data["lag"]
     print(f"day: {len(data['manoeuvres'])} doublets of {flights} flights jointly, "
-          f"{data['method']['name']}: {sec:6.2f} s wall (goal <= 60), cpu {cpu:.2f} s, "
+          f"{data['method']}: {sec:6.2f} s wall (goal <= 60), cpu {cpu:.2f} s, "
           f"{len(done.estimates['lag'].fit.names)} parameters, converged "
           f"{data['converged']}, {load()}")
     p = data["parameters"]
@@ -89,7 +89,7 @@ def statistics(d, label, scenario, seeds, overrides, key, names, truth_of, **kw)
         frames, src = fg.simulate(scenario, seed=seed, overrides={**STIFF, **overrides})
         path = fg.write_flight(Path(d) / f"{label}-{seed}.h5", frames, axes=src.axes)
         data = run.run([path], run.Request(kind="lag", **kw)).data[key]
-        methods.add(data["method"]["name"])
+        methods.add(data["method"])
         truth, p = truth_of(src), data["parameters"]
         rows.append({n: (p[n]["estimate"], p[n]["cr_bound"], truth[n]) for n in names
                      if p[n]["cr_bound"]})

@@ -52,8 +52,8 @@ def calm_rudder(tmp_path_factory):
 
 def test_turbulence_is_seen_and_filter_error_used(calm_rudder):
     for data, _, _ in calm_rudder:
-        assert data["method"]["name"] == "filter-error", data["method"]
-        assert "turbulence" in data["method"]["why"]
+        assert data["method"] == "filter-error", data["method_why"]
+        assert "turbulence" in data["method_why"]
         assert data["converged"]
         # the side gust's intensity, within a factor 3 of 3 sigma_v^2 / (L_v V)
         q = data["process_noise"]["beta"]
@@ -80,7 +80,7 @@ def test_three_times_the_turbulence_gives_wider_bounds_that_cover_the_truth(tmp_
     truth = fg.truth_parameters(src)
     z = _z(p, truth, [n for n in RUDDER if p[n]["cr_bound"]])
     assert len(z) >= 6 and all(abs(v) <= 3 for v in z.values()), z
-    assert data["method"]["name"] == "filter-error"
+    assert data["method"] == "filter-error"
     assert p["Cn_beta"]["cr_bound"] > 1.2 * 1.67e-05      # calm air's mean bound
 
 
@@ -113,7 +113,7 @@ def test_aileron_doublets_give_adverse_yaw(tmp_path):
 def test_output_error_can_be_asked_for_and_is_said(calm_rudder):
     fem, _, path = calm_rudder[0]
     data = run.run([path], run.Request(kind="lag", method="output-error")).data["lag"]
-    assert data["method"] == {"name": "output-error", "why": "asked for"}
+    assert (data["method"], data["method_why"]) == ("output-error", "asked for")
     assert "process_noise" not in data and "tail_side" in data["outputs"]
     assert "tail_side" not in fem["outputs"]          # filter error leaves it out
     # the filter-error bound on Cl_beta is wider: the roll gust hides it

@@ -125,7 +125,8 @@ def to_dict(est, flight_paths=()):
     out = {
         "axis": est.axis,
         "model": est.kind,
-        "method": {"name": est.method, "why": est.method_reason},
+        "method": est.method,             # "output-error" or "filter-error"
+        "method_why": est.method_reason,
         "flights": [str(p) for p in flight_paths],
         "manoeuvres": [dict(label=s.label, start=float(s.time[0]), end=float(s.time[-1]),
                             samples=int(len(s.time)), speed=float(s.cond.speed),
@@ -189,7 +190,7 @@ def _table(results, priors_label):
     some = results[models[0]]
     head = f"{'parameter':<16}{priors_label:>12}" + "".join(
         f"{results[k]['model']:>26}" for k in models)
-    lines = [f"{some.get('axis', 'lateral')} ({some.get('method', {}).get('name', '')})",
+    lines = [f"{some.get('axis', 'lateral')} ({some.get('method', 'output-error')})",
              head, "-" * len(head)]
     for n, p0 in first.items():
         cells = []
@@ -219,9 +220,9 @@ def _table(results, priors_label):
         lines.append(f"  {k:<6} " + "  ".join(
             f"{o} {s['rms']:.3g} {s['units']}" for o, s in r.items()))
     for k in models:
-        why = results[k].get("method", {}).get("why")
+        why = results[k].get("method_why")
         if why:
-            lines.append(f"  {k}: {results[k]['method']['name']}: {why}")
+            lines.append(f"  {k}: {results[k]['method']}: {why}")
         hc = results[k]["high_correlations"]
         if hc:
             lines.append(f"  {k}: correlations above {HIGH_CORRELATION}: " + ", ".join(

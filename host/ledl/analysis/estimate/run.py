@@ -275,8 +275,8 @@ def save(done, paths, json_path=None, plot_path=None, save=True):
         if pp:
             ests = {k: done.estimates[k] for k in _ordered(done.data)
                     if done.data[k]["axis"] == data["axis"]}
-            still = data["method"]["name"] == "output-error"
-            plots.plot_fit(pp, ests, title=f"{data['axis']}, {data['method']['name']}: "
+            still = data["method"] == "output-error"
+            plots.plot_fit(pp, ests, title=f"{data['axis']}, {data['method']}: "
                            "measured (grey) and the fitted model's own response" +
                            ("" if still else " (without the gusts the measurement has)"))
             written.append(("plot", pp))

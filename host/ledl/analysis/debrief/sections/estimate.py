@@ -32,10 +32,10 @@ def section(ctx):
             continue
         order = sorted(mine, key=lambda k: {"rigid": 0, "lag": 1}.get(mine[k]["model"], 2))
         main = mine[order[-1]]
-        method = main.get("method", {})
+        method = main.get("method", "output-error")
         parts += [f"<h3>{e(title)}</h3>",
-                  f"<p>Method: {e(METHODS.get(method.get('name'), method.get('name', '')))}"
-                  f" — {e(method.get('why', ''))}.</p>",
+                  f"<p>Method: {e(METHODS.get(method, method))} — "
+                  f"{e(main.get('method_why', ''))}.</p>",
                   f"<pre>{e(table({k: mine[k] for k in order}))}</pre>"]
         parts += _warnings(main)
         if axis == "lateral":
