@@ -3,17 +3,19 @@ Figure objects), the same flight gives the same PNG bytes, the HTML refers only 
 that exist, and `ledl report` takes a flight file, a dump or a logger folder."""
 import html.parser
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from matplotlib.collections import LineCollection, PolyCollection
 
 import dayflights as flightgen
 from ledl.analysis import figures
 from ledl.analysis.debrief import plots
 from ledl.analysis.frequency import spectra
 from ledl.analysis.flightdata import load_flight
-from ledl.analysis.debrief import render
+from ledl.analysis.debrief import pool, render
 from ledl.analysis.debrief.flight import render_flight
 from ledl.analysis.debrief.report import build_report
 from ledl.analysis.debrief.section import FlightContext, Section
@@ -72,17 +74,26 @@ def test_strip_chart_panels_units_marks_gaps_and_manoeuvres(flights):
     assert "Normal accel\n[m/s²]" in labels and "Wing bending\n[N m]" in labels
     assert "Airspeed\n[m/s]" in labels
     assert fig.axes[-1].get_xlabel() == "time since flight start [s]"
-    # one shared time axis
-    assert all(ax.get_shared_x_axes().joined(fig.axes[0], ax) for ax in fig.axes)
+    # one time axis: the same limits everywhere, ticks labelled on the bottom panel only,
+    # grid lines at those ticks on every panel
+    ticks = list(fig.axes[-1].get_xticks())
+    assert len(ticks) >= 5 and all(len(ax.get_xticks()) == 0 for ax in fig.axes[:-1])
+    for ax in fig.axes:
+        assert ax.get_xlim() == fig.axes[-1].get_xlim()
+        grid = next(c for c in ax.collections if c.get_zorder() == plots.GRID["zorder"])
+        assert [seg[0][0] for seg in grid.get_segments()] == ticks
     legend = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert legend == ["yaw rate r (gyro1)", "roll rate p (gyro2)"]
     top = fig.axes[0]
-    spans = [p for p in top.patches]
-    colours = {tuple(np.round(p.get_facecolor()[:3], 3)) for p in spans}
+    spans = [(tuple(np.round(c.get_facecolor()[k][:3], 3)), p) for c in top.collections
+             if isinstance(c, PolyCollection) for k, p in enumerate(c.get_paths())]
     assert len(spans) == len(found) + 1  # every manoeuvre shaded, plus the gap
-    assert len(colours) >= 2
-    dashed = [ln for ln in top.get_lines() if ln.get_linestyle() == "--"]
-    assert len(dashed) == len(fl.marks)
+    assert len({colour for colour, _ in spans}) >= 2
+    gap = next(p for colour, p in spans if colour == (0.69, 0.69, 0.69))
+    assert gap.vertices[:, 0].min() == pytest.approx(fl.gaps[0][0])
+    dashed = [c for c in top.collections if isinstance(c, LineCollection)
+              and c.get_linestyle()[0][1] is not None]
+    assert len(dashed) == 1 and len(dashed[0].get_segments()) == len(fl.marks)
     # counts-only flight: the same panels in counts
     assert _ylabels(plots.strip_chart(raw, raw_found))[0] == "Controls\n[counts]"
 
@@ -106,6 +117,29 @@ def test_a_flight_whose_header_was_lost_still_gets_a_page(tmp_path):
     page = render_flight(path, tmp_path / "one", "flight-003")   # one page alone
     assert page.html.read_text() == (index.parent / "flight-003.html").read_text()
     assert [p.name for p in page.images] == ["strip.png"]   # no named strains: no spectra
+
+
+def test_the_estimates_saved_with_a_flight_get_their_section(tmp_path):
+    from ledl.analysis.debrief.flight import context
+    from ledl.analysis.debrief.sections import estimate
+    from ledl.analysis.estimate.results import write_hdf5
+
+    samples, truth = flightgen.model_counts("day", seed=0)
+    path = flightgen.write(tmp_path / "flight-001.h5", samples[:1200])
+    ctx = context(path, tmp_path / "r", "flight-001")
+    assert estimate.section(ctx) is None               # nothing saved: nothing shown
+    cn = dict(prior=0.001, estimate=0.0012, cr_bound=0.0001, fixed=False, identified=True)
+    write_hdf5(path, {"lag": {"parameters": {"Cn_beta": cn}, "converged": True, "notes": [],
+                              "residuals": {"r": {"rms": 0.1, "units": "degree/s"}},
+                              "high_correlations": []}})
+    plot = tmp_path / "flight-001-estimate-lag.png"      # the fit plot, beside the flight
+    figures.save(_line_figure(SimpleNamespace(y=[0.0, 1.0])), plot)
+    sec = estimate.section(ctx)
+    text = "".join(sec.parts)
+    assert "Stability derivatives" in text and "Cn_beta" in text and "0.0012" in text
+    assert sec.files == [ctx.img_dir / "flight-001-estimate-lag.png"]
+    assert sec.files[0].read_bytes() == plot.read_bytes()
+    assert 'src="flight-001/flight-001-estimate-lag.png"' in text
 
 
 def test_manoeuvre_figure_has_the_inputs_on_top(flights):
@@ -145,6 +179,38 @@ def test_spectrum_finds_a_known_peak():
     x[2000:2100] = np.nan  # a gap is skipped, not smeared
     f, p = spectra.welch_psd(x, 20.0)
     assert abs(spectra.find_peaks(f, p)[0] - 2.267) < 0.05
+
+
+def test_numpy_welch_and_peaks_are_scipys():
+    """spectra.py does without scipy.signal (its import is a third of the pack's time):
+    the same spectra and the same peaks, plateaus included."""
+    from scipy.signal import find_peaks, welch
+
+    rng = np.random.default_rng(7)
+    for n, nper in ((6200, 512), (333, 100), (64, 17)):
+        x = np.cumsum(rng.normal(size=n)) + 3 * np.sin(0.3 * np.arange(n))
+        f1, p1 = welch(x, fs=20.0, nperseg=nper, detrend="linear")
+        f2, p2 = spectra._welch(x, 20.0, nper)
+        assert np.array_equal(f1, f2) and np.allclose(p1, p2, rtol=1e-10, atol=0)
+    for _ in range(20):
+        y = np.round(rng.normal(size=200), 1)           # ties: flat tops and bases
+        idx, props = find_peaks(y, prominence=0.3)
+        mine, prominences = spectra._prominent_peaks(y, 0.3)
+        assert np.array_equal(idx, mine) and np.allclose(props["prominences"], prominences)
+
+
+def test_saved_png_has_savefigs_pixels(flights, tmp_path):
+    import io
+
+    from PIL import Image
+
+    fl, found, *_ = flights
+    fig = plots.manoeuvre_figure(fl, found[0], 1)
+    mine = np.asarray(Image.open(figures.save(fig, tmp_path / "a.png")))
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    assert mine.shape[1:] == (1000, 4) and np.array_equal(mine, np.asarray(Image.open(buf)))
+    assert figures.save(fig, tmp_path / "a.svg").read_text().startswith("<?xml")
 
 
 def test_same_flight_same_png_bytes(flights, tmp_path):
@@ -217,8 +283,6 @@ def _fails_on_bad(ctx):
 def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
     """In order here (1) or in forked workers (2): the parts in section order, a section
     with nothing to show left out, a failing page reported alone, figures written."""
-    from types import SimpleNamespace
-
     ctxs = [FlightContext(tmp_path / f"{n}.h5", SimpleNamespace(y=np.arange(10.0) * k), [],
                           tmp_path, n, n) for k, n in enumerate(("a", "bad", "c"))]
     done = render.render([(c, (_with_figure, _nothing, _fails_on_bad)) for c in ctxs], workers)
@@ -229,9 +293,27 @@ def test_renderer_runs_every_pages_sections_and_figures(tmp_path, workers):
     assert done[2].images[0].read_bytes()[:4] == b"\x89PNG"
 
 
-def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
-    from types import SimpleNamespace
+def _with_a_page(ctx):
+    fig = ctx.figure("own.png", _line_figure, ctx.fl)
+    name = ctx.page_name("own")
+    return Section([f'<a href="{name}">more</a>'], [fig],
+                   pages={name: ("Own page", f'<a href="{ctx.name}.html">back</a>'
+                                             + fig.img("own figure"))})
 
+
+def test_a_section_may_add_a_page_of_its_own(tmp_path):
+    from ledl.analysis.debrief.flight import write
+
+    ctx = FlightContext(tmp_path / "f.h5", SimpleNamespace(y=np.arange(4.0)), [], tmp_path,
+                        "flight-001", "Flight")
+    done, = render.render([(ctx, (_with_a_page,))], 2)
+    page = write(ctx, done)
+    assert page.pages == [tmp_path / "flight-001-own.html"]
+    assert "Own page" in page.pages[0].read_text()
+    _assert_links_resolve(tmp_path)
+
+
+def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
     big = SimpleNamespace(y=np.zeros(1_000_000))
     ctx = FlightContext(tmp_path / "f.h5", big, [], tmp_path, "f", "f")
     job = ctx.figure("line.png", _line_figure, ctx.fl)
@@ -242,3 +324,30 @@ def test_a_pages_shared_objects_cross_to_workers_by_reference(tmp_path):
         assert len(blob) < 1000 and render._loads(blob).args[0] is big
     finally:
         render._SHARED.clear()
+
+
+def _crashes(ctx):
+    raise ValueError("a bug in a section")
+
+
+def _dies(ctx):
+    import os
+
+    os._exit(3)
+
+
+def test_a_worker_that_crashes_or_dies_is_an_error_not_a_hang(tmp_path):
+    ctx = FlightContext(tmp_path / "f.h5", SimpleNamespace(y=np.arange(3.0)), [], tmp_path,
+                        "f", "f")
+    with pytest.raises(pool.WorkerFailed, match="ValueError: a bug in a section"):
+        render.render([(ctx, (_with_figure, _crashes))], 2)
+    with pytest.raises(pool.WorkerFailed, match="died"):
+        render.render([(ctx, (_dies, _nothing))], 2)
+
+
+def test_a_free_worker_keeps_to_its_batch():
+    me, other = SimpleNamespace(batches={"a"}), SimpleNamespace(batches={"b"})
+    queue = [pool.Task(None, 0, "b"), pool.Task(None, 1, "c"), pool.Task(None, 2),
+             pool.Task(None, 3, "a")]
+    for expected in (3, 2, 1, 0):  # its own batch, none, one nobody started, another's
+        assert queue.pop(pool._pick(queue, me, [me, other])).arg == expected
