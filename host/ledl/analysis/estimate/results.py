@@ -189,7 +189,7 @@ def _table(results, priors_label):
     first = results[models[-1]]["parameters"]   # the lag model's priors include tau
     some = results[models[0]]
     head = f"{'parameter':<16}{priors_label:>12}" + "".join(
-        f"{results[k]['model']:>26}" for k in models)
+        f"{results[k].get('model', k):>26}" for k in models)
     lines = [f"{some.get('axis', 'lateral')} ({some.get('method', 'output-error')})",
              head, "-" * len(head)]
     for n, p0 in first.items():
@@ -246,7 +246,7 @@ def write_hdf5(path, results):
                 del top[key]
             g = top.create_group(key)
             g.attrs["json"] = json.dumps(data)
-            g.attrs["model"] = data["model"]
+            g.attrs["model"] = data.get("model", key)
             g.attrs["axis"] = data.get("axis", "lateral")
             g.attrs["converged"] = int(data["converged"])
             names = list(data["parameters"])

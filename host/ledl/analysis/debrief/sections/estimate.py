@@ -30,7 +30,8 @@ def section(ctx):
         mine = {k: d for k, d in saved.items() if d.get("axis", "lateral") == axis}
         if not mine:
             continue
-        order = sorted(mine, key=lambda k: {"rigid": 0, "lag": 1}.get(mine[k]["model"], 2))
+        order = sorted(mine, key=lambda k: {"rigid": 0, "lag": 1}.get(
+            mine[k].get("model", k), 2))
         main = mine[order[-1]]
         method = main.get("method", "output-error")
         parts += [f"<h3>{e(title)}</h3>",
