@@ -17,6 +17,7 @@ class Exit(enum.IntEnum):
     DATA_LOST = 8           # damage cost data (everything recoverable is written)
     NO_GO = 9               # ledl preflight said NO-GO
     DISK_FULL = 10          # no space left (or the file size limit): nothing half-written
+    NOT_CONVERGED = 11      # ledl estimate: a fit did not converge (its JSON says so)
     INTERRUPTED = 130       # Ctrl-C
 
 

@@ -102,7 +102,19 @@ def truth_parameters(src):
     return {"Cy_beta": la.Cybeta, "Cy_p": la.Cyp, "Cy_r": la.Cyr, "Cy_dr": la.Cydr,
             "Cl_beta": la.Clbeta, "Cl_p": la.Clp, "Cl_r": la.Clr, "Cl_dr": la.Cldr,
             "Cn_beta": la.Cnbeta, "Cn_p": la.Cnp, "Cn_r": la.Cnr, "Cn_dr": la.Cndr,
-            "Cy0": la.Cy0, "Cl0": la.Cl0, "Cn0": la.Cn0, "tau": la.tau_rudder}
+            "Cy0": la.Cy0, "Cl0": la.Cl0, "Cn0": la.Cn0, "tau": la.tau_rudder,
+            "Cl_da": la.Clda, "Cn_da": la.Cnda, "tau_a": la.tau_aileron,
+            "vane_x": src.cfg.vane_arm}
+
+
+def longitudinal_truth(src):
+    """The simulator's longitudinal parameters in the estimator's names (per rad):
+    Cm_q is the pitch damping a short period identifies, Cm_q + Cm_alphadot."""
+    lo = src.P.longitudinal
+    return {"CL_alpha": lo.CLalpha, "CL_q": lo.CLq, "CL_de": lo.CLde,
+            "CD_alpha": lo.CDalpha, "Cm_alpha": lo.Cmalpha,
+            "Cm_q": lo.Cmq + lo.Cmalphadot, "Cm_de": lo.Cmde, "tau_e": lo.tau_elevator,
+            "Cm0": 0.0, "alpha_vane_x": src.cfg.vane_arm}
 
 
 def installation_toml(src, path):
