@@ -4,5 +4,6 @@ implement the board's API, enums document the protocol's values."""
 # ruff: noqa
 verify  # click command (cli/data.py)
 codec_cmd  # click command (cli/data.py)
+frequency  # click command (cli/frequency.py)
 _stuck, _floating, _saturated, _noisy, _reversed, _drift  # sensorfaults: getattr(self, "_" + kind)
 MarkSource, BUTTON, HOST  # formats: the mark event's source byte (FORMAT.md)

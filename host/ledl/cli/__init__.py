@@ -7,7 +7,7 @@ the host imports and runs without them.
 Library errors (LedlError) and OS errors become one-line messages and a non-zero exit
 status here, and nowhere else.
 """
-from . import calibration, data, estimate, live, logger, report  # noqa: F401  (registers their commands)
+from . import calibration, data, estimate, frequency, live, logger, report  # noqa: F401  (registers their commands)
 from .common import cli
 
 

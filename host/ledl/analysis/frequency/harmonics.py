@@ -1,0 +1,125 @@
+"""Pedalling: the periodic signal the pilot-powerplant puts on every channel ("about
+2 Hz ... coinciding with a natural structural frequency", seed II), found, reported as
+harmonics, and taken out before the modal analysis.
+
+A harmonic is a line, not a resonance: one narrow peak in the spectra of most channels at
+once, a multiple of a fundamental in the pedalling band, and (Brincker's test) a
+band-passed signal whose distribution is that of a sine (kurtosis near 1.5) rather than
+of a random response (3). The cadence wanders by a few per cent, so the line is followed
+in time: the fundamental's phase from the strongest channel band-passed around it
+(Hilbert), each harmonic's slowly varying complex amplitude by demodulation, then
+subtracted from every channel.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .settings import MODAL
+
+LINE_RESOLUTION_HZ = 0.02     # the spectra that find the lines: 50-s segments
+LINE_PROMINENCE = 8.0         # a line stands this many times above its neighbourhood
+NEIGHBOURHOOD_HZ = 0.4        # ... the median of the spectrum within +-this
+TRACK_HALF_BAND_HZ = 0.25     # band-pass around the fundamental for its phase
+AMPLITUDE_BAND_HZ = 0.08      # how fast a harmonic's amplitude may change (low-pass)
+MAX_HARMONIC = 3              # fundamental, 2nd, 3rd (the crank's kinematics)
+SINE_KURTOSIS = 2.2           # below: a sine's band (1.5); a random response's is 3
+
+
+@dataclass(frozen=True)
+class Harmonic:
+    number: int                   # 1 the fundamental, 2, 3
+    freq_hz: float
+    damping: float                # apparent, from the line's half-power width
+    channels: tuple               # where the line stands out
+    kurtosis: float
+
+
+def _psd(y, rate_hz):
+    from scipy.signal import welch
+
+    n = min(len(y), int(round(rate_hz / LINE_RESOLUTION_HZ)))
+    return welch(y, fs=rate_hz, nperseg=n, axis=0, detrend="linear")
+
+
+def _prominence(f, p, i):
+    near = np.abs(f - f[i]) <= NEIGHBOURHOOD_HZ
+    return p[i] / max(float(np.median(p[near])), 1e-300)
+
+
+def _width_damping(f, p, i):
+    """Half-power bandwidth damping of the peak at i (interpolated edges)."""
+    half = p[i] / 2.0
+    lo = i
+    while lo > 0 and p[lo] > half:
+        lo -= 1
+    hi = i
+    while hi < len(p) - 1 and p[hi] > half:
+        hi += 1
+    return max(float(f[hi] - f[lo]), f[1] - f[0]) / (2.0 * f[i])
+
+
+def _kurtosis_in_band(y, rate_hz, f0):
+    from scipy.signal import butter, sosfiltfilt
+
+    lo, hi = f0 * 0.95, min(f0 * 1.05, 0.45 * rate_hz)
+    sos = butter(4, [lo, hi], "bandpass", fs=rate_hz, output="sos")
+    x = sosfiltfilt(sos, y)
+    x = x - x.mean()
+    v = np.mean(x ** 2)
+    return float(np.mean(x ** 4) / v ** 2) if v > 0 else 3.0
+
+
+def find(Y, names, rate_hz, s=MODAL):
+    """The pedalling harmonics in Y (n, channels), fundamental first; [] when none."""
+    f, P = _psd(Y, rate_hz)
+    P = P / np.maximum(np.median(P, axis=0), 1e-300)        # channels on one footing
+    band = np.flatnonzero((f >= s.pedal_band_hz[0]) & (f <= s.pedal_band_hz[1]))
+    if not band.size:
+        return []
+    total = P.sum(axis=1)
+    i0 = int(band[np.argmax(total[band])])
+    if _prominence(f, total, i0) < LINE_PROMINENCE:
+        return []
+    out = []
+    for k in range(1, MAX_HARMONIC + 1):
+        target = k * f[i0]
+        if target > min(s.band_hz[1], 0.45 * rate_hz):
+            break
+        near = np.flatnonzero(np.abs(f - target) <= s.harmonic_tolerance * target)
+        if not near.size:
+            continue
+        i = int(near[np.argmax(total[near])])
+        seen = tuple(n for j, n in enumerate(names) if _prominence(f, P[:, j], i) >=
+                     LINE_PROMINENCE)
+        if k > 1 and not seen:
+            continue
+        best = int(np.argmax(P[i]))
+        kurt = _kurtosis_in_band(Y[:, best], rate_hz, f[i])
+        if k > 1 and kurt > SINE_KURTOSIS:
+            continue                     # a resonance near the multiple, not a line
+        out.append(Harmonic(k, float(f[i]), _width_damping(f, total, i), seen, kurt))
+    return out
+
+
+def remove(Y, rate_hz, harmonics):
+    """Y less its pedalling: every harmonic's slowly varying complex amplitude times
+    the tracked phase, per channel."""
+    from scipy.signal import butter, hilbert, sosfiltfilt
+
+    if not harmonics:
+        return Y
+    f0 = harmonics[0].freq_hz
+    # the phase reference: the channel where the fundamental is strongest
+    band = [f0 - TRACK_HALF_BAND_HZ, f0 + TRACK_HALF_BAND_HZ]
+    sos = butter(4, band, "bandpass", fs=rate_hz, output="sos")
+    narrow = sosfiltfilt(sos, Y, axis=0)
+    ref = narrow[:, int(np.argmax(np.std(narrow, axis=0) / np.std(Y, axis=0)))]
+    phase = np.unwrap(np.angle(hilbert(ref)))
+    lp = butter(2, AMPLITUDE_BAND_HZ, "lowpass", fs=rate_hz, output="sos")
+    out = Y.copy()
+    for h in harmonics:
+        carrier = np.exp(-1j * h.number * phase)[:, None]
+        amp = sosfiltfilt(lp, (Y * carrier).real, axis=0) + \
+            1j * sosfiltfilt(lp, (Y * carrier).imag, axis=0)
+        out = out - 2.0 * (amp * np.conj(carrier)).real
+    return out

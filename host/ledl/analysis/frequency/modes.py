@@ -1,0 +1,193 @@
+"""The structural modes of a flight from its strain gauges and gyros alone (output-only:
+the loads that shake the structure, turbulence and the pilot, are not measured).
+
+    1. the window (default the whole flight), its longest stretch without gaps
+    2. every channel high-passed (the rigid-body motion is not a structural mode)
+    3. pedalling found on every channel, accelerometers too (harmonics.find), and taken
+       out of the channels the modes come from (harmonics.remove)
+    4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
+       gauges and gyros, each scaled to unit variance
+    5. each mode: a line at a pedalling multiple is a harmonic; the channels that see it;
+       the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
+
+Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a record
+of this length (Au, MSSP 48, 2014: CoV(zeta) ~ 1 / sqrt(2 pi zeta N_c), N_c cycles).
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import FrequencyError, harmonics, oma
+from .settings import MODAL
+from .spectra import STRAINS, TABLE4_MODES
+
+CLOSE_PAIRS = ((10, 11), (12, 13))   # Table 4's pairs 4 % and 3 % apart
+SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
+HARMONIC_MAX_DAMPING = 0.03          # a pole at a pedalling multiple damped less: the line
+
+
+@dataclass
+class ModalResult:
+    kind: str                     # "mode" | "harmonic"
+    freq_hz: float
+    damping: float
+    freq_bound: float             # 1 sigma; NaN when not determined
+    damping_bound: float
+    channels: list
+    table4: int = None            # nearest Table 4 mode number, None: none within 15 %
+    table4_freq_hz: float = None
+    support: float = None         # share of bootstrap resamples that found it
+    orders: tuple = ()
+    note: str = ""
+
+
+@dataclass
+class FlightModes:
+    window: tuple                 # (start, end) s actually analysed
+    channels: list                # the channels the modes come from
+    modes: list = field(default_factory=list)        # ModalResult, by frequency
+    pairs: list = field(default_factory=list)        # close-pair verdicts (dicts)
+    points: list = field(default_factory=list)       # stabilisation.DiagramPole
+    harmonics: list = field(default_factory=list)    # harmonics.Harmonic
+    spectrum: tuple = None        # (freq, summed normalised PSD) for the diagram
+    notes: list = field(default_factory=list)
+
+
+def modal_channels(fl):
+    """Strain gauges and gyros of the flight (the modes come from these)."""
+    return [c for c in STRAINS if c in fl.channels] + \
+        [c for c in fl.channels if c.startswith("gyro")]
+
+
+def _pedal_channels(fl):
+    return modal_channels(fl) + [c for c in fl.channels if c.startswith("accel")]
+
+
+def _stretch(fl, names, window):
+    """Sample slice of the longest gap-free stretch of these channels in the window."""
+    t = fl.time
+    ok = np.all([np.isfinite(fl.channels[c]) for c in names], axis=0)
+    if window is not None:
+        ok &= (t >= window[0]) & (t <= window[1])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2]))
+    if not runs:
+        return None
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    return slice(int(a), int(b))
+
+
+def _highpassed(fl, names, sl, s):
+    from scipy.signal import butter, sosfiltfilt
+
+    Y = np.column_stack([fl.channels[c][sl] for c in names])
+    Y = Y - Y.mean(axis=0)
+    sos = butter(4, s.highpass_hz, "highpass", fs=fl.rate_hz, output="sos")
+    return sosfiltfilt(sos, Y, axis=0)
+
+
+def au_damping_bound(freq_hz, damping, seconds):
+    """Au's asymptotic 1-sigma damping bound for a record of that length."""
+    cycles = max(freq_hz * seconds, 1.0)
+    return damping / np.sqrt(2.0 * np.pi * max(damping, 1e-4) * cycles)
+
+
+def _seen_by(shape, names):
+    mag = np.abs(shape)
+    return [n for n, m in zip(names, mag) if m >= SHAPE_SHARE * mag.max()]
+
+
+def _harmonic_of(freq, damping, lines, s):
+    for h in lines:
+        if abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and \
+                damping < HARMONIC_MAX_DAMPING:
+            return h
+    return None
+
+
+def _nearest_table4(freq, s):
+    number, f0, _ = min(TABLE4_MODES, key=lambda m: abs(m[1] - freq))
+    return (number, f0) if abs(f0 - freq) <= s.table4_tolerance * f0 else (None, None)
+
+
+def _pairs(modes):
+    """Table 4's close pairs: separated when two reported modes sit nearer each member
+    than the other, unresolved when one reported mode lies between or beside them."""
+    table = {n: f for n, f, _ in TABLE4_MODES}
+    out = []
+    for a, b in CLOSE_PAIRS:
+        lo, hi = table[a], table[b]
+        near = [m for m in modes if m.kind == "mode" and
+                lo * 0.95 <= m.freq_hz <= hi * 1.05]
+        entry = {"table4": [a, b], "frequency_hz": [lo, hi]}
+        if len(near) >= 2:
+            near = sorted(near, key=lambda m: m.freq_hz)
+            entry.update(resolved=True, found_hz=[m.freq_hz for m in near],
+                         note=f"separated: {len(near)} modes between {lo * 0.95:.2f} and "
+                              f"{hi * 1.05:.2f} Hz")
+            near[0].table4, near[0].table4_freq_hz = a, lo
+            near[-1].table4, near[-1].table4_freq_hz = b, hi
+        elif len(near) == 1:
+            m = near[0]
+            entry.update(resolved=False, found_hz=[m.freq_hz],
+                         note=f"one mode at {m.freq_hz:.3f} Hz for Table 4's {lo} and {hi} "
+                              "Hz: not separated by these data (a longer record, or a "
+                              "flight that excites one of them more)")
+            m.note = (m.note + "; " if m.note else "") + \
+                f"unresolved: Table 4 modes {a} and {b} ({lo}/{hi} Hz)"
+        else:
+            entry.update(resolved=False, found_hz=[], note="neither found")
+        out.append(entry)
+    return out
+
+
+def flight_modes(fl, window=None, s=MODAL):
+    """The FlightModes of a FlightData over window (start, end) s, or the whole flight."""
+    names = modal_channels(fl)
+    pedal = _pedal_channels(fl)
+    sl = _stretch(fl, pedal, window)
+    rate = fl.rate_hz
+    if sl is None or (sl.stop - sl.start) < 4 * s.block_rows + s.segment_s * rate:
+        raise FrequencyError("too short a stretch without gaps for a modal analysis "
+                         f"(needs {s.segment_s:.0f} s or more)")
+    out = FlightModes((float(fl.time[sl.start]), float(fl.time[sl.stop - 1])), names)
+    if window is not None and (out.window[0] > window[0] + 1 or out.window[1] < window[1] - 1):
+        out.notes.append(f"gaps: analysed {out.window[0]:.1f}-{out.window[1]:.1f} s, the "
+                         "longest stretch without any")
+    YA = _highpassed(fl, pedal, sl, s)
+    lines = harmonics.find(YA, pedal, rate, s)
+    out.harmonics = lines
+    Y = harmonics.remove(YA[:, :len(names)], rate, lines)
+    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
+    res = oma.identify(Y, rate, int(s.segment_s * rate), s)
+    out.points = res.points
+    out.spectrum = _summed_spectrum(Y, rate)
+    seconds = (sl.stop - sl.start) / rate
+    claimed = set()
+    for m in res.modes:
+        line = _harmonic_of(m.freq_hz, m.damping, lines, s)
+        kind = "harmonic" if line is not None else "mode"
+        zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
+        t4, f4 = _nearest_table4(m.freq_hz, s) if kind == "mode" else (None, None)
+        note = f"pedalling harmonic {line.number}" if line is not None else ""
+        if line is not None:
+            claimed.add(line.number)
+        out.modes.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
+                                     _seen_by(m.shape, names), t4, f4, m.support,
+                                     m.orders, note))
+    for h in lines:                   # lines the diagram did not hold as a pole
+        if h.number not in claimed:
+            out.modes.append(ModalResult("harmonic", h.freq_hz, h.damping, np.nan, np.nan,
+                                         list(h.channels),
+                                         note=f"pedalling harmonic {h.number} (a line in "
+                                              "the spectra; damping from its width)"))
+    out.modes.sort(key=lambda r: r.freq_hz)
+    out.pairs = _pairs(out.modes)
+    return out
+
+
+def _summed_spectrum(Y, rate):
+    from scipy.signal import welch
+
+    f, P = welch(Y, fs=rate, nperseg=min(len(Y), int(25.6 * rate)), axis=0)
+    return f, P.sum(axis=1)

@@ -1,0 +1,124 @@
+"""The frequency room's figures: a Bode page per sweep and the stabilisation diagram.
+
+Figure API on Agg through analysis/figures.py (one function per figure, returning the
+Figure; `save` writes it atomically). What the data do not support is drawn grey: on a
+Bode page the frequencies below the reliable coherence, in the diagram the unstable poles.
+"""
+import numpy as np
+
+from ..figures import new_figure, unit_label
+from .spectra import TABLE4_MODES
+
+RELIABLE_COLOUR = "#1f4e9c"
+UNRELIABLE_COLOUR = "#c8c8c8"
+FIT_COLOUR = "#d62728"
+HARMONIC_COLOUR = "#f0a020"
+MODE_COLOUR = "#2ca02c"
+FREQ_TICKS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+
+
+def _runs(mask):
+    """Index runs where mask holds, as slices (for drawing reliable stretches solid)."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return [slice(a, b) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _panel(axes, resp, fit):
+    f = resp.freq_hz
+    mag, ph, g2 = resp.magnitude_db, resp.phase_deg, resp.coherence
+    ok = resp.reliable
+    am, ap, ac = axes
+    for ax, y in ((am, mag), (ap, ph)):
+        ax.semilogx(f, y, color=UNRELIABLE_COLOUR, lw=1.2)
+        for sl in _runs(ok):
+            ax.semilogx(f[sl], y[sl], color=RELIABLE_COLOUR, lw=1.6)
+    if fit is not None:
+        ff = np.geomspace(fit.band_hz[0], fit.band_hz[1], 200)
+        T = fit.response(ff)
+        am.semilogx(ff, 20 * np.log10(np.abs(T)), color=FIT_COLOUR, lw=1.1, ls="--",
+                    label=f"fit, J = {fit.cost:.0f}")
+        # the fit's phase on the data's branch (unwrapping may differ by 360 deg)
+        tph = np.degrees(np.unwrap(np.angle(T)))
+        ref = np.interp(ff[0], f[np.isfinite(ph)], ph[np.isfinite(ph)])
+        tph += 360.0 * np.round((ref - tph[0]) / 360.0)
+        ap.semilogx(ff, tph, color=FIT_COLOUR, lw=1.1, ls="--")
+        am.legend(loc="best", fontsize=7)
+    ac.semilogx(f, g2, color=RELIABLE_COLOUR, lw=1.2)
+    ac.axhline(resp.reliable_coherence, color="k", lw=0.6, ls=":")
+    ac.axhline(resp.usable_coherence, color="0.5", lw=0.6, ls=":")
+    ac.set_ylim(0, 1.05)
+    am.set_title(f"{resp.output} ({resp.channel})", fontsize=9)
+    am.set_ylabel(f"dB ({unit_label(resp.output_units)}/{unit_label(resp.input_units)})")
+    ap.set_ylabel("phase (deg)")
+    ac.set_ylabel("coherence γ²")
+    ac.set_xlabel("frequency (Hz)")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+        _hz_ticks(ax)
+
+
+def _hz_ticks(ax):
+    from matplotlib.ticker import FixedLocator, NullFormatter
+
+    ax.xaxis.set_major_locator(FixedLocator(FREQ_TICKS))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticklabels([f"{t:g}" for t in FREQ_TICKS])
+
+
+def bode_figure(sweep, title=""):
+    """Magnitude, phase and coherence of each response of one sweep, the fits over the
+    data, unreliable frequencies grey, the authority bandwidth marked."""
+    n = max(1, len(sweep.responses))
+    fig = new_figure(3.4 * n + 1.0, 7.2)
+    axes = fig.subplots(3, n, sharex=True, squeeze=False)
+    for j, resp in enumerate(sweep.responses):
+        _panel(axes[:, j], resp, sweep.fits.get(resp.output))
+    bw = sweep.bandwidth or {}
+    if bw.get("frequency_hz"):
+        j = next((k for k, r in enumerate(sweep.responses) if r.output == bw["output"]), None)
+        if j is not None:
+            for ax in axes[:, j]:
+                ax.axvline(bw["frequency_hz"], color="k", lw=0.8, ls="--")
+            axes[0, j].text(bw["frequency_hz"], axes[0, j].get_ylim()[0],
+                            f" -3 dB {bw['frequency_hz']:.2f} Hz", fontsize=7,
+                            va="bottom")
+    fig.suptitle(title or f"Sweep {sweep.number}: {sweep.input} ({sweep.verdict}); "
+                 "grey: coherence below 0.8", fontsize=10)
+    return fig
+
+
+def stabilisation_figure(result, title=""):
+    """Model order against frequency: every in-band pole (grey), the stable ones
+    (green), the modes found (solid lines), harmonics (dashed orange), Table 4 (ticks
+    on top), and the channels' summed spectrum behind (right axis)."""
+    fig = new_figure(11.0, 5.5)
+    fig.subplots_adjust(right=1 - 0.8 / 11.0)          # room for the spectrum's axis
+    ax = fig.subplots()
+    pts = result.points
+    un = [p for p in pts if not p.stable]
+    st = [p for p in pts if p.stable]
+    ax.plot([p.freq_hz for p in un], [p.order for p in un], ".", color=UNRELIABLE_COLOUR,
+            ms=3, label="pole")
+    ax.plot([p.freq_hz for p in st], [p.order for p in st], "o", color=MODE_COLOUR,
+            ms=3.5, mfc="none", label="stable pole")
+    for m in result.modes:
+        colour = HARMONIC_COLOUR if m.kind == "harmonic" else MODE_COLOUR
+        ax.axvline(m.freq_hz, color=colour, lw=1.2, ls="--" if m.kind == "harmonic" else "-",
+                   alpha=0.8)
+    top = ax.secondary_xaxis("top")
+    top.set_xticks([f for _, f, _ in TABLE4_MODES])
+    top.set_xticklabels([str(n) for n, _, _ in TABLE4_MODES], fontsize=7)
+    top.set_xlabel("Table 4 modes", fontsize=8)
+    if result.spectrum is not None:
+        f, p = result.spectrum
+        ax2 = ax.twinx()
+        ax2.semilogy(f, p, color="0.35", lw=0.8)
+        ax2.set_ylabel("summed spectrum (normalised)", fontsize=8)
+    ax.set_xlim(0.0, max(5.2, max((m.freq_hz for m in result.modes), default=0) + 0.3))
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("model order")
+    ax.legend(loc="upper left", fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.suptitle(title or "Stabilisation diagram (SSI-COV): green lines modes, orange "
+                 "dashed pedalling harmonics", fontsize=10)
+    return fig

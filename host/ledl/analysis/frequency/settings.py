@@ -1,0 +1,77 @@
+"""The tuning numbers of the frequency room, apart from the algorithms that use them (as
+pyOMA2 keeps its run parameters in run_params.py): each a frozen dataclass with defaults
+and where each default comes from. An algorithm takes one of these; a caller that wants
+other settings builds one with `dataclasses.replace`.
+"""
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ResponseSettings:
+    """Composite frequency responses from several window lengths (CIFER, Tischler &
+    Remple ch. 7)."""
+    # window lengths, s: CIFER uses 5; the longest, 20 s, holds three periods of 0.15 Hz and
+    # still gives ~4 independent averages in a 40-s sweep's record
+    windows_s: tuple = (20.0, 14.0, 10.0, 7.0, 5.0)
+    overlap: float = 0.8            # CIFER's 80 % overlap
+    taper: float = 0.5              # Tukey taper fraction: a Hann window (1.0) weights a
+    #                                 linear sweep's first seconds and their delayed response
+    #                                 differently (+2-5 dB at 0.15 Hz measured); 0.2 leaks
+    #                                 more at the edges of the band; 0.5 measured best
+    periods_per_window: float = 3.0  # a window serves frequencies with >= 3 periods in it
+    #                                 (2 left a +1-2 dB bias at the window's lowest ones)
+    min_averages: float = 2.0       # fewer effective averages: the window's coherence is
+    #                                 biased towards 1 (one segment always gives 1)
+    f_min_hz: float = 0.15          # the grid: log-spaced, as CIFER's chirp-z
+    f_max_hz: float = 4.0           # below the 5 Hz recording filter and Nyquist 10 Hz
+    n_freq: int = 120
+    usable_coherence: float = 0.6   # CIFER's rule: gamma^2 >= 0.6 for use
+    reliable_coherence: float = 0.8  # drawn as reliable / used for the bandwidth
+    lead_s: float = 6.0             # record: this much before the sweep's start (the first,
+    #                                 slowest cycles then sit inside the first windows' flat
+    #                                 part, not in their taper) ...
+    tail_s: float = 8.0             # ... and after its end (the response dies out)
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Transfer-function fits scored by the CIFER cost J (Tischler & Remple ch. 11)."""
+    n_points: int = 20              # J is defined over ~20 log-spaced frequencies
+    phase_weight: float = 0.01745   # W_p: a degree of phase as heavy as 0.1325 dB
+    f_min_hz: float = 0.2           # fit band, Hz
+    f_max_hz: float = 2.5
+    min_points: int = 16            # usable grid frequencies a fit needs in its band ...
+    min_band_ratio: float = 3.0     # ... spanning at least this factor in frequency
+    max_delay_s: float = 0.5        # equivalent time delay searched in [0, this]
+    good_cost: float = 100.0        # J <= 100: acceptable; <= 50: indistinguishable
+    excellent_cost: float = 50.0
+    max_cr_percent: float = 20.0    # Cramer-Rao bound above 20 % of the value: not identified
+
+
+@dataclass(frozen=True)
+class ModalSettings:
+    """Output-only modal analysis: SSI-COV with a stabilisation diagram (Peeters & De
+    Roeck 1999; defaults as pyOMA2's SSI: 5 % frequency, 10 % damping, MAC 5 %)."""
+    band_hz: tuple = (0.4, 5.0)     # structural modes live here; below are the rigid ones
+    highpass_hz: float = 0.25       # removes the rigid-body drift before the covariances
+    block_rows: int = 40            # i: lags in the Toeplitz matrix (2 s at 20 Hz: > two
+    #                                 periods of the slowest mode, 0.56 Hz)
+    orders: tuple = tuple(range(4, 81, 2))   # model orders of the stabilisation diagram
+    stable_freq: float = 0.02       # consecutive orders agree within 2 % in frequency ...
+    stable_damping: float = 0.2     # ... within 20 % (absolute 0.005) in damping ...
+    stable_mac: float = 0.05        # ... and 1 - MAC <= 0.05 in shape
+    max_damping: float = 0.35       # poles more damped are not structural modes here
+    min_stable: int = 5             # a mode: seen stable at >= this many orders
+    cluster_freq: float = 0.02      # stable poles within 2 % are one mode
+    segment_s: float = 60.0         # bootstrap: the record in segments of this length
+    bootstrap: int = 40             # resamples of the segments' covariances for the bounds
+    harmonic_damping: float = 0.01  # a line: a pole damped less than 1 % ...
+    harmonic_tolerance: float = 0.03  # ... within 3 % of a multiple of the fundamental
+    pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
+    table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
+
+
+# the defaults, made once (a default argument is evaluated once anyway: these name it)
+RESPONSE = ResponseSettings()
+FIT = FitSettings()
+MODAL = ModalSettings()
