@@ -13,17 +13,22 @@ the loads that shake the structure, turbulence and the pilot, are not measured).
 Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a record
 of this length (Au, MSSP 48, 2014: CoV(zeta) ~ 1 / sqrt(2 pi zeta N_c), N_c cycles).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import FrequencyError, harmonics, oma
+from .groups import channel_groups
 from .settings import MODAL
 from .spectra import STRAINS, TABLE4_MODES
 
 CLOSE_PAIRS = ((10, 11), (12, 13))   # Table 4's pairs 4 % and 3 % apart
 SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
-HARMONIC_MAX_DAMPING = 0.03          # a pole at a pedalling multiple damped less: the line
+HARMONIC_MAX_DAMPING = 0.06          # a pole at a pedalling multiple damped less: the line
+#                                      (or what its removal left: a band 0.1-0.2 Hz wide)
+MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
+MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
+#                                      closest pair is 3 % apart)
 
 
 @dataclass
@@ -39,6 +44,7 @@ class ModalResult:
     support: float = None         # share of bootstrap resamples that found it
     orders: tuple = ()
     note: str = ""
+    group: str = ""               # the channel group(s) that found it (groups.py)
 
 
 @dataclass
@@ -47,7 +53,7 @@ class FlightModes:
     channels: list                # the channels the modes come from
     modes: list = field(default_factory=list)        # ModalResult, by frequency
     pairs: list = field(default_factory=list)        # close-pair verdicts (dicts)
-    points: list = field(default_factory=list)       # stabilisation.DiagramPole
+    points: list = field(default_factory=list)       # (group, stabilisation.DiagramPole)
     harmonics: list = field(default_factory=list)    # harmonics.Harmonic
     spectrum: tuple = None        # (freq, summed normalised PSD) for the diagram
     notes: list = field(default_factory=list)
@@ -90,11 +96,6 @@ def au_damping_bound(freq_hz, damping, seconds):
     """Au's asymptotic 1-sigma damping bound for a record of that length."""
     cycles = max(freq_hz * seconds, 1.0)
     return damping / np.sqrt(2.0 * np.pi * max(damping, 1e-4) * cycles)
-
-
-def _seen_by(shape, names):
-    mag = np.abs(shape)
-    return [n for n, m in zip(names, mag) if m >= SHAPE_SHARE * mag.max()]
 
 
 def _harmonic_of(freq, damping, lines, s):
@@ -141,15 +142,60 @@ def _pairs(modes):
     return out
 
 
+def _group_settings(s, n_columns):
+    """Block rows and orders for a group of n columns: the Toeplitz matrix at least
+    MIN_TOEPLITZ wide, so one or two channels still reach the orders many do."""
+    i = max(s.block_rows, -(-MIN_TOEPLITZ // n_columns))
+    top = min(max(s.orders), (i - 2) * n_columns)     # the full U has no shift solution
+    return replace(s, block_rows=i, orders=tuple(o for o in s.orders if o <= top))
+
+
+def _modes_of_group(group, Y, rate, lines, seconds, s):
+    gs = _group_settings(s, Y.shape[1])
+    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
+    res = oma.identify(Y, rate, int(s.segment_s * rate), gs)
+    found = []
+    for m in res.modes:
+        line = _harmonic_of(m.freq_hz, m.damping, lines, s)
+        kind = "harmonic" if line is not None else "mode"
+        zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
+        t4, f4 = _nearest_table4(m.freq_hz, s) if kind == "mode" else (None, None)
+        note = f"pedalling harmonic {line.number}" if line is not None else ""
+        found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
+                                 group.seen_by(m.shape, SHAPE_SHARE), t4, f4, m.support,
+                                 m.orders, note, group=group.name))
+    return found, [(group.name, p) for p in res.points]
+
+
+def _merge(found):
+    """One entry per mode: a mode two groups both find (within MERGE_FREQ and their
+    damping bounds) is one, with both groups' channels; the better-bounded is kept."""
+    out = []
+    for m in sorted(found, key=lambda r: r.freq_hz):
+        twin = next((o for o in out if o.kind == m.kind and
+                     abs(o.freq_hz - m.freq_hz) <= MERGE_FREQ * o.freq_hz and
+                     abs(o.damping - m.damping) <= 2 * np.hypot(o.damping_bound,
+                                                                m.damping_bound)), None)
+        if twin is None:
+            out.append(m)
+            continue
+        keep, other = (twin, m) if twin.freq_bound <= m.freq_bound else (m, twin)
+        keep.channels = list(dict.fromkeys(keep.channels + other.channels))
+        keep.group = f"{keep.group}, {other.group}"
+        if keep is m:
+            out[out.index(twin)] = m
+    return out
+
+
 def flight_modes(fl, window=None, s=MODAL):
     """The FlightModes of a FlightData over window (start, end) s, or the whole flight."""
     names = modal_channels(fl)
     pedal = _pedal_channels(fl)
     sl = _stretch(fl, pedal, window)
     rate = fl.rate_hz
-    if sl is None or (sl.stop - sl.start) < 4 * s.block_rows + s.segment_s * rate:
+    if sl is None or (sl.stop - sl.start) < 2 * s.segment_s * rate:
         raise FrequencyError("too short a stretch without gaps for a modal analysis "
-                         f"(needs {s.segment_s:.0f} s or more)")
+                             f"(needs {2 * s.segment_s:.0f} s or more)")
     out = FlightModes((float(fl.time[sl.start]), float(fl.time[sl.stop - 1])), names)
     if window is not None and (out.window[0] > window[0] + 1 or out.window[1] < window[1] - 1):
         out.notes.append(f"gaps: analysed {out.window[0]:.1f}-{out.window[1]:.1f} s, the "
@@ -158,24 +204,20 @@ def flight_modes(fl, window=None, s=MODAL):
     lines = harmonics.find(YA, pedal, rate, s)
     out.harmonics = lines
     Y = harmonics.remove(YA[:, :len(names)], rate, lines)
-    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
-    res = oma.identify(Y, rate, int(s.segment_s * rate), s)
-    out.points = res.points
-    out.spectrum = _summed_spectrum(Y, rate)
+    columns = {n: Y[:, k] for k, n in enumerate(names)}
     seconds = (sl.stop - sl.start) / rate
-    claimed = set()
-    for m in res.modes:
-        line = _harmonic_of(m.freq_hz, m.damping, lines, s)
-        kind = "harmonic" if line is not None else "mode"
-        zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
-        t4, f4 = _nearest_table4(m.freq_hz, s) if kind == "mode" else (None, None)
-        note = f"pedalling harmonic {line.number}" if line is not None else ""
-        if line is not None:
-            claimed.add(line.number)
-        out.modes.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
-                                     _seen_by(m.shape, names), t4, f4, m.support,
-                                     m.orders, note))
-    for h in lines:                   # lines the diagram did not hold as a pole
+    found, points, stack = [], [], []
+    for group in channel_groups(names, fl.axes):
+        Z = group.columns(columns)
+        stack.append(Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0))
+        got, pts = _modes_of_group(group, Z, rate, lines, seconds, s)
+        found += got
+        points += pts
+    out.points = points
+    out.spectrum = _summed_spectrum(np.hstack(stack), rate)
+    out.modes = _merge(found)
+    claimed = {int(m.note.split()[-1]) for m in out.modes if m.kind == "harmonic"}
+    for h in lines:                   # lines no group's diagram held as a pole
         if h.number not in claimed:
             out.modes.append(ModalResult("harmonic", h.freq_hz, h.damping, np.nan, np.nan,
                                          list(h.channels),

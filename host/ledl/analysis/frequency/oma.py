@@ -17,10 +17,12 @@ from . import ssi
 from .settings import MODAL
 from .stabilisation import clusters, diagram
 
-MIN_SUPPORT = 0.6       # a mode found in fewer resamples than this is not reported
+MIN_SUPPORT = 0.9       # a mode found in fewer resamples than this is not reported
 MATCH_FREQ = 0.05       # a resample's pole is the mode's within 5 % ...
 MATCH_MAC = 0.8         # ... and this shape agreement
 ORDERS_PER_CHECK = 3    # orders the bootstrap re-identifies a mode at
+MAX_DAMPING_CV = 0.75   # a damping bound above 75 % of the damping: not a mode (measured:
+#                         the simulator's modes came with 30-70 %, noise poles 80-100 %)
 
 
 @dataclass(frozen=True)
@@ -99,8 +101,9 @@ def _identify(Y, rate_hz, block, s, seed):
         support = len(got) / s.bootstrap if nb > 1 else 1.0
         fb = np.std(got[:, 0]) if len(got) > 1 else np.nan
         zb = np.std(got[:, 1]) if len(got) > 1 else np.nan
-        # not found again, or its damping not told from zero: the noise's, not a mode
-        if support < MIN_SUPPORT or not np.hypot(zb, c.damping_spread) < c.damping:
+        # not found again, or its damping hardly told from zero: the noise's, not a mode
+        if support < MIN_SUPPORT or \
+                not np.hypot(zb, c.damping_spread) < MAX_DAMPING_CV * c.damping:
             rejected.append(c)
             continue
         modes.append(IdentifiedMode(

@@ -15,6 +15,8 @@ FIT_COLOUR = "#d62728"
 HARMONIC_COLOUR = "#f0a020"
 MODE_COLOUR = "#2ca02c"
 FREQ_TICKS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+GROUP_COLOURS = ("#2ca02c", "#1f77b4", "#9467bd", "#8c564b")
+GROUP_MARKERS = ("o", "s", "^", "D")
 
 
 def _runs(mask):
@@ -88,19 +90,21 @@ def bode_figure(sweep, title=""):
 
 
 def stabilisation_figure(result, title=""):
-    """Model order against frequency: every in-band pole (grey), the stable ones
-    (green), the modes found (solid lines), harmonics (dashed orange), Table 4 (ticks
-    on top), and the channels' summed spectrum behind (right axis)."""
+    """Model order against frequency: every in-band pole (grey), the stable ones (a
+    marker per channel group), the modes found (solid lines), harmonics (dashed
+    orange), Table 4 (ticks on top), the groups' summed spectrum behind (right axis)."""
     fig = new_figure(11.0, 5.5)
     fig.subplots_adjust(right=1 - 0.8 / 11.0)          # room for the spectrum's axis
     ax = fig.subplots()
-    pts = result.points
-    un = [p for p in pts if not p.stable]
-    st = [p for p in pts if p.stable]
-    ax.plot([p.freq_hz for p in un], [p.order for p in un], ".", color=UNRELIABLE_COLOUR,
-            ms=3, label="pole")
-    ax.plot([p.freq_hz for p in st], [p.order for p in st], "o", color=MODE_COLOUR,
-            ms=3.5, mfc="none", label="stable pole")
+    groups = list(dict.fromkeys(g for g, _ in result.points))
+    for k, g in enumerate(groups):
+        pts = [p for gg, p in result.points if gg == g]
+        un = [p for p in pts if not p.stable]
+        st = [p for p in pts if p.stable]
+        ax.plot([p.freq_hz for p in un], [p.order for p in un], ".",
+                color=UNRELIABLE_COLOUR, ms=3, label="pole" if k == 0 else None)
+        ax.plot([p.freq_hz for p in st], [p.order for p in st], GROUP_MARKERS[k % 4],
+                color=GROUP_COLOURS[k % 4], ms=3.5, mfc="none", label=f"stable: {g}")
     for m in result.modes:
         colour = HARMONIC_COLOUR if m.kind == "harmonic" else MODE_COLOUR
         ax.axvline(m.freq_hz, color=colour, lw=1.2, ls="--" if m.kind == "harmonic" else "-",

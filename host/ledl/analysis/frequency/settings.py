@@ -63,10 +63,12 @@ class ModalSettings:
     max_damping: float = 0.35       # poles more damped are not structural modes here
     min_stable: int = 5             # a mode: seen stable at >= this many orders
     cluster_freq: float = 0.02      # stable poles within 2 % are one mode
+    wing_sum_difference: bool = False
     segment_s: float = 60.0         # bootstrap: the record in segments of this length
     bootstrap: int = 40             # resamples of the segments' covariances for the bounds
     harmonic_damping: float = 0.01  # a line: a pole damped less than 1 % ...
-    harmonic_tolerance: float = 0.03  # ... within 3 % of a multiple of the fundamental
+    harmonic_tolerance: float = 0.05  # ... within 5 % of a multiple of the fundamental
+    #                                   (the cadence wanders a few per cent [seed II])
     pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
     table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
 

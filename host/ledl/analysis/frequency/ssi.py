@@ -83,7 +83,10 @@ def poles(basis, order, rate_hz):
     n = order
     W = basis.last[:, :n]
     M = basis.cross[:n, :n]
-    gram_inv_M = M + W.T @ np.linalg.solve(np.eye(basis.channels) - W @ W.T, W @ M)
+    try:
+        gram_inv_M = M + W.T @ np.linalg.solve(np.eye(basis.channels) - W @ W.T, W @ M)
+    except np.linalg.LinAlgError:        # an order as wide as U itself: nothing to shift
+        return Poles(order, np.zeros(0), np.zeros(0), np.zeros((0, basis.channels)))
     mu, psi = np.linalg.eig(gram_inv_M)
     keep = mu.imag >= 0
     mu, psi = mu[keep], psi[:, keep]

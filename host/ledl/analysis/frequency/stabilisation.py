@@ -9,6 +9,7 @@ ModalSettings). Stable poles within the cluster frequency tolerance whose shapes
 their spread over the orders a part of the uncertainty.
 """
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -29,31 +30,33 @@ class DiagramPole:
 
 @dataclass
 class Cluster:
+    """Stable poles of one mode; its statistics are computed once, on first use (the
+    poles are all in by then)."""
     poles: list                   # DiagramPole, stable ones
 
-    @property
+    @cached_property
     def freq_hz(self):
         return float(np.median([p.freq_hz for p in self.poles]))
 
-    @property
+    @cached_property
     def damping(self):
         return float(np.median([p.damping for p in self.poles]))
 
-    @property
+    @cached_property
     def freq_spread(self):
         return float(np.std([p.freq_hz for p in self.poles]))
 
-    @property
+    @cached_property
     def damping_spread(self):
         return float(np.std([p.damping for p in self.poles]))
 
-    @property
+    @cached_property
     def orders(self):
         return sorted({p.order for p in self.poles})
 
-    @property
+    @cached_property
     def shape(self):
-        """The shape of the pole nearest the median frequency (phase-aligned)."""
+        """The shape of the pole nearest the median frequency."""
         p = min(self.poles, key=lambda q: abs(q.freq_hz - self.freq_hz))
         return p.shape
 
