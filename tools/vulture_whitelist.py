@@ -7,3 +7,4 @@ codec_cmd  # click command (cli/data.py)
 frequency  # click command (cli/frequency.py)
 _stuck, _floating, _saturated, _noisy, _reversed, _drift  # sensorfaults: getattr(self, "_" + kind)
 MarkSource, BUTTON, HOST  # formats: the mark event's source byte (FORMAT.md)
+magnitude_db, phase_deg  # ledlmodel.response.Response: the noise-free truth the frequency tests read

@@ -75,7 +75,9 @@ class Airframe:
     heave_apparent_mass: float = 44.6
     rho: float = 1.17             # kg/m^3 [estimate: Rogers Dry Lake ~700 m, dawn ~5 C]
     drag_area: float = 0.8        # CD*S, m^2 [seed T1] (gives ~230 W at 7.8 m/s)
-    alpha0_deg: float = 2.0       # trim angle of attack [estimate]
+    alpha0_deg: float = 2.0       # trim angle of attack at alpha0_speed [estimate]
+    alpha0_speed: float = 7.8     # m/s; slower, the wing needs more lift coefficient
+    #                               (Params.alpha_trim_deg), e.g. 5.3 deg at 6.7 m/s
     tail_gauge_to_rudder: float = 2.5   # l in the tail-side equation, m [estimate]
     tail_gauge_to_stab: float = 2.5     # tail_up lever arm, m [estimate]
     tail_weight_moment: float = 90.0    # N m per g of boom+tail weight at the gauge [estimate]
@@ -151,6 +153,7 @@ class Longitudinal:
     stab_area: float = 3.4        # m^2
     stab_lift_slope: float = 4.5  # per rad
     tail_arm: float = 6.0         # m, wing to stabiliser
+    stab_chord: float = 0.5       # m (3.4 m^2 over a 6.8 m span)
 
 
 @dataclass(frozen=True)
@@ -189,6 +192,12 @@ class Atmosphere:
     thermal_width: float = 40.0   # m, crossing takes ~5 s [estimate]
     thermal_spacing: float = 250.0  # m between thermals on average [estimate]
     thermal_sigma_w: float = 0.35   # m/s turbulence once the ground heats [estimate]
+    # local vertical gusts that load the structure (wing bending, chordwise and tail
+    # modes) beyond what the rigid body's averaged gusts do (atmosphere._local): a scale
+    # on their intensity, 0 leaves them out. [estimate: sized, like the modal pickups, so
+    # the bending modes stand as bumps in the gauges' spectra while the gyros' and
+    # accelerometers' white-noise level grows by under ~15 %]
+    local_gusts: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -213,7 +222,14 @@ class Pilot:
     hold_psi: float = 0.0     # heading is not held (it would undo every turn)
     hold_theta: float = 1.0
     hold_q: float = 0.1
-    hands_off_after: float = 6.0  # s a manoeuvre's response is left alone after it ends
+    hands_off_after: float = 5.0  # s the response is left alone after the input ends: the
+    #                               debrief judges it over 5 s (docs/REPORT.md) [estimate]
+    # Before the input the pilot holds the controls still at trim for longer than the
+    # debrief's 5 s trimmed lead-in (docs/REPORT.md), so every input starts from a steady
+    # trim at any speed; the regulator eases out over `ease` before that and back in after
+    # the hands-off time (a hand, not a switch) [estimate].
+    settle_before: float = 6.0
+    ease: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -236,8 +252,16 @@ class Params:
         return -math.atan(self.airframe.CD / self.airframe.CL)
 
     @property
+    def alpha_trim_deg(self):
+        """Trim angle of attack at the flight's speed: alpha0_deg at alpha0_speed, plus
+        the extra lift coefficient another speed needs over the lift slope (CLalpha)."""
+        af = self.airframe
+        CL_ref = af.mass * G / (0.5 * af.rho * af.alpha0_speed ** 2 * af.area)
+        return af.alpha0_deg + (af.CL - CL_ref) / self.longitudinal.CLalpha / DEG
+
+    @property
     def theta0(self):
-        return self.airframe.alpha0_deg * DEG + self.gamma0
+        return self.alpha_trim_deg * DEG + self.gamma0
 
     def mode(self, number):
         for m in self.modes:
