@@ -95,7 +95,9 @@ def find(Y, names, rate_hz, s=MODAL):
             continue
         best = int(np.argmax(P[i]))
         kurt = _kurtosis_in_band(Y[:, best], rate_hz, f[i])
-        if k > 1 and kurt > SINE_KURTOSIS:
+        if kurt > SINE_KURTOSIS:
+            if k == 1:
+                return []                # a lightly damped mode, not a pilot pedalling
             continue                     # a resonance near the multiple, not a line
         out.append(Harmonic(k, float(f[i]), _width_damping(f, total, i), seen, kurt))
     return out

@@ -152,6 +152,8 @@ def _group_settings(s, n_columns):
 
 def _modes_of_group(group, Y, rate, lines, seconds, s):
     gs = _group_settings(s, Y.shape[1])
+    for _ in range(s.prewhiten):
+        Y = np.diff(Y, axis=0)
     Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
     res = oma.identify(Y, rate, int(s.segment_s * rate), gs)
     found = []

@@ -21,6 +21,7 @@ MIN_SUPPORT = 0.9       # a mode found in fewer resamples than this is not repor
 MATCH_FREQ = 0.05       # a resample's pole is the mode's within 5 % ...
 MATCH_MAC = 0.8         # ... and this shape agreement
 ORDERS_PER_CHECK = 3    # orders the bootstrap re-identifies a mode at
+MIN_SHARE = 0.0         # of the correlations a mode must carry
 MAX_DAMPING_CV = 0.75   # a damping bound above 75 % of the damping: not a mode (measured:
 #                         the simulator's modes came with 30-70 %, noise poles 80-100 %)
 
@@ -34,6 +35,7 @@ class IdentifiedMode:
     shape: np.ndarray             # complex, per channel, unit norm
     orders: tuple                 # where it was stable
     support: float                # share of the bootstrap resamples that found it
+    share: float                  # of the output correlations it carries (median)
 
 
 @dataclass(frozen=True)
@@ -102,12 +104,12 @@ def _identify(Y, rate_hz, block, s, seed):
         fb = np.std(got[:, 0]) if len(got) > 1 else np.nan
         zb = np.std(got[:, 1]) if len(got) > 1 else np.nan
         # not found again, or its damping hardly told from zero: the noise's, not a mode
-        if support < MIN_SUPPORT or \
+        if support < MIN_SUPPORT or c.share < MIN_SHARE or \
                 not np.hypot(zb, c.damping_spread) < MAX_DAMPING_CV * c.damping:
             rejected.append(c)
             continue
         modes.append(IdentifiedMode(
             c.freq_hz, c.damping, float(np.hypot(fb, c.freq_spread)),
             float(np.hypot(zb, c.damping_spread)), c.shape, tuple(c.orders),
-            float(support)))
+            float(support), c.share))
     return OmaResult(points, modes, rejected)

@@ -63,7 +63,7 @@ class ModalSettings:
     max_damping: float = 0.35       # poles more damped are not structural modes here
     min_stable: int = 5             # a mode: seen stable at >= this many orders
     cluster_freq: float = 0.02      # stable poles within 2 % are one mode
-    wing_sum_difference: bool = False
+    prewhiten: int = 0
     segment_s: float = 60.0         # bootstrap: the record in segments of this length
     bootstrap: int = 40             # resamples of the segments' covariances for the bounds
     harmonic_damping: float = 0.01  # a line: a pole damped less than 1 % ...

@@ -24,6 +24,7 @@ class Poles:
     freq_hz: np.ndarray
     damping: np.ndarray
     shapes: np.ndarray            # (n poles, channels), complex, unit norm
+    share: np.ndarray             # of the correlations' sum of squares
 
 
 def block_correlations(y, lags, block):
@@ -59,6 +60,9 @@ class Basis:
     first: np.ndarray             # U[:l]: C = first @ psi for the shapes
     cross: np.ndarray             # U_up^T U_down, (N, N): A_n is its leading block ...
     last: np.ndarray              # U[-l:]: ... corrected by (U_up^T U_up)^-1
+    gain: np.ndarray              # U^T T[:, -l:]: the input matrix G in U's coordinates
+    lags: int                     # how many correlations the Toeplitz matrix holds ...
+    energy: float                 # ... and their sum of squares (for modal shares)
     channels: int
 
     @property
@@ -71,10 +75,12 @@ def decompose(R, i, max_order):
     n is A = S^-1/2 (U_up^+ U_down) S^1/2: similar to U_up^+ U_down, so S drops out of
     the poles and of the shapes (C psi = U[:l] psi_U)."""
     nch = R.shape[1]
-    U, _, _ = np.linalg.svd(toeplitz(R, i))
+    T = toeplitz(R, i)
+    U, _, _ = np.linalg.svd(T)
     N = min(max_order, U.shape[1])
     U = U[:, :N]
-    return Basis(U[:nch], U[:-nch].T @ U[nch:], U[-nch:], nch)
+    return Basis(U[:nch], U[:-nch].T @ U[nch:], U[-nch:], U.T @ T[:, -nch:], 2 * i - 1,
+                 float(np.sum(R[1:2 * i] ** 2)), nch)
 
 
 def poles(basis, order, rate_hz):
@@ -86,7 +92,8 @@ def poles(basis, order, rate_hz):
     try:
         gram_inv_M = M + W.T @ np.linalg.solve(np.eye(basis.channels) - W @ W.T, W @ M)
     except np.linalg.LinAlgError:        # an order as wide as U itself: nothing to shift
-        return Poles(order, np.zeros(0), np.zeros(0), np.zeros((0, basis.channels)))
+        return Poles(order, np.zeros(0), np.zeros(0), np.zeros((0, basis.channels)),
+                     np.zeros(0))
     mu, psi = np.linalg.eig(gram_inv_M)
     keep = mu.imag >= 0
     mu, psi = mu[keep], psi[:, keep]
@@ -95,10 +102,25 @@ def poles(basis, order, rate_hz):
         freq = np.abs(lam) / (2 * np.pi)
         zeta = -lam.real / np.abs(lam)
     shapes = basis.first[:, :n] @ psi
+    share = _shares(basis, n, mu, psi, shapes)
     norm = np.linalg.norm(shapes, axis=0)
     shapes = shapes / np.where(norm > 0, norm, 1.0)
     good = np.isfinite(freq) & np.isfinite(zeta)
-    return Poles(order, freq[good], zeta[good], shapes[:, good].T)
+    return Poles(order, freq[good], zeta[good], shapes[:, good].T, share[good])
+
+
+def _shares(basis, n, mu, psi, shapes):
+    """Each pole's share of the correlations R_1..R_2i-1 (sum of squares): the pair's
+    rank-one term 2 Re(C psi (psi^-1 G) mu^(k-1)), its decay summed over the lags. A
+    pole the noise made carries little of them; a mode a good part."""
+    try:
+        b = np.linalg.lstsq(psi, basis.gain[:n], rcond=None)[0]     # rows of psi^-1 G
+    except np.linalg.LinAlgError:
+        return np.zeros(len(mu))
+    size = np.linalg.norm(shapes, axis=0) * np.linalg.norm(b, axis=1)
+    r2 = np.clip(np.abs(mu) ** 2, 0.0, 1.0 - 1e-9)
+    decay = (1.0 - r2 ** basis.lags) / (1.0 - r2)
+    return 2.0 * size ** 2 * decay / max(basis.energy, 1e-300)
 
 
 def mac(a, b):

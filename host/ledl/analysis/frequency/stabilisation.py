@@ -26,6 +26,7 @@ class DiagramPole:
     damping: float
     shape: np.ndarray
     stable: bool
+    share: float = 0.0            # of the correlations (ssi.Poles.share)
 
 
 @dataclass
@@ -49,6 +50,10 @@ class Cluster:
     @cached_property
     def damping_spread(self):
         return float(np.std([p.damping for p in self.poles]))
+
+    @cached_property
+    def share(self):
+        return float(np.median([p.share for p in self.poles]))
 
     @cached_property
     def orders(self):
@@ -82,7 +87,8 @@ def diagram(all_poles, s=MODAL):
                 dz = np.abs(pz - z) <= np.maximum(s.stable_damping * z, 0.005)
                 dm = 1.0 - mac(sh, psh)[0]
                 stable = bool(np.any((df <= s.stable_freq) & dz & (dm <= s.stable_mac)))
-            out.append(DiagramPole(P.order, float(f), float(z), sh, stable))
+            out.append(DiagramPole(P.order, float(f), float(z), sh, stable,
+                                   float(P.share[k])))
         prev = (P.freq_hz[idx], P.damping[idx], P.shapes[idx])
     return out
 
