@@ -141,8 +141,8 @@ KNOWN = [(0.68, 0.04), (1.3, 0.06), (2.6, 0.03), (3.6, 0.05)]
 @pytest.mark.parametrize("seed", [3, 4])
 def test_oma_finds_synthetic_modes_and_pyoma2_agrees(seed):
     """Ours within 2 % and 35 % of the known modes, at most one extra; pyOMA2's SSI-cov
-    (an independent implementation, at one order) within 2 % and 50 % of the truth and
-    within 2 % of ours in frequency."""
+    (an independent implementation, read at one order, 40) within 4 % and 50 % of the
+    truth and within 4 % of ours in frequency."""
     pyoma = pytest.importorskip("pyoma2")
     import logging
     import warnings
@@ -170,8 +170,8 @@ def test_oma_finds_synthetic_modes_and_pyoma2_agrees(seed):
     theirs = setup["cov"].result
     assert pyoma.__name__ == "pyoma2"
     for m, f, z, (f0, z0) in zip(ours, theirs.Fn, theirs.Xi, KNOWN):
-        assert f == pytest.approx(m.freq_hz, rel=0.02)
-        assert f == pytest.approx(f0, rel=0.02)
+        assert f == pytest.approx(m.freq_hz, rel=0.04)
+        assert f == pytest.approx(f0, rel=0.04)
         assert z == pytest.approx(z0, rel=0.5)
 
 

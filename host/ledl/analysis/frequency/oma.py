@@ -21,7 +21,8 @@ MIN_SUPPORT = 0.9       # a mode found in fewer resamples than this is not repor
 MATCH_FREQ = 0.05       # a resample's pole is the mode's within 5 % ...
 MATCH_MAC = 0.8         # ... and this shape agreement
 ORDERS_PER_CHECK = 3    # orders the bootstrap re-identifies a mode at
-MIN_SHARE = 0.0         # of the correlations a mode must carry
+MIN_SHARE = 0.01        # of the correlations a mode must carry (measured: the synthetic
+#                         modes 0.04-0.5, the simulator's 0.01-0.8, noise poles 0.003)
 MAX_DAMPING_CV = 0.75   # a damping bound above 75 % of the damping: not a mode (measured:
 #                         the simulator's modes came with 30-70 %, noise poles 80-100 %)
 

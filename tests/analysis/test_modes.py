@@ -1,0 +1,95 @@
+"""`ledl modes` on a simulated five-minute powered cruise against the flight model's own
+structural modes (the truth file's /modes; issue 23), through the command a user runs.
+
+The default "calm dawn" air and its local gusts shake the structure; the pilot pedals at
+~2 Hz. One seed here (the suite's budget); bench/bench_frequency.py flies more and
+prints the table docs/FREQUENCY.md quotes.
+"""
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import flightgen as fg
+import freqtruth
+from ledl.cli import cli
+
+SEED = 0
+
+
+@pytest.fixture(scope="module")
+def cruise(tmp_path_factory):
+    """(JSON of `ledl modes`, its text, truth modes, the flight, the diagram)."""
+    d = tmp_path_factory.mktemp("cruise")
+    frames, src = fg.simulate("powered-cruise", seed=SEED)
+    path = fg.write_flight(d / "flight-001.h5", frames, axes=src.axes)
+    src.write_truth(d / "truth.h5")
+    r = CliRunner().invoke(cli, ["modes", str(path), "--json", str(d / "modes.json")])
+    assert r.exit_code == 0, r.output
+    return (json.loads((d / "modes.json").read_text()), r.output,
+            freqtruth.structural_modes(d / "truth.h5"), path,
+            d / "flight-001-stabilisation.png")
+
+
+def test_modes_of_the_simulator_are_found_with_their_damping(cruise):
+    """At least 4 of the 10 within 3 % in frequency and 40 % in damping (or within 3 of
+    an informative damping bound), at most one reported mode that is not one of them."""
+    data, _, truth, _, _ = cruise
+    matched, false = freqtruth.score_modes(data["modes"], truth)
+    assert len(matched) >= 4, (sorted(matched), data["modes"])
+    assert len(false) <= 1, false
+    for m in data["modes"]:
+        assert {"frequency_hz", "damping", "frequency_bound", "damping_bound", "kind",
+                "table4", "channels"} <= set(m)
+        if m["kind"] == "mode":
+            assert 0 < m["damping"] < 0.35 and m["damping_bound"] > 0
+            assert m["channels"] and set(m["channels"]) <= set(data["channels"])
+            assert m["table4"] is None or abs(
+                dict((n, f) for n, f, _ in truth)[m["table4"]] / m["frequency_hz"] - 1) < 0.15
+
+
+def test_pedalling_and_its_harmonic_are_harmonics_not_modes(cruise):
+    data, text, _, _, _ = cruise
+    harmonics = [m for m in data["modes"] if m["kind"] == "harmonic"]
+    fundamental = [h for h in harmonics if abs(h["frequency_hz"] - 2.0) < 0.15]
+    second = [h for h in harmonics if abs(h["frequency_hz"] - 4.0) < 0.3]
+    assert fundamental and second, harmonics
+    f0 = fundamental[0]["frequency_hz"]
+    for m in data["modes"]:
+        if m["kind"] == "mode":
+            for k in (1, 2):          # nothing lightly damped left at the lines
+                assert abs(m["frequency_hz"] - k * f0) > 0.03 * k * f0 or \
+                    m["damping"] > 0.06, m
+    assert "harmonic" in text
+
+
+def test_close_pairs_and_the_diagram_are_reported(cruise):
+    data, text, _, _, png = cruise
+    pairs = {tuple(p["table4"]): p for p in data["close_pairs"]}
+    assert set(pairs) == {(10, 11), (12, 13)}
+    for p in pairs.values():
+        assert isinstance(p["resolved"], bool) and p["note"]
+    assert "Table 4 10/11" in text and "Table 4 12/13" in text
+    assert png.exists() and png.stat().st_size > 20_000
+    assert f"stabilisation diagram: {png}" in text
+
+
+def test_window_and_bad_requests(cruise, tmp_path):
+    _, _, _, path, _ = cruise
+    r = CliRunner().invoke(cli, ["modes", str(path), "--window", "10:40",
+                                 "--plot", str(tmp_path / "d.png")])
+    assert r.exit_code == 1 and "too short a stretch" in r.output
+    assert "Traceback" not in r.output
+    r = CliRunner().invoke(cli, ["modes", str(path), "--window", "40:10"])
+    assert r.exit_code == 2
+    r = CliRunner().invoke(cli, ["modes", str(path), "--json", str(path)])
+    assert r.exit_code == 2 and "never replace inputs" in r.output
+    out = tmp_path / "half.json"
+    r = CliRunner().invoke(cli, ["modes", str(path), "--window", "0:150", "--json", str(out),
+                                 "--plot", str(tmp_path / "half.png")])
+    assert r.exit_code == 0, r.output
+    half = json.loads(out.read_text())
+    assert half["window_s"][1] <= 150.0
+    bounds = [m["damping_bound"] for m in half["modes"] if m["kind"] == "mode"]
+    assert bounds and np.all(np.isfinite(bounds))
