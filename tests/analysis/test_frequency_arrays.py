@@ -136,13 +136,15 @@ def test_ssi_poles_of_one_mode_are_exact_at_its_order():
 
 
 KNOWN = [(0.68, 0.04), (1.3, 0.06), (2.6, 0.03), (3.6, 0.05)]
+PYOMA_ORDER = 16         # pyOMA2 read at one order (its "find_min" finds none here)
 
 
 @pytest.mark.parametrize("seed", [3, 4])
 def test_oma_finds_synthetic_modes_and_pyoma2_agrees(seed):
     """Ours within 2 % and 35 % of the known modes, at most one extra; pyOMA2's SSI-cov
-    (an independent implementation, read at one order, 40) within 4 % and 50 % of the
-    truth and within 4 % of ours in frequency."""
+    (an independent implementation, read at one order: four times the modes) within 4 %
+    and 50 % of the
+    truth, and within 4 % of ours in frequency."""
     pyoma = pytest.importorskip("pyoma2")
     import logging
     import warnings
@@ -166,7 +168,7 @@ def test_oma_finds_synthetic_modes_and_pyoma2_agrees(seed):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         setup.run_by_name("cov")
-        setup.mpe("cov", sel_freq=[m.freq_hz for m in ours], order_in=40)
+        setup.mpe("cov", sel_freq=[m.freq_hz for m in ours], order_in=PYOMA_ORDER)
     theirs = setup["cov"].result
     assert pyoma.__name__ == "pyoma2"
     for m, f, z, (f0, z0) in zip(ours, theirs.Fn, theirs.Xi, KNOWN):
