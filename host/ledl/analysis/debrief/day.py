@@ -1,5 +1,6 @@
 """The day page: what to re-fly first, then every flight and every manoeuvre."""
 from .markup import e, manoeuvre_rows, page, when
+from .sections.modes import day_table
 
 
 def day_page(pages, skipped):
@@ -14,6 +15,7 @@ def day_page(pages, skipped):
         f'{e(m.type.replace("_", " "))}</a>: {e("; ".join(m.reasons))}</li>'
         for p, k, m in refly) + "</ul>" if refly else "<p>Nothing.</p>")
     parts.append(_flights_table(pages))
+    parts.append(day_table(pages))            # each flight's modal damping
     parts.append("<h2>Every manoeuvre</h2>")
     rows, head = [], ""
     for p in pages:

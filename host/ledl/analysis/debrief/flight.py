@@ -7,7 +7,7 @@ from ..manoeuvres.table import analyse
 from . import markup
 from .render import render, write_page
 from .section import FlightContext
-from .sections import estimate, overview, spectra
+from .sections import estimate, modes, overview, spectra, sweeps
 
 # The flight page, top to bottom: a section per line (docs/REPORT.md "Adding a section").
 SECTIONS = (
@@ -16,7 +16,9 @@ SECTIONS = (
     overview.whole_flight,
     overview.manoeuvre_figures,
     estimate.section,
+    sweeps.section,
     spectra.section,
+    modes.section,
 )
 
 
