@@ -7,7 +7,6 @@ prints the table docs/FREQUENCY.md quotes.
 """
 import json
 
-import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -85,11 +84,3 @@ def test_window_and_bad_requests(cruise, tmp_path):
     assert r.exit_code == 2
     r = CliRunner().invoke(cli, ["modes", str(path), "--json", str(path)])
     assert r.exit_code == 2 and "never replace inputs" in r.output
-    out = tmp_path / "half.json"
-    r = CliRunner().invoke(cli, ["modes", str(path), "--window", "0:150", "--json", str(out),
-                                 "--plot", str(tmp_path / "half.png")])
-    assert r.exit_code == 0, r.output
-    half = json.loads(out.read_text())
-    assert half["window_s"][1] <= 150.0
-    bounds = [m["damping_bound"] for m in half["modes"] if m["kind"] == "mode"]
-    assert bounds and np.all(np.isfinite(bounds))

@@ -21,6 +21,7 @@ MIN_SUPPORT = 0.9       # a mode found in fewer resamples than this is not repor
 MATCH_FREQ = 0.05       # a resample's pole is the mode's within 5 % ...
 MATCH_MAC = 0.8         # ... and this shape agreement
 ORDERS_PER_CHECK = 3    # orders the bootstrap re-identifies a mode at
+CHECK_STEP = 8          # ... preferably multiples of this
 MIN_SHARE = 0.01        # of the correlations a mode must carry (measured: the synthetic
 #                         modes 0.04-0.5, the simulator's 0.01-0.8, noise poles 0.003)
 MAX_DAMPING_CV = 0.75   # a damping bound above 75 % of the damping: not a mode (measured:
@@ -47,7 +48,12 @@ class OmaResult:
 
 
 def _check_orders(cluster):
-    orders = cluster.orders
+    """Up to ORDERS_PER_CHECK of the cluster's orders, spread over them, taken from the
+    multiples of CHECK_STEP where it has enough (the clusters then share their orders
+    and a resample's poles are computed at a few orders, not at every cluster's own)."""
+    orders = [o for o in cluster.orders if o % CHECK_STEP == 0]
+    if len(orders) < ORDERS_PER_CHECK:
+        orders = cluster.orders
     pick = np.linspace(0, len(orders) - 1, min(ORDERS_PER_CHECK, len(orders)))
     return sorted({orders[int(round(k))] for k in pick})
 

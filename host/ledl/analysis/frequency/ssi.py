@@ -46,11 +46,8 @@ def block_correlations(y, lags, block):
 def toeplitz(R, i):
     """The block Toeplitz matrix of R_1 .. R_2i-1 (R: (lags + 1, l, l))."""
     nch = R.shape[1]
-    T = np.empty((i * nch, i * nch))
-    for r in range(i):
-        for c in range(i):
-            T[r * nch:(r + 1) * nch, c * nch:(c + 1) * nch] = R[i + r - c]
-    return T
+    lag = i + np.arange(i)[:, None] - np.arange(i)[None, :]          # (i, i): i + r - c
+    return R[lag].transpose(0, 2, 1, 3).reshape(i * nch, i * nch)
 
 
 @dataclass(frozen=True)
