@@ -23,9 +23,12 @@ from .settings import MODAL
 from .spectra import STRAINS, TABLE4_MODES
 
 CLOSE_PAIRS = ((10, 11), (12, 13))   # Table 4's pairs 4 % and 3 % apart
+# which channel group (groups.py) each Table 4 mode shows in, by its description
+FAMILY = {7: "wing symmetric", 8: "tail boom sideways", 9: "wing antisymmetric",
+          10: "wing symmetric", 11: "tail boom sideways", 12: "tail boom up-down",
+          13: "wing symmetric", 14: "wing antisymmetric", 15: "wing antisymmetric",
+          16: "wing symmetric"}
 SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
-HARMONIC_MAX_DAMPING = 0.06          # a pole at a pedalling multiple damped less: the line
-#                                      (or what its removal left: a band 0.1-0.2 Hz wide)
 MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
 MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
 #                                      closest pair is 3 % apart)
@@ -101,14 +104,21 @@ def au_damping_bound(freq_hz, damping, seconds):
 def _harmonic_of(freq, damping, lines, s):
     for h in lines:
         if abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and \
-                damping < HARMONIC_MAX_DAMPING:
+                damping < s.harmonic_damping:
             return h
     return None
 
 
-def _nearest_table4(freq, s):
-    number, f0, _ = min(TABLE4_MODES, key=lambda m: abs(m[1] - freq))
-    return (number, f0) if abs(f0 - freq) <= s.table4_tolerance * f0 else (None, None)
+def _nearest_table4(freq, s, group=""):
+    """The nearest Table 4 mode within the tolerance, one of the group's family first
+    (a mode the wing gauges' sum finds at 2.3 Hz is the wing's 13, not the boom's 12)."""
+    near = [m for m in TABLE4_MODES if abs(m[1] - freq) <= s.table4_tolerance * m[1]]
+    own = [m for m in near if FAMILY.get(m[0]) and FAMILY[m[0]] in group]
+    pick = own or near
+    if not pick:
+        return None, None
+    number, f0, _ = min(pick, key=lambda m: abs(m[1] - freq))
+    return number, f0
 
 
 def _pairs(modes):
@@ -126,8 +136,9 @@ def _pairs(modes):
             entry.update(resolved=True, found_hz=[m.freq_hz for m in near],
                          note=f"separated: {len(near)} modes between {lo * 0.95:.2f} and "
                               f"{hi * 1.05:.2f} Hz")
-            near[0].table4, near[0].table4_freq_hz = a, lo
-            near[-1].table4, near[-1].table4_freq_hz = b, hi
+            if near[0].table4 == near[-1].table4:     # the families did not tell them apart
+                near[0].table4, near[0].table4_freq_hz = a, lo
+                near[-1].table4, near[-1].table4_freq_hz = b, hi
         elif len(near) == 1:
             m = near[0]
             entry.update(resolved=False, found_hz=[m.freq_hz],
@@ -161,7 +172,7 @@ def _modes_of_group(group, Y, rate, lines, seconds, s):
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
         kind = "harmonic" if line is not None else "mode"
         zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
-        t4, f4 = _nearest_table4(m.freq_hz, s) if kind == "mode" else (None, None)
+        t4, f4 = _nearest_table4(m.freq_hz, s, group.name) if kind == "mode" else (None, None)
         note = f"pedalling harmonic {line.number}" if line is not None else ""
         found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
                                  group.seen_by(m.shape, SHAPE_SHARE), t4, f4, m.support,
@@ -186,6 +197,27 @@ def _merge(found):
         keep.group = f"{keep.group}, {other.group}"
         if keep is m:
             out[out.index(twin)] = m
+    return out
+
+
+def _harmonics(lines, poles):
+    """One entry per pedalling harmonic: the line's frequency (from the spectra) and,
+    when a group's diagram held it as a pole, that pole's damping and bounds (the
+    lightest-damped one); else the damping from the line's width."""
+    out = []
+    for h in lines:
+        mine = [p for p in poles if p.note == f"pedalling harmonic {h.number}"]
+        channels = list(dict.fromkeys(list(h.channels) + [c for p in mine for c in p.channels]))
+        if mine:
+            p = min(mine, key=lambda q: q.damping)
+            out.append(ModalResult("harmonic", h.freq_hz, p.damping, p.freq_bound,
+                                   p.damping_bound, channels, support=p.support,
+                                   orders=p.orders, note=f"pedalling harmonic {h.number}",
+                                   group=p.group))
+        else:
+            out.append(ModalResult("harmonic", h.freq_hz, h.damping, np.nan, np.nan, channels,
+                                   note=f"pedalling harmonic {h.number} (a line in the "
+                                        "spectra; damping from its width)"))
     return out
 
 
@@ -217,14 +249,8 @@ def flight_modes(fl, window=None, s=MODAL):
         points += pts
     out.points = points
     out.spectrum = _summed_spectrum(np.hstack(stack), rate)
-    out.modes = _merge(found)
-    claimed = {int(m.note.split()[-1]) for m in out.modes if m.kind == "harmonic"}
-    for h in lines:                   # lines no group's diagram held as a pole
-        if h.number not in claimed:
-            out.modes.append(ModalResult("harmonic", h.freq_hz, h.damping, np.nan, np.nan,
-                                         list(h.channels),
-                                         note=f"pedalling harmonic {h.number} (a line in "
-                                              "the spectra; damping from its width)"))
+    out.modes = [m for m in _merge(found) if m.kind == "mode"] + \
+        _harmonics(lines, [m for m in found if m.kind == "harmonic"])
     out.modes.sort(key=lambda r: r.freq_hz)
     out.pairs = _pairs(out.modes)
     return out

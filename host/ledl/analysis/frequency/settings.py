@@ -51,7 +51,8 @@ class FitSettings:
 @dataclass(frozen=True)
 class ModalSettings:
     """Output-only modal analysis: SSI-COV with a stabilisation diagram (Peeters & De
-    Roeck 1999; defaults as pyOMA2's SSI: 5 % frequency, 10 % damping, MAC 5 %)."""
+    Roeck 1999), per channel group (groups.py), bootstrap bounds (oma.py). Measured on
+    the simulator's powered cruise (bench/bench_frequency.py, docs/FREQUENCY.md)."""
     band_hz: tuple = (0.4, 5.0)     # structural modes live here; below are the rigid ones
     highpass_hz: float = 0.25       # removes the rigid-body drift before the covariances
     block_rows: int = 40            # i: lags in the Toeplitz matrix (2 s at 20 Hz: > two
@@ -63,12 +64,15 @@ class ModalSettings:
     max_damping: float = 0.35       # poles more damped are not structural modes here
     min_stable: int = 5             # a mode: seen stable at >= this many orders
     cluster_freq: float = 0.02      # stable poles within 2 % are one mode
-    prewhiten: int = 0
-    segment_s: float = 60.0         # bootstrap: the record in segments of this length
+    prewhiten: int = 0              # differences taken before the SSI (2 found a few more
+    #                                 modes and seven times the false ones: measured)
+    segment_s: float = 60.0         # bootstrap: the record in blocks of this length (30 s:
+    #                                 as many modes, twice the false ones: measured)
     bootstrap: int = 40             # resamples of the segments' covariances for the bounds
-    harmonic_damping: float = 0.01  # a line: a pole damped less than 1 % ...
-    harmonic_tolerance: float = 0.05  # ... within 5 % of a multiple of the fundamental
-    #                                   (the cadence wanders a few per cent [seed II])
+    harmonic_damping: float = 0.06  # a pole at a pedalling multiple damped less: the line
+    #                                 (or what its removal left, a band 0.1-0.2 Hz wide) ...
+    harmonic_tolerance: float = 0.05  # ... within 5 % of the multiple (the cadence wanders
+    #                                   a few per cent [seed II])
     pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
     table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
 

@@ -1,12 +1,13 @@
 """The stabilisation diagram and its clusters, on the poles of every model order
-(ssi.poles per order): which poles are physical (they stay put as the order grows) and which
-are the model's (they wander), grouped into modes.
+(ssi.poles per order): which poles are physical (they stay put as the order grows) and
+which are the model's (they wander), grouped into modes.
 
 A pole of order n is *stable* when order n - 2 has one within the settings' frequency,
-damping and shape (1 - MAC) tolerances (pyOMA2's defaults: 1 %, 5 %, 2 %... see
-ModalSettings). Stable poles within the cluster frequency tolerance whose shapes agree
-(MAC >= CLUSTER_MAC) are one mode: its frequency and damping are the cluster's medians,
-their spread over the orders a part of the uncertainty.
+damping and shape (1 - MAC) tolerances (ModalSettings: 2 %, 20 %, 5 %; looser than
+pyOMA2's 1 %, 5 %, 2 %, which left the simulator's modes of 10-25 % damping unstable).
+Stable poles within the cluster frequency tolerance whose shapes agree (MAC >=
+CLUSTER_MAC) are one mode: its frequency and damping are the cluster's medians, their
+spread over the orders a part of the uncertainty.
 """
 from dataclasses import dataclass
 from functools import cached_property
