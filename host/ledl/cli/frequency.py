@@ -44,7 +44,7 @@ def _numbered(path, number, several):
               help="Bode page (PNG, SVG or PDF); with several sweeps one file each, "
                    "FILE-sweepN.png.")
 def frequency(flight, number, json_path, plot_path):
-    """Frequency responses of the sweeps, with fits and the rudder's bandwidth.
+    """Sweeps: frequency responses, fits, the rudder's bandwidth.
 
     For each rudder and elevator sweep: the responses of every channel the input should
     move (composites of five window lengths, coherence and random error per frequency),

@@ -99,7 +99,7 @@ def _identify(Y, rate_hz, block, s, seed):
     for _ in range(s.bootstrap if nb > 1 else 0):
         Rs = Rb[rng.integers(0, nb, nb)].mean(axis=0)
         bs = ssi.decompose(Rs, i, max(needed))
-        P = {n: ssi.poles(bs, n, rate_hz) for n in needed}
+        P = {n: ssi.poles(bs, n, rate_hz, shares=False) for n in needed}
         for k, c in enumerate(found):
             hits = [h for h in (_match(P[n], c.freq_hz, c.shape) for n in checks[k]) if h]
             if hits:

@@ -80,9 +80,10 @@ def decompose(R, i, max_order):
                  float(np.sum(R[1:2 * i] ** 2)), nch)
 
 
-def poles(basis, order, rate_hz):
+def poles(basis, order, rate_hz, shares=True):
     """The poles of one model order (conjugate pairs kept once). U_up^T U_up = I - W^T W
-    (W the last block row), inverted by Woodbury through an l x l system."""
+    (W the last block row), inverted by Woodbury through an l x l system. shares: also
+    each pole's share of the correlations (the bootstrap needs none)."""
     n = order
     W = basis.last[:, :n]
     M = basis.cross[:n, :n]
@@ -99,7 +100,7 @@ def poles(basis, order, rate_hz):
         freq = np.abs(lam) / (2 * np.pi)
         zeta = -lam.real / np.abs(lam)
     shapes = basis.first[:, :n] @ psi
-    share = _shares(basis, n, mu, psi, shapes)
+    share = _shares(basis, n, mu, psi, shapes) if shares else np.zeros(len(mu))
     norm = np.linalg.norm(shapes, axis=0)
     shapes = shapes / np.where(norm > 0, norm, 1.0)
     good = np.isfinite(freq) & np.isfinite(zeta)
