@@ -1,5 +1,32 @@
-"""Flight tables for `ledl info`, from a dump or from a logger."""
+"""Flight tables for `ledl info`, from a dump or from a logger; what SOURCE names."""
+import os
+import re
+import stat
+
+from . import guard
 from .decode import iso_time
+from ..errors import LedlError
+
+DUMP, FLIGHT, PORT = "dump", "flight", "port"
+# what a serial port looks like when it is not (yet) there: a device path, COM3, a URL
+_PORT_NAME = re.compile(r"^(/dev/|COM\d+$|[a-z][a-z0-9+]*://)", re.IGNORECASE)
+
+
+def source_kind(source):
+    """DUMP, FLIGHT (an HDF5 file) or PORT for `ledl info SOURCE`; LedlError for a
+    folder, a FIFO, or a missing file that names no port."""
+    try:
+        mode = os.stat(source).st_mode
+    except OSError:
+        if _PORT_NAME.match(source):
+            return PORT
+        raise LedlError(f"{source}: no such file (and not a serial port's name)") from None
+    if stat.S_ISCHR(mode):
+        return PORT
+    if not stat.S_ISREG(mode):
+        raise LedlError(f"{source} is {guard.what_is(mode)}: give a dump, a flight file "
+                        "or a serial port")
+    return FLIGHT if guard.kind(source) == guard.FLIGHT else DUMP
 
 
 def _table(header, rows):
@@ -36,6 +63,33 @@ def dump_table(path):
     if check.damaged:
         lines += check.lines() + [check.summary()]
     return "\n".join(lines), check
+
+
+def flight_text(fl):
+    """`ledl info FLIGHT.h5`: the flight, its channels, what other commands added. fl:
+    what ledl.analysis.flightdata.load_flight gives (time, channels, units, axes, gaps,
+    marks, attrs, manoeuvres, groups, calibration_summary())."""
+    import numpy as np
+
+    a = fl.attrs
+    rows = []
+    for name, x in fl.channels.items():
+        ok = x[np.isfinite(x)]
+        rows.append((name, fl.units[name], fl.axes[name],
+                     f"{ok.min():.4g}" if ok.size else "-", f"{ok.max():.4g}" if ok.size else "-",
+                     int(len(x) - ok.size)))
+    verdicts = list(fl.manoeuvres.get("manoeuvre_verdict", []))
+    tally = ", ".join(f"{verdicts.count(k)} {k}" for k in sorted(set(verdicts)))
+    return "\n".join([
+        f"flight file {fl.path}: logger {a.get('logger_id', '?')}, flight "
+        f"{a.get('flight', '?')}, start {a.get('start_time', 'unknown')}",
+        f"{fl.duration_s:.1f} s, {len(fl.time)} frames at {fl.rate_hz:g} Hz, {len(fl.gaps)} "
+        f"gap(s) ({a.get('lost_frames', 0)} frames lost), {len(fl.marks)} mark(s)",
+        f"calibration: {fl.calibration_summary()}",
+        _table(("channel", "units", "axis", "min", "max", "missing"), rows),
+        f"manoeuvres: {len(verdicts)} in the file's table ({tally})" if verdicts
+        else "manoeuvres: no table in the file",
+        f"added by other commands: {', '.join(fl.groups) or 'nothing'}"])
 
 
 def device_table(client):
