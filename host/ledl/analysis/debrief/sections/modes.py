@@ -1,6 +1,11 @@
 """The structural modes found in flight beside the seed's Table 4, with their damping
 (`ledl modes`' analysis), the stabilisation diagram, and modes.json for the day page's
-modal damping of each flight (day_table)."""
+modal damping of each flight (day_table).
+
+Output-only modal analysis wants the structure shaken by turbulence and the pilot, not
+by the manoeuvres' inputs: the page analyses the longest stretch clear of manoeuvres (5 s
+before each to 10 s after), when it is two minutes or more, and otherwise says so (a
+test card's flight with a manoeuvre every 30 s has none: `ledl modes --window` then)."""
 import json
 
 from ....store.atomic import atomic_path
@@ -8,6 +13,8 @@ from ..markup import e
 from ..section import Section
 
 DATA_FILE = "modes.json"      # in the page's folder: what the day page lists
+CLEAR_BEFORE_S, CLEAR_AFTER_S = 5.0, 10.0    # a manoeuvre's input and its response
+MIN_STRETCH_S = 120.0         # two bootstrap blocks of 60 s (ModalSettings.segment_s)
 
 
 def section(ctx):
@@ -19,8 +26,14 @@ def section(ctx):
 
     if not modal_channels(ctx.fl):
         return None
+    window = quiet_stretch(ctx.fl.time, ctx.manoeuvres)
+    if window is None:
+        return Section(["<h2>Structural modes</h2>", "<p>No stretch of two minutes clear "
+                        "of manoeuvres: the modes need the structure shaken by the air and "
+                        "the pilot alone (<code>ledl modes --window START:END</code> on "
+                        "another flight or stretch).</p>"])
     try:
-        res = flight_modes(ctx.fl)
+        res = flight_modes(ctx.fl, window)
     except FrequencyError as exc:
         return Section(["<h2>Structural modes</h2>", f"<p>{e(exc)}</p>"])
     fig = ctx.figure("stabilisation.png", stabilisation_figure, res)
@@ -31,6 +44,22 @@ def section(ctx):
     return Section(["<h2>Structural modes (SSI-COV, output only)</h2>",
                     _table(res, TABLE4_MODES), fig.img("stabilisation diagram")],
                    [fig], [data])
+
+
+def quiet_stretch(time, manoeuvres):
+    """(start, end) s of the longest stretch clear of every manoeuvre, or None when
+    shorter than MIN_STRETCH_S."""
+    if not len(time):
+        return None
+    busy = sorted((m.start - CLEAR_BEFORE_S, m.end + CLEAR_AFTER_S) for m in manoeuvres)
+    edges, t = [], float(time[0])
+    for a, b in busy:
+        if a > t:
+            edges.append((t, a))
+        t = max(t, b)
+    edges.append((t, float(time[-1])))
+    start, end = max(edges, key=lambda w: w[1] - w[0])
+    return (start, end) if end - start >= MIN_STRETCH_S else None
 
 
 def _pm(value, bound, digits=3):
