@@ -1,0 +1,263 @@
+"""The structural modes of a flight from its strain gauges and gyros alone (output-only:
+the loads that shake the structure, turbulence and the pilot, are not measured).
+
+    1. the window (default the whole flight), its longest stretch without gaps
+    2. every channel high-passed (the rigid-body motion is not a structural mode)
+    3. pedalling found on every channel, accelerometers too (harmonics.find), and taken
+       out of the channels the modes come from (harmonics.remove)
+    4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
+       gauges and gyros, each scaled to unit variance
+    5. each mode: a line at a pedalling multiple is a harmonic; the channels that see it;
+       the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
+
+Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a record
+of this length (Au, MSSP 48, 2014: CoV(zeta) ~ 1 / sqrt(2 pi zeta N_c), N_c cycles).
+"""
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from . import FrequencyError, harmonics, oma
+from .groups import channel_groups
+from .settings import MODAL
+from .spectra import STRAINS, TABLE4_MODES
+
+CLOSE_PAIRS = ((10, 11), (12, 13))   # Table 4's pairs 4 % and 3 % apart
+# which channel group (groups.py) each Table 4 mode shows in, by its description
+FAMILY = {7: "wing symmetric", 8: "tail boom sideways", 9: "wing antisymmetric",
+          10: "wing symmetric", 11: "tail boom sideways", 12: "tail boom up-down",
+          13: "wing symmetric", 14: "wing antisymmetric", 15: "wing antisymmetric",
+          16: "wing symmetric"}
+SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
+MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
+MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
+#                                      closest pair is 3 % apart)
+
+
+@dataclass
+class ModalResult:
+    kind: str                     # "mode" | "harmonic"
+    freq_hz: float
+    damping: float
+    freq_bound: float             # 1 sigma; NaN when not determined
+    damping_bound: float
+    channels: list
+    table4: int = None            # nearest Table 4 mode number, None: none within 15 %
+    table4_freq_hz: float = None
+    support: float = None         # share of bootstrap resamples that found it
+    orders: tuple = ()
+    note: str = ""
+    group: str = ""               # the channel group(s) that found it (groups.py)
+
+
+@dataclass
+class FlightModes:
+    window: tuple                 # (start, end) s actually analysed
+    channels: list                # the channels the modes come from
+    modes: list = field(default_factory=list)        # ModalResult, by frequency
+    pairs: list = field(default_factory=list)        # close-pair verdicts (dicts)
+    points: list = field(default_factory=list)       # (group, stabilisation.DiagramPole)
+    harmonics: list = field(default_factory=list)    # harmonics.Harmonic
+    spectrum: tuple = None        # (freq, summed normalised PSD) for the diagram
+    notes: list = field(default_factory=list)
+
+
+def modal_channels(fl):
+    """Strain gauges and gyros of the flight (the modes come from these)."""
+    return [c for c in STRAINS if c in fl.channels] + \
+        [c for c in fl.channels if c.startswith("gyro")]
+
+
+def _pedal_channels(fl):
+    return modal_channels(fl) + [c for c in fl.channels if c.startswith("accel")]
+
+
+def _stretch(fl, names, window):
+    """Sample slice of the longest gap-free stretch of these channels in the window."""
+    t = fl.time
+    ok = np.all([np.isfinite(fl.channels[c]) for c in names], axis=0)
+    if window is not None:
+        ok &= (t >= window[0]) & (t <= window[1])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2]))
+    if not runs:
+        return None
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    return slice(int(a), int(b))
+
+
+def _highpassed(fl, names, sl, s):
+    from scipy.signal import butter, sosfiltfilt
+
+    Y = np.column_stack([fl.channels[c][sl] for c in names])
+    Y = Y - Y.mean(axis=0)
+    sos = butter(4, s.highpass_hz, "highpass", fs=fl.rate_hz, output="sos")
+    return sosfiltfilt(sos, Y, axis=0)
+
+
+def au_damping_bound(freq_hz, damping, seconds):
+    """Au's asymptotic 1-sigma damping bound for a record of that length."""
+    cycles = max(freq_hz * seconds, 1.0)
+    return damping / np.sqrt(2.0 * np.pi * max(damping, 1e-4) * cycles)
+
+
+def _harmonic_of(freq, damping, lines, s):
+    for h in lines:
+        if abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and \
+                damping < s.harmonic_damping:
+            return h
+    return None
+
+
+def _nearest_table4(freq, s, group=""):
+    """The nearest Table 4 mode within the tolerance, one of the group's family first
+    (a mode the wing gauges' sum finds at 2.3 Hz is the wing's 13, not the boom's 12)."""
+    near = [m for m in TABLE4_MODES if abs(m[1] - freq) <= s.table4_tolerance * m[1]]
+    own = [m for m in near if FAMILY.get(m[0]) and FAMILY[m[0]] in group]
+    pick = own or near
+    if not pick:
+        return None, None
+    number, f0, _ = min(pick, key=lambda m: abs(m[1] - freq))
+    return number, f0
+
+
+def _pairs(modes):
+    """Table 4's close pairs: separated when two reported modes sit nearer each member
+    than the other, unresolved when one reported mode lies between or beside them."""
+    table = {n: f for n, f, _ in TABLE4_MODES}
+    out = []
+    for a, b in CLOSE_PAIRS:
+        lo, hi = table[a], table[b]
+        near = [m for m in modes if m.kind == "mode" and
+                lo * 0.95 <= m.freq_hz <= hi * 1.05]
+        entry = {"table4": [a, b], "frequency_hz": [lo, hi]}
+        if len(near) >= 2:
+            near = sorted(near, key=lambda m: m.freq_hz)
+            entry.update(resolved=True, found_hz=[m.freq_hz for m in near],
+                         note=f"separated: {len(near)} modes between {lo * 0.95:.2f} and "
+                              f"{hi * 1.05:.2f} Hz")
+            if near[0].table4 == near[-1].table4:     # the families did not tell them apart
+                near[0].table4, near[0].table4_freq_hz = a, lo
+                near[-1].table4, near[-1].table4_freq_hz = b, hi
+        elif len(near) == 1:
+            m = near[0]
+            entry.update(resolved=False, found_hz=[m.freq_hz],
+                         note=f"one mode at {m.freq_hz:.3f} Hz for Table 4's {lo} and {hi} "
+                              "Hz: not separated by these data (a longer record, or a "
+                              "flight that excites one of them more)")
+            m.note = (m.note + "; " if m.note else "") + \
+                f"unresolved: Table 4 modes {a} and {b} ({lo}/{hi} Hz)"
+        else:
+            entry.update(resolved=False, found_hz=[], note="neither found")
+        out.append(entry)
+    return out
+
+
+def _group_settings(s, n_columns):
+    """Block rows and orders for a group of n columns: the Toeplitz matrix at least
+    MIN_TOEPLITZ wide, so one or two channels still reach the orders many do."""
+    i = max(s.block_rows, -(-MIN_TOEPLITZ // n_columns))
+    top = min(max(s.orders), (i - 2) * n_columns)     # the full U has no shift solution
+    return replace(s, block_rows=i, orders=tuple(o for o in s.orders if o <= top))
+
+
+def _modes_of_group(group, Y, rate, lines, seconds, s):
+    gs = _group_settings(s, Y.shape[1])
+    for _ in range(s.prewhiten):
+        Y = np.diff(Y, axis=0)
+    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
+    res = oma.identify(Y, rate, int(s.segment_s * rate), gs)
+    found = []
+    for m in res.modes:
+        line = _harmonic_of(m.freq_hz, m.damping, lines, s)
+        kind = "harmonic" if line is not None else "mode"
+        zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
+        t4, f4 = _nearest_table4(m.freq_hz, s, group.name) if kind == "mode" else (None, None)
+        note = f"pedalling harmonic {line.number}" if line is not None else ""
+        found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
+                                 group.seen_by(m.shape, SHAPE_SHARE), t4, f4, m.support,
+                                 m.orders, note, group=group.name))
+    return found, [(group.name, p) for p in res.points]
+
+
+def _merge(found):
+    """One entry per mode: a mode two groups both find (within MERGE_FREQ and their
+    damping bounds) is one, with both groups' channels; the better-bounded is kept."""
+    out = []
+    for m in sorted(found, key=lambda r: r.freq_hz):
+        twin = next((o for o in out if o.kind == m.kind and
+                     abs(o.freq_hz - m.freq_hz) <= MERGE_FREQ * o.freq_hz and
+                     abs(o.damping - m.damping) <= 2 * np.hypot(o.damping_bound,
+                                                                m.damping_bound)), None)
+        if twin is None:
+            out.append(m)
+            continue
+        keep, other = (twin, m) if twin.freq_bound <= m.freq_bound else (m, twin)
+        keep.channels = list(dict.fromkeys(keep.channels + other.channels))
+        keep.group = f"{keep.group}, {other.group}"
+        if keep is m:
+            out[out.index(twin)] = m
+    return out
+
+
+def _harmonics(lines, poles):
+    """One entry per pedalling harmonic: the line's frequency (from the spectra) and,
+    when a group's diagram held it as a pole, that pole's damping and bounds (the
+    lightest-damped one); else the damping from the line's width."""
+    out = []
+    for h in lines:
+        mine = [p for p in poles if p.note == f"pedalling harmonic {h.number}"]
+        channels = list(dict.fromkeys(list(h.channels) + [c for p in mine for c in p.channels]))
+        if mine:
+            p = min(mine, key=lambda q: q.damping)
+            out.append(ModalResult("harmonic", h.freq_hz, p.damping, p.freq_bound,
+                                   p.damping_bound, channels, support=p.support,
+                                   orders=p.orders, note=f"pedalling harmonic {h.number}",
+                                   group=p.group))
+        else:
+            out.append(ModalResult("harmonic", h.freq_hz, h.damping, np.nan, np.nan, channels,
+                                   note=f"pedalling harmonic {h.number} (a line in the "
+                                        "spectra; damping from its width)"))
+    return out
+
+
+def flight_modes(fl, window=None, s=MODAL):
+    """The FlightModes of a FlightData over window (start, end) s, or the whole flight."""
+    names = modal_channels(fl)
+    pedal = _pedal_channels(fl)
+    sl = _stretch(fl, pedal, window)
+    rate = fl.rate_hz
+    if sl is None or (sl.stop - sl.start) < 2 * s.segment_s * rate:
+        raise FrequencyError("too short a stretch without gaps for a modal analysis "
+                             f"(needs {2 * s.segment_s:.0f} s or more)")
+    out = FlightModes((float(fl.time[sl.start]), float(fl.time[sl.stop - 1])), names)
+    if window is not None and (out.window[0] > window[0] + 1 or out.window[1] < window[1] - 1):
+        out.notes.append(f"gaps: analysed {out.window[0]:.1f}-{out.window[1]:.1f} s, the "
+                         "longest stretch without any")
+    YA = _highpassed(fl, pedal, sl, s)
+    lines = harmonics.find(YA, pedal, rate, s)
+    out.harmonics = lines
+    Y = harmonics.remove(YA[:, :len(names)], rate, lines)
+    columns = {n: Y[:, k] for k, n in enumerate(names)}
+    seconds = (sl.stop - sl.start) / rate
+    found, points, stack = [], [], []
+    for group in channel_groups(names, fl.axes):
+        Z = group.columns(columns)
+        stack.append(Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0))
+        got, pts = _modes_of_group(group, Z, rate, lines, seconds, s)
+        found += got
+        points += pts
+    out.points = points
+    out.spectrum = _summed_spectrum(np.hstack(stack), rate)
+    out.modes = [m for m in _merge(found) if m.kind == "mode"] + \
+        _harmonics(lines, [m for m in found if m.kind == "harmonic"])
+    out.modes.sort(key=lambda r: r.freq_hz)
+    out.pairs = _pairs(out.modes)
+    return out
+
+
+def _summed_spectrum(Y, rate):
+    from scipy.signal import welch
+
+    f, P = welch(Y, fs=rate, nperseg=min(len(Y), int(25.6 * rate)), axis=0)
+    return f, P.sum(axis=1)
