@@ -16,7 +16,7 @@ from click.testing import CliRunner
 
 import flightgen as fg
 import freqtruth
-from ledl.analysis.estimate.results import write_hdf5
+from ledl.analysis.estimate.results import result_key, write_hdf5
 from ledl.cli import cli
 
 CALM = {"atmosphere.sigma_uv": 0, "atmosphere.sigma_w": 0}
@@ -129,35 +129,50 @@ def test_rudder_authority_bandwidth_is_where_the_truth_falls_3_db(runs):
     assert runs["elevator"][0]["bandwidth"] == []
 
 
-def test_dutch_roll_from_the_sweeps_against_a_saved_estimate(runs, tmp_path):
-    """A flight file with `ledl estimate`'s group holding the simulator's own parameters
-    (bounds 10 % of their typical size): the sweep's Dutch roll agrees with it; with
-    Cn_r doubled it does not, and the command says so."""
-    from ledl.analysis.estimate import model as em
+# per control: the rigid-body mode its sweep shows, the estimator's axis, the flight
+# model's truth in the estimator's names, and a derivative that, doubled, moves the mode
+# where the sweep's fit sees it (the overdamped short period's fit has one pole, the
+# slower root, which Cm_q hardly moves; Cm_alpha does)
+MODE_CHECKS = {
+    "rudder": ("dutch_roll", "lateral", fg.truth_parameters, "Cn_r"),
+    "elevator": ("short_period", "longitudinal", fg.longitudinal_truth, "Cm_alpha"),
+}
 
-    _, _, src, path = runs["rudder"]
-    truth = fg.truth_parameters(src)
+
+@pytest.mark.parametrize("control", sorted(MODE_CHECKS))
+def test_rigid_mode_from_the_sweeps_against_a_saved_estimate(runs, tmp_path, control):
+    """A flight file with `ledl estimate`'s group holding the simulator's own parameters
+    (bounds 10 % of their typical size): the sweep's Dutch roll (rudder) or short period
+    (elevator) agrees with it; with a derivative doubled it does not, and the command
+    says so."""
+    from ledl.analysis.estimate import AXES
+
+    mode, axis_name, truth_of, spoil = MODE_CHECKS[control]
+    axis = AXES[axis_name]
+    _, _, src, path = runs[control]
+    truth = truth_of(src)
 
     def group(scale):
-        params = {n: {"estimate": truth.get(n, em.AERO[n][0] or 0.0), "fixed": False,
-                      "cr_bound": 0.1 * em.AERO[n][1], "identified": True}
-                  for n in em.AERO if n != "vane_x"}
-        params["Cn_r"]["estimate"] *= scale
-        return {"model": "lag", "parameters": params, "converged": True,
+        params = {n: {"estimate": truth.get(n, axis.AERO[n][0] or 0.0), "fixed": False,
+                      "cr_bound": 0.1 * axis.AERO[n][1], "identified": True}
+                  for n in axis.AERO if not n.endswith("vane_x")}
+        params[spoil]["estimate"] *= scale
+        return {"axis": axis_name, "model": "lag", "parameters": params,
+                "converged": True,
                 "manoeuvres": [{"speed": src.P.airframe.speed, "alpha0_deg": 2.0}]}
 
     for scale, agree in ((1.0, True), (2.0, False)):
         copy = tmp_path / f"flight-{scale}.h5"
         copy.write_bytes(path.read_bytes())
-        write_hdf5(copy, {"lag": group(scale)})
+        write_hdf5(copy, {result_key(axis_name, "lag"): group(scale)})
         out = tmp_path / f"f-{scale}.json"
         r = CliRunner().invoke(cli, ["frequency", str(copy), "--manoeuvre", "1",
                                      "--json", str(out)])
         assert r.exit_code == 0, r.output
         rows = json.loads(out.read_text())["rigid_modes"]
-        dutch = [row for row in rows if row["mode"] == "dutch_roll"]
-        assert len(dutch) == 1 and dutch[0]["comparisons"], rows
-        assert dutch[0]["comparisons"][0]["agree"] is agree, dutch
+        mine = [row for row in rows if row["mode"] == mode]
+        assert len(mine) == 1 and mine[0]["comparisons"], rows
+        assert mine[0]["comparisons"][0]["agree"] is agree, mine
         assert ("agree within bounds" if agree else "DO NOT agree") in r.output
 
 

@@ -2,44 +2,52 @@
 room's comparison with the sweeps (frequency.rigid.Reference): this module joins the two
 rooms, which do not import each other.
 
-The estimator's lateral model (estimate/model.py) at the saved parameters, the flight
-condition of its manoeuvres, the default aircraft constants (the JSON does not keep an
---aircraft file's): its four rigid-body eigenvalues are spiral (the slowest), roll (the
-fastest) and the Dutch roll (the other two, a pair or two real roots); the lag model's
-fifth, -1/tau, is the rudder lag. Bounds: each free parameter's Cramer-Rao bound through
-the eigenvalues' derivatives, the parameters taken independent (the JSON keeps no
-covariance; correlated derivatives make this an approximation).
+Each saved estimate's axis model (estimate/lateral.py, estimate/longitudinal.py) at the
+saved parameters, the flight condition of its manoeuvres, the default aircraft constants
+(the JSON does not keep an --aircraft file's). The first four states are the rigid body
+and nothing after them (control lags, gust and wing-bending states) feeds back into
+them, so their block's eigenvalues are the rigid-body modes: lateral, the Dutch roll is
+the pair left when the spiral (the slowest root) and the roll subsidence (the most
+negative) are taken out; longitudinal, the short period is the faster pair (the phugoid
+the slower). Bounds: each free parameter's Cramer-Rao bound through the eigenvalues'
+derivatives, the parameters taken independent (the JSON keeps no covariance; correlated
+derivatives make this an approximation).
 """
 import numpy as np
 
+from ..estimate import AXES
 from ..estimate import model as em
 from ..estimate.results import read_hdf5
 from ..frequency.rigid import Reference
 
 STEP = 1e-3          # finite-difference step, in parameters' typical sizes
+MODE = {"lateral": "dutch_roll", "longitudinal": "short_period"}
 
 
-def _theta(params):
+def _theta(axis, params):
     theta = {}
-    for n, (prior, _typ) in em.AERO.items():
-        p = params.get(n, {})
-        v = p.get("estimate")
+    for n, (prior, _typ) in axis.AERO.items():
+        v = params.get(n, {}).get("estimate")
         theta[n] = float(v) if v is not None else (prior if prior is not None else 0.0)
     return theta
 
 
-def _rigid_eigenvalues(kind, theta, ac, cond):
-    ss = em.matrices(kind, theta, ac, cond)
-    lam = np.linalg.eigvals(ss.A[:4, :4])           # the lag state feeds nothing back
-    lam = sorted(lam, key=abs)
-    spiral, rest = lam[0], lam[1:]
-    roll = min(rest, key=lambda v: v.real)
-    dutch = [v for v in rest if v is not roll]
-    return sorted(dutch, key=lambda v: (v.imag < 0, abs(v))), spiral, roll
+def _mode_eigenvalues(axis, kind, theta, ac, cond):
+    """The mode's two eigenvalues (rad/s), the upper half-plane's first."""
+    lam = sorted(np.linalg.eigvals(axis.matrices(kind, theta, ac, cond).A[:4, :4]), key=abs)
+    if axis.NAME == "lateral":
+        rest = lam[1:]                                  # the spiral is the slowest
+        roll = min(rest, key=lambda v: v.real)
+        pair = [v for v in rest if v is not roll]
+    else:
+        pair = lam[2:]                                  # the phugoid is the slower pair
+    return sorted(pair, key=lambda v: (v.imag < 0, abs(v)))
 
 
-def dutch_roll(data, ac=None):
-    """(eigenvalues, bounds) of the Dutch roll of one saved estimate (its JSON dict)."""
+def mode_eigenvalues(data, ac=None):
+    """(mode, eigenvalues, bounds) of one saved estimate (its JSON dict): the Dutch roll
+    of a lateral model, the short period of a longitudinal one."""
+    axis = AXES[data.get("axis", "lateral")]
     ac = ac or em.Aircraft()
     kind = data.get("model", "lag")
     ms = data.get("manoeuvres") or [{}]
@@ -47,35 +55,38 @@ def dutch_roll(data, ac=None):
     alpha = np.mean([m.get("alpha0_deg", ac.alpha0_deg) for m in ms])
     cond = em.condition(ac, speed, alpha)
     params = data.get("parameters", {})
-    theta = _theta(params)
-    base, _, _ = _rigid_eigenvalues(kind, theta, ac, cond)
+    theta = _theta(axis, params)
+    base = _mode_eigenvalues(axis, kind, theta, ac, cond)
     var = np.zeros(len(base), complex)
     for n, p in params.items():
-        if n not in em.AERO or p.get("fixed") or p.get("cr_bound") is None:
+        if n not in axis.AERO or p.get("fixed") or p.get("cr_bound") is None:
             continue
-        h = STEP * em.AERO[n][1]
+        h = STEP * axis.AERO[n][1]
         th = dict(theta)
         th[n] += h
-        moved, _, _ = _rigid_eigenvalues(kind, th, ac, cond)
+        moved = _mode_eigenvalues(axis, kind, th, ac, cond)
         for k, v in enumerate(base):
             d = (min(moved, key=lambda m: abs(m - v)) - v) / h * p["cr_bound"]
             var[k] += complex(d.real ** 2, d.imag ** 2)
     bounds = tuple(complex(np.sqrt(v.real), np.sqrt(v.imag)) for v in var)
-    return tuple(complex(v) for v in base), bounds
+    return MODE[axis.NAME], tuple(complex(v) for v in base), bounds
 
 
 def references(path):
     """frequency.rigid.Reference per model saved in the flight file's estimate/ group
-    (none when it has none). Lateral models give the Dutch roll."""
+    (none when it has none): lateral models give the Dutch roll, longitudinal ones the
+    short period."""
     out = []
-    for kind, data in read_hdf5(path).items():
-        if kind not in em.MODELS:
+    for key, data in read_hdf5(path).items():
+        if data.get("axis", "lateral") not in AXES or data.get("model") not in \
+                AXES[data.get("axis", "lateral")].MODELS:
             continue
         try:
-            eigs, bounds = dutch_roll(data)
-        except (KeyError, ValueError, np.linalg.LinAlgError):
+            mode, eigs, bounds = mode_eigenvalues(data)
+        except (KeyError, ValueError, TypeError, np.linalg.LinAlgError):
             continue
-        out.append(Reference("dutch_roll", f"ledl estimate, {kind} model", eigs, bounds,
+        out.append(Reference(mode, f"ledl estimate, {data.get('axis', 'lateral')} "
+                                   f"{data['model']} model", eigs, bounds,
                              note="default aircraft constants; bounds from the "
                                   "parameters' Cramer-Rao bounds taken independent"))
     return out

@@ -9,9 +9,11 @@ drives). The references are plain data (`Reference`): whoever has the other mode
 it into eigenvalues (the debrief does it for the estimator's; this room does not import
 that one).
 
-Agreement: each reference eigenvalue inside the sweep's fit band is paired with the
-nearest sweep pole; they agree when they differ by less than AGREE_SIGMAS combined
-bounds (real and imaginary parts each). One outside the band is "not seen by the sweep".
+Agreement: the reference eigenvalues inside the sweep's fit band and the sweep's poles
+are paired one to one, nearest first; a pair agrees when it differs by less than
+AGREE_SIGMAS combined bounds (real and imaginary parts each). One outside the band is
+"not seen by the sweep"; one left without a pole is "not resolved" (an overdamped short
+period's two real roots against a low-order fit's one pole and equivalent delay).
 """
 from dataclasses import dataclass
 
@@ -85,7 +87,7 @@ def compare(sweeps, references):
 
 
 def _against(ref, eigs, band):
-    pairs = []
+    pairs, mine = [], []
     for v, b in zip(ref.eigenvalues, ref.bounds):
         v, b = complex(v), complex(b)
         if v.imag < 0:
@@ -97,12 +99,34 @@ def _against(ref, eigs, band):
         elif not eigs:
             entry.update(agree=False, note="the sweep's fit has no pole this slow")
         else:
-            s, sb = min(eigs, key=lambda e: abs(e[0] - v))
-            entry.update(sweep=_c(s, sb), agree=_agree(s, sb, v, b))
+            mine.append((v, b, entry))
         pairs.append(entry)
+    for (v, b, entry), got in zip(mine, _one_to_one([m[0] for m in mine], eigs)):
+        if got is None:
+            # a low-order fit of an overdamped mode (two real roots) may show one pole and
+            # fold the faster into its equivalent delay: not resolved, not a disagreement
+            entry.update(agree=None, note="not resolved by the sweep's low-order fit "
+                                          "(its other pole took the nearer root)")
+        else:
+            s, sb = got
+            entry.update(sweep=_c(s, sb), agree=_agree(s, sb, v, b))
     judged = [p["agree"] for p in pairs if p["agree"] is not None]
     verdict = None if not judged else all(judged)
     return {"source": ref.source, "pairs": pairs, "agree": verdict, "note": ref.note}
+
+
+def _one_to_one(refs, eigs):
+    """Per reference eigenvalue, the sweep's (pole, bound) paired with it, nearest pairs
+    first, each pole used once (None where the sweep has fewer poles)."""
+    out = [None] * len(refs)
+    todo = sorted((abs(e[0] - v), i, j) for i, v in enumerate(refs)
+                  for j, e in enumerate(eigs))
+    used = set()
+    for _, i, j in todo:
+        if out[i] is None and j not in used:
+            out[i] = eigs[j]
+            used.add(j)
+    return out
 
 
 def _c(v, b):
