@@ -161,3 +161,22 @@ def test_schema_migrates_forward_and_refuses_a_newer_one(tmp_path):
     path.write_bytes(b"garbage" * 200)
     with pytest.raises(schema.CatalogueError, match="not a ledl catalogue"):
         schema.connect(path)
+
+
+def test_the_roll_up_holds_both_axes_of_a_model_kind(folder):
+    """A lateral and a longitudinal lag-model estimate in one flight: Table 6 across
+    flights rolls both up (their keys differ, results.result_key), rigid ones stay out."""
+    from ledl.analysis.estimate.results import write_hdf5
+    from ledl.campaign import summary
+
+    path = folder / "7" / "flight-005.h5"
+    lon = cf.estimate_data({"CL_alpha": (6.2, 0.3), "Cm_q": (-35.0, 4.0)}, 7.8)
+    lon["axis"] = "longitudinal"
+    write_hdf5(path, {"lag": cf.estimate_data({"Cn_beta": (0.0003, 1e-5)}, 7.8),
+                      "longitudinal-lag": lon,
+                      "longitudinal-rigid": cf.estimate_data({"CL_alpha": (9.0, 0.3)}, 7.8)})
+    catalogue.update(folder)
+    db = sqlite3.connect(folder / "campaign.sqlite")
+    rows = {(r["parameter"], r["estimate"]) for r in summary.estimates(db, "lag")
+            if r["flight"] == "7/flight-005.h5"}
+    assert rows == {("Cn_beta", 0.0003), ("CL_alpha", 6.2), ("Cm_q", -35.0)}

@@ -25,7 +25,10 @@ SEED_LAG = {"Cy0": 0.03315, "Cy_beta": -0.004048, "Cy_dr": 0.003210, "Cl0": -0.0
             "Cl_beta": -0.001501, "Cl_p": -0.79, "Cl_r": -0.1456, "Cn0": 0.00001651,
             "Cn_beta": 0.0001996, "Cn_dr": -0.001197, "bias_ay": -0.003343, "tau": 0.017}
 TABLE6_ORDER = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
-                "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "bias_ay", "tau")
+                "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "bias_ay", "tau",
+                # the ailerons, then the short period (not in the seed's Table 6)
+                "Cl_da", "Cn_da", "tau_a", "CL_alpha", "CL_q", "CL_de", "Cm0", "Cm_alpha",
+                "Cm_q", "Cm_de", "tau_e")
 
 
 @dataclasses.dataclass

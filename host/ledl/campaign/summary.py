@@ -56,8 +56,16 @@ def find(db, type_=None, verdict=None, speed=None, tags=None):
 
 
 def estimates(db, model):
-    return _rows(db, "SELECT * FROM estimates WHERE model = ? ORDER BY flight, parameter",
-                 (model,))
+    """The estimate rows of one model kind ("lag", "rigid") on every axis: the lateral
+    result is saved under the kind, the others under "<axis>-<kind>"
+    (analysis/estimate/results.result_key); their parameter names differ."""
+    from ..analysis.estimate import AXES
+    from ..analysis.estimate.results import result_key
+
+    keys = sorted({result_key(axis, model) for axis in AXES})
+    marks = ", ".join("?" * len(keys))
+    return _rows(db, f"SELECT * FROM estimates WHERE model IN ({marks}) "
+                     "ORDER BY flight, parameter", tuple(keys))
 
 
 def models(db):
