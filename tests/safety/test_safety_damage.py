@@ -153,12 +153,14 @@ COMMANDS = {
     "info": lambda p, o: ["info", p],
     "export": lambda p, o: ["export", p, "--csv", "-o", o / "x.csv"],
     "estimate": lambda p, o: ["estimate", p, "--no-save"],
+    "frequency": lambda p, o: ["frequency", p, "--json", o / "f.json"],
+    "modes": lambda p, o: ["modes", p, "--window", "0:150", "--json", o / "m.json"],
     "calibrate": lambda p, o: ["calibrate", p, "--channel", "rudder", "--points", "-10,0,10",
                                "--units", "deg", "-o", o / "cal.toml"],
 }
 
 
-@settings(max_examples=36, **SETTINGS)
+@settings(max_examples=48, **SETTINGS)
 @given(kind=st.sampled_from(H5_KINDS + BYTE_KINDS), command=st.sampled_from(sorted(COMMANDS)),
        data=st.data())
 def test_every_command_on_a_damaged_flight_is_one_line(base, tmp_path, kind, command, data):
@@ -217,12 +219,17 @@ FILE_COMMANDS = {
     "estimate --priors": lambda p: ["estimate", "FLIGHT", "--priors", p, "--no-save"],
     "estimate --json": lambda p: ["estimate", "FLIGHT", "--no-save", "--json", p],
     "export -o": lambda p: ["export", "FLIGHT", "--csv", "-o", p, "--force"],
+    "frequency": lambda p: ["frequency", p],
+    "modes": lambda p: ["modes", p, "--window", "0:150"],
+    "frequency --json": lambda p: ["frequency", "FLIGHT", "--json", p, "--manoeuvre", "1"],
+    "modes --plot": lambda p: ["modes", "FLIGHT", "--window", "0:150", "--plot", p],
 }
+WRITERS = ("estimate --json", "export -o", "frequency --json", "modes --plot")
 # what must not be written over, by the kind of path given as an output
 PRECIOUS = ("flight", "dump")
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=52, **SETTINGS)
 @given(command=st.sampled_from(sorted(FILE_COMMANDS)),
        which=st.sampled_from(["fifo", "device", "folder", "missing", "empty", "flight",
                               "dump"]))
@@ -231,13 +238,13 @@ def test_bad_paths_for_every_command_are_one_line_and_never_hang(base, tmp_path_
     tmp_path = tmp_path_factory.mktemp("paths")
     paths = _bad_paths(tmp_path, base)
     given_path = paths[which]
-    if command == "report" and which == "flight":
+    if which == "flight" and command in ("report", "modes"):
         return  # a good flight: the report is drawn (slow); the folder test has one
     args = [paths["dump"] if a == "DUMP" else paths["flight"] if a == "FLIGHT" else a
             for a in FILE_COMMANDS[command](given_path)]
     sums = {k: digest(v) for k, v in paths.items() if k in ("flight", "dump", "empty")}
     r = clean(run(*args, seconds=60))
-    if which in PRECIOUS and command in ("estimate --json", "export -o"):
+    if which in PRECIOUS and command in WRITERS:
         assert r.exit_code != 0
     assert {k: digest(paths[k]) for k in sums} == sums or command == "convert" \
         and which == "dump"  # convert's own output beside its dump
