@@ -118,3 +118,21 @@ def test_outputs_never_replace_inputs(flight, tmp_path):
     ac.write_text("mass = 110\n")
     r, _ = _run(flight, "--no-save", "--aircraft", ac, "--plot", ac)
     assert r.exit_code == Exit.ERROR and ac.read_text() == "mass = 110\n"
+
+
+def test_doublets_left_out_by_their_verdict_are_named():
+    """The default selection takes doublets judged usable; when it finds none, the error
+    names those it left out and how to fit one anyway."""
+    from types import SimpleNamespace
+
+    from ledl.analysis.estimate.flight import judged_out
+
+    table = [dict(number=1, type="rudder_doublet", verdict="estimation"),
+             dict(number=2, type="elevator_doublet", verdict="qualitative"),
+             dict(number=3, type="aileron_doublet", verdict="refly"),
+             dict(number=4, type="rudder_sweep", verdict="qualitative")]
+    fl = SimpleNamespace(manoeuvres=table)
+    assert judged_out(fl, "longitudinal") == ["M2 elevator doublet: qualitative"]
+    assert judged_out(fl) == ["M2 elevator doublet: qualitative",
+                              "M3 aileron doublet: refly"]
+    assert judged_out(SimpleNamespace(manoeuvres=[])) == []

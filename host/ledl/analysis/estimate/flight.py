@@ -231,6 +231,15 @@ def windows(flight, numbers=(), window=None, axis=None, lead_s=2.0, tail_s=8.0):
     return out
 
 
+def judged_out(flight, axis=None):
+    """Labels of the table's doublets (of that axis) left out by their verdict, e.g.
+    "M2 elevator doublet: qualitative": what the default selection skipped."""
+    return [f"M{mv['number']} {mv['type'].replace('_', ' ')}: {mv['verdict']}"
+            for mv in flight.manoeuvres or ()
+            if mv["type"] in ESTIMATED and mv["verdict"] not in ("estimation", "")
+            and axis in (None, TYPE_AXIS.get(mv["type"]))]
+
+
 def _controls(axis):
     return " or ".join(CONTROLS[axis])
 

@@ -148,6 +148,12 @@ def run(paths, req):
     for path in paths:
         flight = fl.load(path)
         wins = fl.windows(flight, req.numbers, req.window, req.axis)
+        if not wins and not req.numbers and req.window is None:
+            out = fl.judged_out(flight, req.axis)
+            if out:
+                skipped.append(f"{Path(path).name}: no doublet judged usable for "
+                               f"estimation ({', '.join(out)}; --manoeuvre N fits one "
+                               "anyway)")
         for name in AXES:
             mine = [(w.label, w.start, w.end) for w in wins if w.axis == name]
             if not mine:
