@@ -2,6 +2,7 @@
 opening a logger."""
 import contextlib
 import logging
+import math
 import os
 import stat
 import sys
@@ -158,3 +159,19 @@ def cli():
 
     Example: ledl download --port /dev/ttyUSB0 --out flights/
     """
+
+
+def parse_window(text):
+    """--window START:END (s) as (start, end), or None; a click usage error otherwise."""
+    if text is None:
+        return None
+    a, sep, b = text.partition(":")
+    try:
+        start, end = float(a), float(b)
+    except ValueError:
+        raise click.BadParameter("START:END in seconds, e.g. 12.5:30") from None
+    if not (math.isfinite(start) and math.isfinite(end)):
+        raise click.BadParameter("START and END must be finite numbers of seconds")
+    if not sep or end <= start:
+        raise click.BadParameter("START:END with END after START")
+    return start, end

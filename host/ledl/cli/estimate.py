@@ -7,26 +7,11 @@ import click
 
 from ..errors import Exit
 from .campaign import catalogue_after
-from .common import InputPath, _Failure, cli
+from .common import InputPath, _Failure, cli, parse_window
 
 
 def _names(text):
     return [n.strip() for n in (text or "").split(",") if n.strip()]
-
-
-def _window(text):
-    if text is None:
-        return None
-    a, sep, b = text.partition(":")
-    try:
-        start, end = float(a), float(b)
-    except ValueError:
-        raise click.BadParameter("START:END in seconds, e.g. 12.5:30") from None
-    if not (math.isfinite(start) and math.isfinite(end)):
-        raise click.BadParameter("START and END must be finite numbers of seconds")
-    if not sep or end <= start:
-        raise click.BadParameter("START:END with END after START")
-    return start, end
 
 
 def _prior(items):
@@ -121,7 +106,7 @@ def estimate(flights, axis, kind, method, compare, numbers, window, free, also, 
     paths = _flights(flights)
     _check_io(paths, (priors_file, aircraft_file), json_path, plot_path)
     request = run.Request(
-        kind=kind, compare=compare, numbers=tuple(numbers), window=_window(window),
+        kind=kind, compare=compare, numbers=tuple(numbers), window=parse_window(window),
         axis=axis, method=method, free=_names(free) or None, also=_names(also),
         fix=_names(fix), priors=_prior(prior_items), priors_file=priors_file,
         aircraft_file=aircraft_file, outputs=_names(outputs) or None,

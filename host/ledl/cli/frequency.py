@@ -4,20 +4,7 @@ from pathlib import Path
 
 import click
 
-from .common import cli
-
-
-def _window(text):
-    if text is None:
-        return None
-    a, sep, b = text.partition(":")
-    try:
-        start, end = float(a), float(b)
-    except ValueError:
-        raise click.BadParameter("START:END in seconds, e.g. 20:320") from None
-    if not sep or end <= start:
-        raise click.BadParameter("START:END with END after START")
-    return start, end
+from .common import cli, parse_window
 
 
 def _output(path, flight):
@@ -113,7 +100,7 @@ def modes(flight, window, json_path, plot_path):
     plot_path = _output(plot_path, flight) or \
         Path(flight).with_name(f"{Path(flight).stem}-stabilisation.png")
     fl = load_flight(flight)
-    res = flight_modes(fl, _window(window))
+    res = flight_modes(fl, parse_window(window))
     click.echo(output.modes_text(flight, res))
     if json_path:
         output.write_json(output.modes_dict(flight, res), json_path)
