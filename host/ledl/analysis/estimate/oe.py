@@ -41,6 +41,9 @@ class Problem:
     outputs: list                # output names (n_y)
     lower: np.ndarray = None     # physical bounds (or None)
     upper: np.ndarray = None
+    # a cheaper Jacobian for the iterations (forward differences: they need a direction,
+    # the bounds need the accurate one); None: sensitivities throughout
+    iteration_sensitivities: object = None
 
 
 @dataclass
@@ -173,6 +176,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     cost_prev = None
     reason, converged, k = "not started", False, 0
     theta_prev = theta.copy()
+    step_sens = p.iteration_sensitivities or p.sensitivities
     for k in range(1, max_relax + 1):
         w = 1.0 / np.sqrt(R)
         base = theta.copy()
@@ -182,7 +186,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
             return _stack_weighted(p.residuals(base + scale * x), w)
 
         def jac(x):
-            return _stack_jac(p.sensitivities(base + scale * x), w, scale)
+            return _stack_jac(step_sens(base + scale * x), w, scale)
 
         x_lo, x_hi = (lo - base) / scale, (hi - base) / scale
         x0 = np.clip(np.zeros_like(theta), x_lo + 1e-12, x_hi - 1e-12)

@@ -239,16 +239,21 @@ def build(axis, kind, segs, outputs, ac, free, values):
     def residuals(theta):
         return [seg.z - y for seg, y in zip(segs, outputs_of(theta))]
 
-    def sensitivities(theta):
+    def sensitivities(theta, central=True):
         n_p = len(theta)
         sens = [np.zeros(seg.z.shape + (n_p,)) for seg in segs]
-        for j in range(lay.n_shared):               # central differences, all segments
+        y0 = None if central else outputs_of(theta)
+        for j in range(lay.n_shared):               # differences, all segments
             h = 1e-3 * lay.scale[j]
             tp, tm = theta.copy(), theta.copy()
             tp[j] += h
             tm[j] -= h
-            for s, yp, ym in zip(sens, outputs_of(tp), outputs_of(tm)):
-                s[..., j] = -(yp - ym) / (2 * h)
+            if central:
+                for s, yp, ym in zip(sens, outputs_of(tp), outputs_of(tm)):
+                    s[..., j] = -(yp - ym) / (2 * h)
+            else:
+                for s, yp, y in zip(sens, outputs_of(tp), y0):
+                    s[..., j] = -(yp - y) / h
         th, per = lay.unpack(theta, values)
         for i, (seg, (x0, b)) in enumerate(zip(segs, per)):
             bias_vec = bias_vector(axis, outputs, b, values)
@@ -265,7 +270,8 @@ def build(axis, kind, segs, outputs, ac, free, values):
 
     lower, upper = lay.bounds()
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
-                      list(outputs), lower, upper)
+                      list(outputs), lower, upper,
+                      iteration_sensitivities=lambda theta: sensitivities(theta, False))
     return prob, lay, outputs_of
 
 
