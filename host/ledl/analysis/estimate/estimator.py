@@ -31,6 +31,9 @@ QUIET_DEG = 0.5              # controls within this of their first value: not mo
 # and a warning, up to this many typical sizes (output error: one)
 FEM_UNIDENTIFIED = 2.0
 METHODS = ("auto", "output-error", "filter-error")
+# relaxations of R in the output-error fit that starts the filter-error one (and tests
+# the air): the filter's own likelihood takes it from there (docs/ESTIMATION.md, timing)
+START_RELAXATIONS = 1
 
 
 def residual_colour(residuals):
@@ -89,22 +92,30 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
     free = _for_outputs(axis, free, outputs)
     common = dict(axis=axis, kind=kind, outputs=outputs, segs=segs, ac=ac, values=values,
                   output_filter=output_filter, active_inputs=tuple(active_inputs))
-    first = _output_error(free=set(free), **common)
+    # output error to the end where it is the answer; where filter error follows (asked
+    # for, or the air turns out turbulent) it is only that fit's start and the test of
+    # the air, and one relaxation of R does for both
+    first = _output_error(free=set(free), max_relax=None if method == "output-error"
+                          else START_RELAXATIONS, **common)
     level, where, which = air_colour(axis, segs, first.fit.residuals, outputs)
     said = (f"{which} residual variance {level:.1f} times its white part in {where}")
     if method == "output-error" or (method == "auto" and level < COLOURED):
+        if method == "auto":                 # the still air's own fit, to the end
+            first = _output_error(free=set(free), **common)
         first.method_reason = ("asked for" if method == "output-error" else
                                f"still air: {said} (< {COLOURED})")
         return first
     why = ("asked for" if method == "filter-error" else
            f"turbulence: {said} (>= {COLOURED})")
     keep = [o for o in outputs if outputs_given or o not in axis.FEM_LEAVES_OUT]
+    everything, free_all = dict(common), set(free)
     if keep != list(outputs):
         common.update(segs=[_with_outputs(s, outputs, keep) for s in segs], outputs=keep)
         free = _for_outputs(axis, free, keep)
     try:
         est = _filter_error(free=set(free), start=first, **common)
     except (np.linalg.LinAlgError, FloatingPointError) as e:
+        first = _output_error(free=free_all, **everything)   # its answer, to the end
         first.method_reason = why + f"; the filter-error fit failed ({e}): output error"
         first.notes.append("filter error failed; these are output-error estimates")
         return first
@@ -130,12 +141,13 @@ def _with_outputs(seg, outputs, keep):
 
 
 def _output_error(axis, kind, outputs, segs, ac, values, free, output_filter,
-                  active_inputs):
+                  active_inputs, max_relax=None):
     unidentified, notes = [], []
     min_lag = int(round(CORRELATION_WINDOW_S / segs[0].dt))
+    relax = {} if max_relax is None else {"max_relax": max_relax}
     for _ in range(len(free) + 1):
         prob, lay, outputs_of = pb.build(axis, kind, segs, outputs, ac, free, values)
-        fit = oe.fit(prob, min_lag=min_lag)
+        fit = oe.fit(prob, min_lag=min_lag, **relax)
         newly = _worst(fit.unidentified, free)
         if not newly:
             break

@@ -99,13 +99,22 @@ AERO = {
     # (s^2; the seed's "noisy roll gyro"); estimated where the ailerons roll the aircraft
     "roll_mode_gain": (0.0,  0.01),
     "roll_mode_zeta": (0.2,  0.2),    # its damping ratio (the air damps wing bending)
+    # the yaw gyro and the side accelerometer ride the tail boom's side bending (Table
+    # 4, mode 11), which the fin's side force drives: the gyro reads its rate x
+    # boom_r_gain (rad per unit fin side-force coefficient), the accelerometer its
+    # acceleration x boom_ay_gain (m) [sizes: a few tenths of a mrad and a few mm of
+    # mount motion at the fin's 0.01; estimated where the ailerons move]
+    "boom_r_gain":  (0.0,  0.05),
+    "boom_ay_gain": (0.0,  0.5),
 }
 LAGS = ("tau", "tau_a", "tail_lag")    # kept positive; started off 0
 BOUNDS = {"tau": (0.005, 3.0), "tau_a": (0.005, 3.0), "tail_lag": (0.0, 3.0),
           "roll_mode_zeta": (0.02, 2.0)}
-START_AT_TYPICAL = ("roll_mode_gain",)   # a free one at 0 would not switch its mode on
+# a free one at 0 would not switch its mode on
+START_AT_TYPICAL = ("roll_mode_gain", "boom_r_gain", "boom_ay_gain")
 # parameters that only an output shows (left out when it is not fitted)
-OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta"), "tail_side": ("tail_lag",)}
+OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta"), "tail_side": ("tail_lag",),
+                 "r": ("boom_r_gain",), "ay": ("boom_ay_gain",)}
 # outputs the filter-error method leaves out unless asked for: in turbulence the tail
 # gauge reads mostly the boom's own bending (modes 11 and 8, which gusts excite); fitted,
 # it moved vane_x and Cy_dr by ~2 bounds in calm dawn air and tau by up to 4 bounds
@@ -116,7 +125,7 @@ SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p
 UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else
              "per rad of pb/2V" if n.endswith(("_p", "_r")) else "1") for n in AERO}
 UNITS.update(tau="s", tau_a="s", tail_lag="s", vane_x="m", roll_mode_gain="s^2",
-             roll_mode_zeta="1")
+             roll_mode_zeta="1", boom_r_gain="rad", boom_ay_gain="m")
 CONVENTIONS = ("beta and control derivatives per degree, rate derivatives per radian of "
                "pb/2V (R = 57.3 deg/rad, as pEst); tau, tau_a in s; bias_ay in g")
 
@@ -133,20 +142,27 @@ CONVENTIONS = ("beta and control derivatives per degree, rate derivatives per ra
 COMMON = ("Cy_beta", "Cl0", "Cl_beta", "Cl_r", "Cn0", "Cn_beta", "Cn_r", "vane_x",
           "bias_ay", "bias_tail_side")
 ROLL_MODE = ("roll_mode_gain", "roll_mode_zeta")
+BOOM_MODE = ("boom_r_gain", "boom_ay_gain")
 FOR_INPUT = {
-    "rigid": {"rudder": ("Cy_dr", "Cn_dr"), "aileron": ("Cl_da", "Cn_da") + ROLL_MODE},
+    "rigid": {"rudder": ("Cy_dr", "Cn_dr"),
+              "aileron": ("Cl_da", "Cn_da") + ROLL_MODE + BOOM_MODE},
     "lag": {"rudder": ("Cy_dr", "Cn_dr", "tau", "tail_lag"),
-            "aileron": ("Cl_da", "Cn_da", "tau_a") + ROLL_MODE},
+            "aileron": ("Cl_da", "Cn_da", "tau_a") + ROLL_MODE + BOOM_MODE},
 }
 MODELS = ("lag", "rigid")
 
 
 def free_set(kind, active_inputs):
-    """The default estimated set for the inputs the manoeuvres move."""
+    """The default estimated set for the inputs the manoeuvres move. The boom's bending
+    only where the ailerons move without the rudder: with rudder input (the fin's load
+    at its largest, the boom's bending with it) the mode let the filter-error bounds
+    shrink 3x and the estimates fall up to 14 bounds off (docs/ESTIMATION.md)."""
     out = list(COMMON)
     for name in INPUTS:
         if name in active_inputs:
             out += FOR_INPUT[kind][name]
+    if "rudder" in active_inputs:
+        out = [n for n in out if n not in BOOM_MODE]
     return out
 
 
@@ -195,6 +211,27 @@ def noise(kind, gusts, ac, cond):
     return out
 
 
+def mode_states(kind, theta, gusts=False):
+    """name -> (eta, eta') state indices of the structural modes the model carries: the
+    roll gyro's wing bending ("roll") and the tail boom's side bending ("boom"), each
+    where a gain of its pickup is not 0."""
+    out, k = {}, n_states(kind, gusts)
+    for name, gains in (("roll", ("roll_mode_gain",)), ("boom", BOOM_MODE)):
+        if any(theta.get(g, 0.0) != 0.0 for g in gains):
+            out[name], k = (k, k + 1), k + 2
+    return out
+
+
+def settle_modes(kind, theta, gusts, A, B, x, u0):
+    """The boom's bending at its quasi-static value for the initial state x (in place):
+    a manoeuvre starts with the fin's side force already bending the boom."""
+    ib = mode_states(kind, theta, gusts).get("boom")
+    if ib is not None:
+        ie, ied = ib
+        x[ie] = 0.0
+        x[ie] = -(A[ied] @ x + B[ied] @ u0) / A[ied, ie]
+
+
 def gust_time(ac, cond):
     return ac.altitude / cond.speed
 
@@ -209,8 +246,9 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
     qS = 0.5 * ac.rho * V * V * ac.area
     b2v = ac.span / (2.0 * V)
     n_base = n_states(kind, gusts)
-    flex = theta.get("roll_mode_gain", 0.0) != 0.0
-    n = n_base + (2 if flex else 0)      # the wing-bending states go last
+    modes = mode_states(kind, theta, gusts)     # the structural modes' states go last
+    flex, boom = "roll" in modes, "boom" in modes
+    n = n_base + 2 * len(modes)
     lag = kind == "lag"
     ib, ip, ir, iphi = range(4)
     idr, ida = (4, 5) if lag else (None, None)
@@ -255,7 +293,7 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
     e = np.zeros(n)
     e[ib], e[ip], e[ir] = ky * theta["Cy0"], kl * theta["Cl0"], kn * theta["Cn0"]
     if flex:                   # eta'' + 2 zeta w eta' + w^2 eta = w^2 p'
-        ie, ied = n_base, n_base + 1
+        ie, ied = modes["roll"]
         w = 2.0 * math.pi * ac.roll_mode_hz
         A[ie, ied] = 1.0
         A[ied] += w * w * A[ip]
@@ -263,6 +301,18 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
         e[ied] += w * w * e[ip]
         A[ied, ie] -= w * w
         A[ied, ied] -= 2.0 * theta["roll_mode_zeta"] * w
+    if boom:                   # the same, driven by the fin's side-force coefficient
+        ie, ied = modes["boom"]
+        w = 2.0 * math.pi * ac.boom_mode_hz
+        w2 = w * w
+        A[ie, ied] = 1.0
+        A[ied, ib] += w2 * theta["Cy_beta"] * R
+        if lag:
+            A[ied, idr] += w2 * theta["Cy_dr"] * R
+        else:
+            B[ied, 0] += w2 * theta["Cy_dr"] * R
+        A[ied, ie] -= w2
+        A[ied, ied] -= 2.0 * ac.boom_mode_zeta * w
 
     rows_C, rows_D, const = [], [], []
     for name in outputs:
@@ -276,10 +326,16 @@ def matrices(kind, theta, ac, cond, outputs=OUTPUTS, gusts=False):
                 c[n_base + 1] = R * theta["roll_mode_gain"]
         elif name == "r":
             c[ir] = R
+            if boom:
+                c[modes["boom"][1]] = R * theta["boom_r_gain"]
         elif name == "ay":
             c = qS / ac.mass * cy[0] + ac.accel_x * A[ir] - ac.accel_z * A[ip]
             d = qS / ac.mass * cy[1] + ac.accel_x * B[ir] - ac.accel_z * B[ip]
             k = qS / ac.mass * theta["Cy0"] + ac.accel_x * e[ir] - ac.accel_z * e[ip]
+            if boom:
+                ied = modes["boom"][1]
+                c = c + theta["boom_ay_gain"] * A[ied]
+                d = d + theta["boom_ay_gain"] * B[ied]
         elif name == "tail_side":
             kt = qS * ac.tail_arm * R
             c[ib] = kt * theta["Cy_beta"]

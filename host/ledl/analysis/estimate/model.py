@@ -44,6 +44,10 @@ class Aircraft:
     # ride (seed Table 4: mode 9 asymmetric, mode 7 symmetric), Hz
     roll_mode_hz: float = 0.879
     heave_mode_hz: float = 0.559
+    # the tail boom's first side bending (Table 4, mode 11), which the yaw gyro and the
+    # side accelerometer ride, and its damping ("20 % of critical" [seed III])
+    boom_mode_hz: float = 1.183
+    boom_mode_zeta: float = 0.2
     tail_arm: float = 2.5           # l: tail-side strain gauge to rudder hinge, m
     vane_x: float = 1.5             # sideslip vane ahead of the CG, m
     alpha_vane_x: float = 1.5       # angle-of-attack vane ahead of the CG, m
@@ -58,7 +62,8 @@ class Aircraft:
         size or speed that is not positive), as short phrases; empty when all is well."""
         out = []
         positive = ("span", "area", "mass", "Ix", "Iy", "Iz", "rho", "lift_to_drag",
-                    "speed", "altitude", "roll_mode_hz", "heave_mode_hz")
+                    "speed", "altitude", "roll_mode_hz", "heave_mode_hz", "boom_mode_hz",
+                    "boom_mode_zeta")
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, bool):

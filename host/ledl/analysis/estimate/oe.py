@@ -41,6 +41,9 @@ class Problem:
     outputs: list                # output names (n_y)
     lower: np.ndarray = None     # physical bounds (or None)
     upper: np.ndarray = None
+    # cheaper sensitivities for the iterations (forward differences: they need only a
+    # direction); None: `sensitivities` throughout. The bounds always use those.
+    rough_sensitivities: object = None
 
 
 @dataclass
@@ -169,6 +172,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     lo = -np.inf * np.ones_like(theta) if p.lower is None else np.asarray(p.lower, float)
     hi = np.inf * np.ones_like(theta) if p.upper is None else np.asarray(p.upper, float)
     R = _variances(p.residuals(theta))
+    rough = p.rough_sensitivities or p.sensitivities
     evaluations = 0
     cost_prev = None
     reason, converged, k = "not started", False, 0
@@ -182,7 +186,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
             return _stack_weighted(p.residuals(base + scale * x), w)
 
         def jac(x):
-            return _stack_jac(p.sensitivities(base + scale * x), w, scale)
+            return _stack_jac(rough(base + scale * x), w, scale)
 
         x_lo, x_hi = (lo - base) / scale, (hi - base) / scale
         x0 = np.clip(np.zeros_like(theta), x_lo + 1e-12, x_hi - 1e-12)

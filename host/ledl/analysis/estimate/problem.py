@@ -200,22 +200,27 @@ class SegmentModel:
     filtered: m.StateSpace
     dm: m.Discrete
     lags: np.ndarray
+    theta: dict = None           # the parameters it was made with
+    gusts: bool = False
 
 
 def segment_model(axis, kind, th, ac, seg, outputs, gusts=False):
     raw = axis.matrices(kind, th, ac, seg.cond, outputs, gusts=gusts)
     lags = seg.lags + axis.output_lags(th, outputs)
     filtered = m.with_output_filter(raw, lags)
-    return SegmentModel(raw, filtered, m.discretize(filtered, seg.dt), lags)
+    return SegmentModel(raw, filtered, m.discretize(filtered, seg.dt), lags, th, gusts)
 
 
 def full_state(axis, kind, sm, seg, x0):
     """The initial state of sm's states: the physical ones x0, the control lags at the
-    recorded controls, output filters at their first output, gust states at 0."""
+    recorded controls, structural modes at rest where the axis says so, output filters
+    at their first output, gust states at 0."""
     xs = np.zeros(sm.raw.A.shape[0])
     xs[:len(axis.STATES)] = x0
     for si, ui in axis.input_lags(kind):
         xs[si] = seg.u[0, ui]
+    if hasattr(axis, "settle_modes"):
+        axis.settle_modes(kind, sm.theta, sm.gusts, sm.raw.A, sm.raw.B, xs, seg.u[0])
     y0 = sm.raw.C @ xs + sm.raw.D @ seg.u[0] + sm.raw.k
     return np.concatenate([xs, y0[sm.lags > 0]])
 
@@ -229,43 +234,60 @@ def build(axis, kind, segs, outputs, ac, free, values):
     """The output-error oe.Problem, its Layout and the model-outputs function."""
     lay = Layout(axis, kind, outputs, segs, free, values)
     n_init = len(lay.initial)
+    last = {}                # the latest evaluation: least_squares asks f, then J, at x
 
     def outputs_of(theta):
-        th, per = lay.unpack(theta, values)
-        return [simulate(axis, kind, th, ac, seg, outputs, x0,
-                         bias_vector(axis, outputs, b, values))
-                for seg, (x0, b) in zip(segs, per)]
+        key = theta.tobytes()
+        if key not in last:
+            th, per = lay.unpack(theta, values)
+            last.clear()
+            last[key] = [simulate(axis, kind, th, ac, seg, outputs, x0,
+                                  bias_vector(axis, outputs, b, values))
+                         for seg, (x0, b) in zip(segs, per)]
+        return last[key]
 
     def residuals(theta):
         return [seg.z - y for seg, y in zip(segs, outputs_of(theta))]
 
-    def sensitivities(theta):
+    def sensitivities(theta, central=True):
+        """Central differences for the shared parameters (forward ones with
+        central=False: the iterations need only a direction); the initial states
+        and biases enter linearly: exact."""
         n_p = len(theta)
         sens = [np.zeros(seg.z.shape + (n_p,)) for seg in segs]
-        for j in range(lay.n_shared):               # central differences, all segments
+        base = outputs_of(theta)
+        for j in range(lay.n_shared):
             h = 1e-3 * lay.scale[j]
-            tp, tm = theta.copy(), theta.copy()
+            tp = theta.copy()
             tp[j] += h
-            tm[j] -= h
-            for s, yp, ym in zip(sens, outputs_of(tp), outputs_of(tm)):
-                s[..., j] = -(yp - ym) / (2 * h)
+            plus = outputs_of(tp)
+            if central:
+                tm = theta.copy()
+                tm[j] -= h
+                minus, span = outputs_of(tm), 2 * h
+            else:
+                minus, span = base, h
+            for s, yp, ym in zip(sens, plus, minus):
+                s[..., j] = -(yp - ym) / span
         th, per = lay.unpack(theta, values)
         for i, (seg, (x0, b)) in enumerate(zip(segs, per)):
-            bias_vec = bias_vector(axis, outputs, b, values)
-            y = simulate(axis, kind, th, ac, seg, outputs, x0, bias_vec)
+            sm = segment_model(axis, kind, th, ac, seg, outputs)
+            xs = full_state(axis, kind, sm, seg, x0)
             cols = list(lay.segment_columns(i))
-            for c, j in enumerate(cols[:n_init]):     # linear in x0: one step exact
+            for c, j in enumerate(cols[:n_init]):     # linear in x0: its free response
                 x1 = np.array(x0, float)
                 x1[c] += lay.scale[j]
-                y1 = simulate(axis, kind, th, ac, seg, outputs, x1, bias_vec)
-                sens[i][..., j] = -(y1 - y) / lay.scale[j]
+                dx = full_state(axis, kind, sm, seg, x1) - xs
+                free = m.run_states(sm.dm.Ad, dx, np.zeros((len(seg.u) - 1, len(dx))))
+                sens[i][..., j] = -(free @ sm.dm.C.T) / lay.scale[j]
             for o, j in zip(lay.biases, cols[n_init:]):
                 sens[i][:, outputs.index(o), j] = -axis.BIAS_FACTOR.get(o, 1.0)
         return sens
 
     lower, upper = lay.bounds()
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
-                      list(outputs), lower, upper)
+                      list(outputs), lower, upper,
+                      rough_sensitivities=lambda theta: sensitivities(theta, False))
     return prob, lay, outputs_of
 
 
