@@ -17,7 +17,8 @@ scatter of the estimates over the seeds against their rms bound (1: bounds hones
               and 5 seeds at three times the default turbulence
     elevator  a flight of three elevator doublets in the longitudinal mount, 5 seeds,
               calm dawn and still air
-    aileron   a flight of three aileron doublets, 5 seeds, calm dawn and still air
+    aileron   a flight of three aileron doublets, 5 seeds, calm dawn and still air (and
+              still air with other aileron derivatives)
 """
 import argparse
 import os
@@ -36,6 +37,7 @@ from ledl.analysis.estimate import run  # noqa: E402
 STIFF = {"control_through_boom": "false"}
 STILL = {"atmosphere.sigma_uv": 0, "atmosphere.sigma_w": 0}
 TRIPLE = {"atmosphere.sigma_uv": 0.6, "atmosphere.sigma_w": 0.3}
+OTHER_AILERONS = {"lateral.Clda": 0.0025, "lateral.Cnda": -0.0018}   # not the defaults
 RUDDER = ("Cy_beta", "Cy_dr", "Cl_beta", "Cl_r", "Cn_beta", "Cn_r", "Cn_dr", "Cn0", "tau",
           "vane_x")
 ELEVATOR = ("CL_alpha", "CL_q", "CL_de", "Cm_alpha", "Cm_q", "Cm_de", "tau_e")
@@ -138,6 +140,9 @@ def main():
                        lat)
             statistics(d, "aileron still air", "aileron-doublets", five, STILL, "lag",
                        AILERON, lat)
+            statistics(d, "aileron still air, another aircraft (Cl_da 0.0025, Cn_da -0.0018)",
+                       "aileron-doublets", five, {**STILL, **OTHER_AILERONS}, "lag", AILERON,
+                       lat)
 
 
 if __name__ == "__main__":

@@ -31,6 +31,11 @@ QUIET_DEG = 0.5              # controls within this of their first value: not mo
 # and a warning, up to this many typical sizes (output error: one)
 FEM_UNIDENTIFIED = 2.0
 METHODS = ("auto", "output-error", "filter-error")
+# filter error estimates the axis's FEM_ADDS (the roll gyro's wing bending) where they
+# raise ln L by more than this: the likelihood-ratio test for two more parameters at
+# 95 % (chi-square(2) / 2 = 3.0). Measured on rudder doublets (docs/ESTIMATION.md): 0-1.2
+# in calm dawn air, 5-39 at three times its turbulence
+WORTH_ESTIMATING = 3.0
 # relaxations of R in the output-error fit that starts the filter-error one (and tests
 # the air): the filter's own likelihood takes it from there (docs/ESTIMATION.md, timing)
 START_RELAXATIONS = 1
@@ -74,14 +79,18 @@ def starting_values(axis, aircraft, outputs, priors):
 
 
 def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filter="auto",
-             method="auto", active_inputs=(), outputs_given=False):
+             method="auto", active_inputs=(), outputs_given=False, filter_adds=None):
     """Fit; parameters not identified are held at their prior and the fit repeated.
-    outputs_given: the outputs were asked for (filter error then keeps them all)."""
+    outputs_given: the outputs were asked for (filter error then keeps them all);
+    filter_adds: what filter error estimates besides `free` (None: the axis's FEM_ADDS
+    with the default set, nothing with one asked for)."""
     if kind not in axis.MODELS:
         raise EstimateError(f"unknown model {kind!r} ({' or '.join(axis.MODELS)})")
     if method not in METHODS:
         raise EstimateError(f"unknown method {method!r} ({', '.join(METHODS)})")
     values = starting_values(axis, ac, outputs, priors)
+    if filter_adds is None:
+        filter_adds = getattr(axis, "FEM_ADDS", ()) if free is None else ()
     free = set(axis.free_set(kind, active_inputs) if free is None else free)
     bad = [n for n in free if n not in values]
     if bad:
@@ -112,8 +121,11 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
     if keep != list(outputs):
         common.update(segs=[_with_outputs(s, outputs, keep) for s in segs], outputs=keep)
         free = _for_outputs(axis, free, keep)
+    adds = _for_outputs(axis, set(filter_adds), keep) - free
     try:
         est = _filter_error(free=set(free), start=first, **common)
+        if adds:
+            est = _with_more(est, adds, free, first, common)
     except (np.linalg.LinAlgError, FloatingPointError) as e:
         first = _output_error(free=free_all, **everything)   # its answer, to the end
         first.method_reason = why + f"; the filter-error fit failed ({e}): output error"
@@ -125,6 +137,19 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
                          " (turbulence excites what the model does not have; --outputs "
                          "keeps it)")
     return est
+
+
+def _with_more(est, adds, free, first, common):
+    """The filter-error fit with `adds` estimated too, where the likelihood-ratio test
+    says they are worth it (and they stay identified), else est."""
+    more = _filter_error(free=free | adds, start=first, **common)
+    gain = est.noise["neg_log_likelihood"] - more.noise["neg_log_likelihood"]
+    if gain <= WORTH_ESTIMATING or not adds & set(more.free):
+        return est
+    more.notes.append(f"estimated {', '.join(sorted(adds & set(more.free)))} as well: ln L "
+                      f"{gain:.1f} higher with them (likelihood-ratio test, > "
+                      f"{WORTH_ESTIMATING})")
+    return more
 
 
 def _for_outputs(axis, free, outputs):

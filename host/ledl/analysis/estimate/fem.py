@@ -43,11 +43,16 @@ LOG_STEP = 1e-3             # central-difference step of ln q and ln Rm
 # ln q is kept within this range of the typical intensities: at the bottom the noise is
 # negligible (the fit is output error's), the top is turbulence no glider flies in
 Q_RANGE = (1e-6, 1e4)
-# Rm is kept above this share of its start (the residuals' white-noise level): below
-# it the filter already trusts that sensor completely, the likelihood no longer depends
-# on Rm and the doubling would divide by ~0
-RM_FLOOR = 1e-3
+# Rm is kept above this share of the output's white-noise level (half the mean square
+# of its first differences): a filter allowed to trust a sensor completely reads every
+# pickup the model lacks as dynamics. At 1e-3 the beta vane's and the accelerometer's
+# Rm sat on it at three times the default turbulence, and the bounds were too small
+# (every derivative covered on 2 of 5 seeds; at 0.1 and 0.3: 4 of 5; docs/ESTIMATION.md)
+RM_FLOOR = 0.1
 SDA_ITERATIONS = 60         # doubling steps (quadratic convergence: ~10 needed)
+# converged: the last step changed ln L by < tol_nll and a full (undamped) scoring step
+# would gain less than this more (a tenth of the 0.5 one bound is worth)
+GAIN_LEFT = 0.05
 
 
 @dataclass
@@ -76,6 +81,9 @@ class Problem:
     q_scale: np.ndarray          # their typical sizes
     rm0: np.ndarray              # starting measurement-noise variances (ny)
     dts: list                    # sample interval per segment, s
+    # the outputs' white-noise levels (ny), which RM_FLOOR refers to (None: rm0); a fit
+    # warm-started from another's Rm keeps the same floor
+    rm_white: np.ndarray = None
 
 
 @dataclass
@@ -249,16 +257,26 @@ def _fit(p, max_iter=40, tol_nll=0.01, tol_step=1e-4, min_lag=None):
     ev = _Evaluator(p, p.dts)
     phi = np.concatenate([p.theta0, np.log(p.q0), np.log(p.rm0)])
     scale = np.concatenate([p.scale, np.ones(nq + ny)])
-    lo = np.concatenate([p.lower, np.log(Q_RANGE[0] * p.q_scale), np.log(RM_FLOOR * p.rm0)])
+    white = p.rm0 if p.rm_white is None else p.rm_white
+    lo = np.concatenate([p.lower, np.log(Q_RANGE[0] * p.q_scale), np.log(RM_FLOOR * white)])
     hi = np.concatenate([p.upper, np.log(Q_RANGE[1] * p.q_scale), np.full(ny, np.inf)])
     steps = np.concatenate([1e-3 * p.scale, np.full(nq + ny, LOG_STEP)])
     lam, converged, reason, k = 1e-3, False, "iteration limit", 0
     base, de, dS = _derivatives(ev, p, phi, steps, lo, central=False)
     nll = _nll(base)
+    drop = math.inf
     for k in range(1, max_iter + 1):
         g, M, _ = _score(base, de, dS)
         Ms = M * scale[:, None] * scale[None, :]
         gs = g * scale
+        # what a full scoring step would still gain: a small last change with a large
+        # damping is no sign of the optimum (the fit stopped 100-200 in ln L short)
+        full = _bounded_step(Ms, gs, 1e-6, phi, lo, hi, scale)
+        gain_left = math.inf if full is None else -float(gs @ full) / 2
+        if drop < tol_nll and gain_left < GAIN_LEFT:
+            converged, reason = True, "likelihood change"
+            k -= 1
+            break
         improved = False
         for _ in range(12):
             dx = _bounded_step(Ms, gs, lam, phi, lo, hi, scale)
@@ -284,9 +302,10 @@ def _fit(p, max_iter=40, tol_nll=0.01, tol_step=1e-4, min_lag=None):
         phi, nll = trial, trial_nll
         lam = max(lam / 10, 1e-6)
         # a change of 0.01 in ln L is far below the 0.5 one standard deviation of any
-        # parameter is worth: the tail of a slow (linear) convergence is not waited for
-        if drop < tol_nll or step < tol_step:
-            converged, reason = True, ("likelihood change" if drop < tol_nll else "step size")
+        # parameter is worth: the tail of a slow (linear) convergence is not waited for,
+        # once a full step would gain little more either (checked at the loop's top)
+        if step < tol_step:
+            converged, reason = True, "step size"
             break
         base, de, dS = _derivatives(ev, p, phi, steps, lo, central=False)
     base, de, dS = _derivatives(ev, p, phi, steps, lo)

@@ -90,7 +90,7 @@ def build(axis, kind, segs, outputs, ac, free, values, start=None, q0=None, rm0=
         data=[(s.u, s.z) for s in segs], outputs=list(outputs), noise_names=names,
         q0=typical.copy() if q0 is None else np.asarray(q0, float), q_scale=typical,
         rm0=white_level(segs) if rm0 is None else np.asarray(rm0, float),
-        dts=[s.dt for s in segs])
+        dts=[s.dt for s in segs], rm_white=white_level(segs))
     return problem, lay
 
 

@@ -120,6 +120,11 @@ OUTPUT_PARAMS = {"p": ("roll_mode_gain", "roll_mode_zeta"), "tail_side": ("tail_
 # it moved vane_x and Cy_dr by ~2 bounds in calm dawn air and tau by up to 4 bounds
 # (0.44 s) at three times the turbulence (docs/ESTIMATION.md)
 FEM_LEAVES_OUT = ("tail_side",)
+# what filter error estimates besides the default set (where the output is fitted):
+# the roll gyro's wing bending, which turbulence excites (the wing's uneven gusts);
+# without it the gyro's coloured innovations moved Cy_beta by up to 4.5 bounds at three
+# times the default turbulence (docs/ESTIMATION.md)
+FEM_ADDS = ("roll_mode_gain", "roll_mode_zeta")
 SEED_NAMES = ("Cy0", "Cy_beta", "Cy_p", "Cy_r", "Cy_dr", "Cl0", "Cl_beta", "Cl_p", "Cl_r",
               "Cl_dr", "Cn0", "Cn_beta", "Cn_p", "Cn_r", "Cn_dr", "tau")
 UNITS = {n: ("per degree" if n.endswith(("_beta", "_dr", "_da")) else

@@ -190,7 +190,8 @@ def run(paths, req):
                                      {k: v for k, v in priors.items()
                                       if k in _known(axis)},
                                      req.output_filter, method, active,
-                                     outputs_given=req.outputs is not None)
+                                     outputs_given=req.outputs is not None,
+                                     filter_adds=_filter_adds(req, axis, free_file))
             if why is None:
                 method, why = est.method, f"as the {kind} model: {est.method_reason}"
             else:
@@ -213,6 +214,13 @@ def _ordered(data):
     rank = {"rigid": 0, "lag": 1}
     return sorted(data, key=lambda k: (list(AXES).index(data[k]["axis"]),
                                        rank.get(data[k]["model"], 2)))
+
+
+def _filter_adds(req, axis, free_file):
+    """What filter error adds to the default set (none to a set asked for)."""
+    if req.free or free_file:
+        return ()
+    return tuple(n for n in getattr(axis, "FEM_ADDS", ()) if n not in req.fix)
 
 
 def _free_set(req, axis, kind, free_file, active):
