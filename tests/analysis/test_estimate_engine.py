@@ -92,6 +92,33 @@ def test_output_filter_applied_only_where_the_input_lacks_it():
     assert np.any(np.isclose(ev, -10.0))
 
 
+def test_the_boom_bending_reads_only_while_the_fin_force_changes():
+    """The yaw gyro and side accelerometer ride the boom's side bending: at rest (the
+    bending at its quasi-static value, settle_modes) they read the rigid body alone;
+    the bending's rate reaches the gyro by boom_r_gain. The mode only with ailerons and
+    no rudder input (free_set)."""
+    ac, th = m.Aircraft(), {n: v[0] for n, v in lateral.AERO.items()}
+    th.update(vane_x=1.5, boom_r_gain=0.03, boom_ay_gain=0.13)
+    cond, outs = m.condition(ac), ("beta", "r", "ay")
+    flex = lateral.matrices("lag", th, ac, cond, outs)
+    rigid = lateral.matrices("lag", {**th, "boom_r_gain": 0.0, "boom_ay_gain": 0.0}, ac,
+                             cond, outs)
+    n = rigid.A.shape[0]
+    assert flex.A.shape[0] == n + 2
+    x = np.random.default_rng(1).normal(size=n) * 0.02
+    u = np.array([0.01, -0.05])
+    xs = np.concatenate([x, [0.0, 0.0]])
+    lateral.settle_modes("lag", th, False, flex.A, flex.B, xs, u)
+    assert abs(flex.A[n + 1] @ xs + flex.B[n + 1] @ u) < 1e-12      # eta'' = 0
+    assert np.allclose(flex.C @ xs + flex.D @ u, rigid.C @ x + rigid.D @ u)
+    xs[n + 1] = 0.5                                                  # eta' (per s)
+    gyro = (flex.C @ xs)[1] - (rigid.C @ x)[1]
+    assert gyro == pytest.approx(m.R * 0.03 * 0.5)
+    assert "boom_r_gain" in lateral.free_set("lag", ["aileron"])
+    assert "boom_r_gain" not in lateral.free_set("lag", ["aileron", "rudder"])
+    assert "boom_r_gain" not in lateral.free_set("lag", ["rudder"])
+
+
 @pytest.fixture(scope="module")
 def stiff_flight(tmp_path_factory):
     frames, _ = fg.simulate(seed=0, overrides=STIFF)

@@ -106,3 +106,19 @@ def test_json_interface(stiff_fits):
     assert set(data["cost"]) == {"beta", "p", "r", "ay", "tail_side"}
     # the seed's units: a_y bias in g, near the simulator's -0.003343 g
     assert abs(p["bias_ay"]["estimate"] + 0.003343) < 5 * p["bias_ay"]["cr_bound"]
+
+
+def test_aileron_doublets_in_still_air_with_the_boom_in_the_yaw_gyro(tmp_path):
+    """Another aircraft's ailerons (Cl_da 0.0025, Cn_da -0.0018 per degree) in still air:
+    output error; the yaw gyro and side accelerometer ride the boom's side bending,
+    which the model carries (without it Cn_da came out 5 bounds off; the bench: Cl_da
+    4/5, Cn_da 5/5 seeds within 3 bounds)."""
+    frames, src = fg.simulate("aileron-doublets", seed=1, overrides={
+        **STIFF, "lateral.Clda": 0.0025, "lateral.Cnda": -0.0018})
+    path = fg.write_flight(tmp_path / "flight-001.h5", frames, axes=src.axes)
+    data = run.run([path], run.Request(kind="lag")).data["lag"]
+    assert data["method"] == "output-error"
+    p, truth = data["parameters"], fg.truth_parameters(src)
+    for name in ("Cl_da", "Cn_da"):
+        assert abs(p[name]["estimate"] - truth[name]) <= 3 * p[name]["cr_bound"], p[name]
+    assert p["boom_ay_gain"]["identified"] and p["boom_ay_gain"]["estimate"] > 0

@@ -16,7 +16,9 @@ bound corrected for coloured residuals (Morelli & Klein 1995):
 with Ree the residuals' auto- and cross-correlation within each segment (the biased
 estimate under a Bartlett window of max_lag samples, which keeps the bracket positive
 semi-definite; Grauer & Morelli 2016: a few lags suffice; all lags of a short record
-are noisy, see docs/ESTIMATION.md for the measured choice).
+are noisy, see docs/ESTIMATION.md for the measured choice), plus what quantities held
+fixed but known only to within some sigma would move ("consider" parameters: the
+controls' timing).
 """
 from dataclasses import dataclass, field
 import math
@@ -44,6 +46,10 @@ class Problem:
     # cheaper sensitivities for the iterations (forward differences: they need only a
     # direction); None: `sensitivities` throughout. The bounds always use those.
     rough_sensitivities: object = None
+    # quantities held fixed but known only to within sigma ("consider" parameters): a
+    # list of (name, sigma, theta -> [(n_i, n_y)] d(residual)/d(quantity)); the
+    # parameters each would move go into the corrected bounds
+    consider: list = field(default_factory=list)
 
 
 @dataclass
@@ -142,6 +148,19 @@ def coloured_bracket(res, sens, R, max_lag=None, min_lag=None):
     return 0.5 * (out + out.T)
 
 
+def considered(consider, theta, sens, R, cov):
+    """Covariance the considered quantities add: each moves the estimate by
+    d theta = -M^-1 J' R^-1 d(residual) per unit (the fit absorbs what it cannot
+    model), times its sigma."""
+    out = np.zeros_like(cov)
+    w = 1.0 / R
+    for _, sigma, dres in consider:
+        g = sum(np.einsum("tip,i,ti->p", s, w, d) for s, d in zip(sens, dres(theta)))
+        shift = -cov @ g * sigma
+        out += np.outer(shift, shift)
+    return out
+
+
 def _bounds(M, bracket, scale):
     """Plain and corrected covariance in physical units, computed in scaled units."""
     S = np.diag(scale)
@@ -210,6 +229,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     M = information(sens, R)
     B = coloured_bracket(res, sens, R, max_lag, min_lag)
     cov, cov_c, Mi = _bounds(M, B, scale)
+    cov_c = cov_c + considered(p.consider, theta, sens, R, cov)
     cr = np.sqrt(np.maximum(np.diag(cov), 0.0))
     crc = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
     seen = np.sqrt(np.diag(M)) * scale                 # a column the data never move

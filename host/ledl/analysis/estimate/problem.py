@@ -6,6 +6,7 @@ engines; this module holds what both engines share: the segments, the parameter 
 one manoeuvre's model at a parameter vector, and the output-error problem.
 """
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -15,6 +16,13 @@ from . import oe
 from .model import R
 
 MIN_SAMPLES = 40
+# the controls' timing against the responses is known only to within half the logger's
+# ADC tick (5 ms: 200 Hz, 10 samples a frame at 20 Hz; where within its tick a deflection
+# acts is not recorded, and the flight model holds each control over its tick): uniform
+# over +-2.5 ms, a standard deviation of 2.5 / sqrt(3) ms. What it moves goes into the
+# corrected output-error bounds (oe.considered); it matters where they are a few ms
+# (tau_a from still-air aileron doublets: 1 ms, the estimate 3 ms late)
+CONTROL_TIMING_S = 0.0025 / math.sqrt(3)
 
 
 @dataclass
@@ -284,10 +292,24 @@ def build(axis, kind, segs, outputs, ac, free, values):
                 sens[i][:, outputs.index(o), j] = -axis.BIAS_FACTOR.get(o, 1.0)
         return sens
 
+    def timing(theta):
+        """d(residual)/d(delay of every control): the response to -u'."""
+        th, per = lay.unpack(theta, values)
+        h = CONTROL_TIMING_S
+        out = []
+        for seg, (x0, b), y in zip(segs, per, outputs_of(theta)):
+            late = Segment(seg.label, seg.time, seg.u - h * np.gradient(seg.u, seg.dt, axis=0),
+                           seg.z, seg.cond, seg.lags, seg.record_filter)
+            y_late = simulate(axis, kind, th, ac, late, outputs, x0,
+                              bias_vector(axis, outputs, b, values))
+            out.append(-(y_late - y) / h)
+        return out
+
     lower, upper = lay.bounds()
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
                       list(outputs), lower, upper,
-                      rough_sensitivities=lambda theta: sensitivities(theta, False))
+                      rough_sensitivities=lambda theta: sensitivities(theta, False),
+                      consider=[("control timing", CONTROL_TIMING_S, timing)])
     return prob, lay, outputs_of
 
 
