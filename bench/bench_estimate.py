@@ -1,7 +1,7 @@
 """`ledl estimate`: seconds (issue 22 goals: one doublet by filter error <= 10 s, a day's
 doublets jointly <= 60 s) and the statistics against the flight model's truth.
 
-    .venv/bin/python bench/bench_estimate.py [--quick] [--only timing|rudder|...]
+    .venv/bin/python bench/bench_estimate.py [--quick] [--only timing|rudder|...|dutch]
 
 Timing: one calm-dawn rudder doublet (filter error, chosen by the method's own test) and
 a "day": five `day` flights' rudder, aileron and Dutch-roll doublets from their
@@ -19,6 +19,8 @@ scatter of the estimates over the seeds against their rms bound (1: bounds hones
               calm dawn and still air
     aileron   a flight of three aileron doublets, 5 seeds, calm dawn and still air (and
               still air with other aileron derivatives)
+    dutch     a flight of three Dutch-roll doublets (rudder and aileron), 5 seeds, calm
+              dawn
 """
 import argparse
 import os
@@ -42,6 +44,7 @@ RUDDER = ("Cy_beta", "Cy_dr", "Cl_beta", "Cl_r", "Cn_beta", "Cn_r", "Cn_dr", "Cn
           "vane_x")
 ELEVATOR = ("CL_alpha", "CL_q", "CL_de", "Cm_alpha", "Cm_q", "Cm_de", "tau_e")
 AILERON = ("Cl_da", "Cn_da", "tau_a", "Cy_beta", "Cl_beta", "Cn_beta", "Cn_r")
+DUTCH = RUDDER + ("Cl_da", "Cn_da", "tau_a")
 
 
 def timed(paths, **kw):
@@ -117,7 +120,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--flights", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="3 seeds where 10 and 5")
-    ap.add_argument("--only", help="timing, rudder, elevator or aileron")
+    ap.add_argument("--only", help="timing, rudder, elevator, aileron or dutch")
     args = ap.parse_args()
     ten, five = (range(3), range(3)) if args.quick else (range(10), range(5))
     lat, lon = fg.truth_parameters, fg.longitudinal_truth
@@ -143,6 +146,9 @@ def main():
             statistics(d, "aileron still air, another aircraft (Cl_da 0.0025, Cn_da -0.0018)",
                        "aileron-doublets", five, {**STILL, **OTHER_AILERONS}, "lag", AILERON,
                        lat)
+        if args.only in (None, "dutch"):
+            statistics(d, "dutch-roll doublets calm dawn", "dutch-roll-doublets", five, {},
+                       "lag", DUTCH, lat)
 
 
 if __name__ == "__main__":

@@ -95,8 +95,8 @@ def test_output_filter_applied_only_where_the_input_lacks_it():
 def test_the_boom_bending_reads_only_while_the_fin_force_changes():
     """The yaw gyro and side accelerometer ride the boom's side bending: at rest (the
     bending at its quasi-static value, settle_modes) they read the rigid body alone;
-    the bending's rate reaches the gyro by boom_r_gain. The mode only with ailerons and
-    no rudder input (free_set)."""
+    the bending's rate reaches the gyro by boom_r_gain. The mode comes with the ailerons,
+    not with the rudder alone (free_set)."""
     ac, th = m.Aircraft(), {n: v[0] for n, v in lateral.AERO.items()}
     th.update(vane_x=1.5, boom_r_gain=0.03, boom_ay_gain=0.13)
     cond, outs = m.condition(ac), ("beta", "r", "ay")
@@ -115,7 +115,7 @@ def test_the_boom_bending_reads_only_while_the_fin_force_changes():
     gyro = (flex.C @ xs)[1] - (rigid.C @ x)[1]
     assert gyro == pytest.approx(m.R * 0.03 * 0.5)
     assert "boom_r_gain" in lateral.free_set("lag", ["aileron"])
-    assert "boom_r_gain" not in lateral.free_set("lag", ["aileron", "rudder"])
+    assert "boom_r_gain" in lateral.free_set("lag", ["aileron", "rudder"])
     assert "boom_r_gain" not in lateral.free_set("lag", ["rudder"])
 
 

@@ -159,15 +159,14 @@ MODELS = ("lag", "rigid")
 
 def free_set(kind, active_inputs):
     """The default estimated set for the inputs the manoeuvres move. The boom's bending
-    only where the ailerons move without the rudder: with rudder input (the fin's load
-    at its largest, the boom's bending with it) the mode let the filter-error bounds
-    shrink 3x and the estimates fall up to 14 bounds off (docs/ESTIMATION.md)."""
+    comes with the ailerons (they carry Cl_da and Cn_da to the yaw gyro and the side
+    accelerometer, which ride it), not with the rudder alone: on rudder doublets at three
+    times the default turbulence it let the filter-error bounds shrink 3x and put Cy_beta
+    up to 14 bounds off (docs/ESTIMATION.md)."""
     out = list(COMMON)
     for name in INPUTS:
         if name in active_inputs:
             out += FOR_INPUT[kind][name]
-    if "rudder" in active_inputs:
-        out = [n for n in out if n not in BOOM_MODE]
     return out
 
 
