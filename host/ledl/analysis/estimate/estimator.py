@@ -31,6 +31,14 @@ QUIET_DEG = 0.5              # controls within this of their first value: not mo
 # and a warning, up to this many typical sizes (output error: one)
 FEM_UNIDENTIFIED = 2.0
 METHODS = ("auto", "output-error", "filter-error")
+# filter error estimates the axis's FEM_ADDS (the roll gyro's wing bending) where they
+# raise ln L by more than this: the likelihood-ratio test for two more parameters at
+# 95 % (chi-square(2) / 2 = 3.0). Measured on rudder doublets (docs/ESTIMATION.md): 0-1.2
+# in calm dawn air, 5-39 at three times its turbulence
+WORTH_ESTIMATING = 3.0
+# relaxations of R in the output-error fit that starts the filter-error one (and tests
+# the air): the filter's own likelihood takes it from there (docs/ESTIMATION.md, timing)
+START_RELAXATIONS = 1
 
 
 def residual_colour(residuals):
@@ -71,14 +79,18 @@ def starting_values(axis, aircraft, outputs, priors):
 
 
 def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filter="auto",
-             method="auto", active_inputs=(), outputs_given=False):
+             method="auto", active_inputs=(), outputs_given=False, filter_adds=None):
     """Fit; parameters not identified are held at their prior and the fit repeated.
-    outputs_given: the outputs were asked for (filter error then keeps them all)."""
+    outputs_given: the outputs were asked for (filter error then keeps them all);
+    filter_adds: what filter error estimates besides `free` (None: the axis's FEM_ADDS
+    with the default set, nothing with one asked for)."""
     if kind not in axis.MODELS:
         raise EstimateError(f"unknown model {kind!r} ({' or '.join(axis.MODELS)})")
     if method not in METHODS:
         raise EstimateError(f"unknown method {method!r} ({', '.join(METHODS)})")
     values = starting_values(axis, ac, outputs, priors)
+    if filter_adds is None:
+        filter_adds = getattr(axis, "FEM_ADDS", ()) if free is None else ()
     free = set(axis.free_set(kind, active_inputs) if free is None else free)
     bad = [n for n in free if n not in values]
     if bad:
@@ -89,22 +101,33 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
     free = _for_outputs(axis, free, outputs)
     common = dict(axis=axis, kind=kind, outputs=outputs, segs=segs, ac=ac, values=values,
                   output_filter=output_filter, active_inputs=tuple(active_inputs))
-    first = _output_error(free=set(free), **common)
+    # output error to the end where it is the answer; where filter error follows (asked
+    # for, or the air turns out turbulent) it is only that fit's start and the test of
+    # the air, and one relaxation of R does for both
+    first = _output_error(free=set(free), max_relax=None if method == "output-error"
+                          else START_RELAXATIONS, **common)
     level, where, which = air_colour(axis, segs, first.fit.residuals, outputs)
     said = (f"{which} residual variance {level:.1f} times its white part in {where}")
     if method == "output-error" or (method == "auto" and level < COLOURED):
+        if method == "auto":                 # the still air's own fit, to the end
+            first = _output_error(free=set(free), **common)
         first.method_reason = ("asked for" if method == "output-error" else
                                f"still air: {said} (< {COLOURED})")
         return first
     why = ("asked for" if method == "filter-error" else
            f"turbulence: {said} (>= {COLOURED})")
     keep = [o for o in outputs if outputs_given or o not in axis.FEM_LEAVES_OUT]
+    everything, free_all = dict(common), set(free)
     if keep != list(outputs):
         common.update(segs=[_with_outputs(s, outputs, keep) for s in segs], outputs=keep)
         free = _for_outputs(axis, free, keep)
+    adds = _for_outputs(axis, set(filter_adds), keep) - free
     try:
         est = _filter_error(free=set(free), start=first, **common)
+        if adds:
+            est = _with_more(est, adds, free, first, common)
     except (np.linalg.LinAlgError, FloatingPointError) as e:
+        first = _output_error(free=free_all, **everything)   # its answer, to the end
         first.method_reason = why + f"; the filter-error fit failed ({e}): output error"
         first.notes.append("filter error failed; these are output-error estimates")
         return first
@@ -114,6 +137,19 @@ def estimate(segs, outputs, axis, kind, ac, free=None, priors=None, output_filte
                          " (turbulence excites what the model does not have; --outputs "
                          "keeps it)")
     return est
+
+
+def _with_more(est, adds, free, first, common):
+    """The filter-error fit with `adds` estimated too, where the likelihood-ratio test
+    says they are worth it (and they stay identified), else est."""
+    more = _filter_error(free=free | adds, start=first, **common)
+    gain = est.noise["neg_log_likelihood"] - more.noise["neg_log_likelihood"]
+    if gain <= WORTH_ESTIMATING or not adds & set(more.free):
+        return est
+    more.notes.append(f"estimated {', '.join(sorted(adds & set(more.free)))} as well: ln L "
+                      f"{gain:.1f} higher with them (likelihood-ratio test, > "
+                      f"{WORTH_ESTIMATING})")
+    return more
 
 
 def _for_outputs(axis, free, outputs):
@@ -130,12 +166,13 @@ def _with_outputs(seg, outputs, keep):
 
 
 def _output_error(axis, kind, outputs, segs, ac, values, free, output_filter,
-                  active_inputs):
+                  active_inputs, max_relax=None):
     unidentified, notes = [], []
     min_lag = int(round(CORRELATION_WINDOW_S / segs[0].dt))
+    relax = {} if max_relax is None else {"max_relax": max_relax}
     for _ in range(len(free) + 1):
         prob, lay, outputs_of = pb.build(axis, kind, segs, outputs, ac, free, values)
-        fit = oe.fit(prob, min_lag=min_lag)
+        fit = oe.fit(prob, min_lag=min_lag, **relax)
         newly = _worst(fit.unidentified, free)
         if not newly:
             break

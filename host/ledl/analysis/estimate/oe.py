@@ -16,7 +16,9 @@ bound corrected for coloured residuals (Morelli & Klein 1995):
 with Ree the residuals' auto- and cross-correlation within each segment (the biased
 estimate under a Bartlett window of max_lag samples, which keeps the bracket positive
 semi-definite; Grauer & Morelli 2016: a few lags suffice; all lags of a short record
-are noisy, see docs/ESTIMATION.md for the measured choice).
+are noisy, see docs/ESTIMATION.md for the measured choice), plus what quantities held
+fixed but known only to within some sigma would move ("consider" parameters: the
+controls' timing).
 """
 from dataclasses import dataclass, field
 import math
@@ -41,9 +43,13 @@ class Problem:
     outputs: list                # output names (n_y)
     lower: np.ndarray = None     # physical bounds (or None)
     upper: np.ndarray = None
-    # a cheaper Jacobian for the iterations (forward differences: they need a direction,
-    # the bounds need the accurate one); None: sensitivities throughout
-    iteration_sensitivities: object = None
+    # cheaper sensitivities for the iterations (forward differences: they need only a
+    # direction); None: `sensitivities` throughout. The bounds always use those.
+    rough_sensitivities: object = None
+    # quantities held fixed but known only to within sigma ("consider" parameters): a
+    # list of (name, sigma, theta -> [(n_i, n_y)] d(residual)/d(quantity)); the
+    # parameters each would move go into the corrected bounds
+    consider: list = field(default_factory=list)
 
 
 @dataclass
@@ -142,6 +148,19 @@ def coloured_bracket(res, sens, R, max_lag=None, min_lag=None):
     return 0.5 * (out + out.T)
 
 
+def considered(consider, theta, sens, R, cov):
+    """Covariance the considered quantities add: each moves the estimate by
+    d theta = -M^-1 J' R^-1 d(residual) per unit (the fit absorbs what it cannot
+    model), times its sigma."""
+    out = np.zeros_like(cov)
+    w = 1.0 / R
+    for _, sigma, dres in consider:
+        g = sum(np.einsum("tip,i,ti->p", s, w, d) for s, d in zip(sens, dres(theta)))
+        shift = -cov @ g * sigma
+        out += np.outer(shift, shift)
+    return out
+
+
 def _bounds(M, bracket, scale):
     """Plain and corrected covariance in physical units, computed in scaled units."""
     S = np.diag(scale)
@@ -172,11 +191,11 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     lo = -np.inf * np.ones_like(theta) if p.lower is None else np.asarray(p.lower, float)
     hi = np.inf * np.ones_like(theta) if p.upper is None else np.asarray(p.upper, float)
     R = _variances(p.residuals(theta))
+    rough = p.rough_sensitivities or p.sensitivities
     evaluations = 0
     cost_prev = None
     reason, converged, k = "not started", False, 0
     theta_prev = theta.copy()
-    step_sens = p.iteration_sensitivities or p.sensitivities
     for k in range(1, max_relax + 1):
         w = 1.0 / np.sqrt(R)
         base = theta.copy()
@@ -186,7 +205,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
             return _stack_weighted(p.residuals(base + scale * x), w)
 
         def jac(x):
-            return _stack_jac(step_sens(base + scale * x), w, scale)
+            return _stack_jac(rough(base + scale * x), w, scale)
 
         x_lo, x_hi = (lo - base) / scale, (hi - base) / scale
         x0 = np.clip(np.zeros_like(theta), x_lo + 1e-12, x_hi - 1e-12)
@@ -210,6 +229,7 @@ def _fit(problem, max_relax=30, tol_cost=1e-4, tol_R=1e-3, max_nfev=200,
     M = information(sens, R)
     B = coloured_bracket(res, sens, R, max_lag, min_lag)
     cov, cov_c, Mi = _bounds(M, B, scale)
+    cov_c = cov_c + considered(p.consider, theta, sens, R, cov)
     cr = np.sqrt(np.maximum(np.diag(cov), 0.0))
     crc = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
     seen = np.sqrt(np.diag(M)) * scale                 # a column the data never move

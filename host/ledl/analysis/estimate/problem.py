@@ -6,6 +6,7 @@ engines; this module holds what both engines share: the segments, the parameter 
 one manoeuvre's model at a parameter vector, and the output-error problem.
 """
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -15,6 +16,13 @@ from . import oe
 from .model import R
 
 MIN_SAMPLES = 40
+# the controls' timing against the responses is known only to within half the logger's
+# ADC tick (5 ms: 200 Hz, 10 samples a frame at 20 Hz; where within its tick a deflection
+# acts is not recorded, and the flight model holds each control over its tick): uniform
+# over +-2.5 ms, a standard deviation of 2.5 / sqrt(3) ms. What it moves goes into the
+# corrected output-error bounds (oe.considered); it matters where they are a few ms
+# (tau_a from still-air aileron doublets: 1 ms, the estimate 3 ms late)
+CONTROL_TIMING_S = 0.0025 / math.sqrt(3)
 
 
 @dataclass
@@ -200,22 +208,27 @@ class SegmentModel:
     filtered: m.StateSpace
     dm: m.Discrete
     lags: np.ndarray
+    theta: dict = None           # the parameters it was made with
+    gusts: bool = False
 
 
 def segment_model(axis, kind, th, ac, seg, outputs, gusts=False):
     raw = axis.matrices(kind, th, ac, seg.cond, outputs, gusts=gusts)
     lags = seg.lags + axis.output_lags(th, outputs)
     filtered = m.with_output_filter(raw, lags)
-    return SegmentModel(raw, filtered, m.discretize(filtered, seg.dt), lags)
+    return SegmentModel(raw, filtered, m.discretize(filtered, seg.dt), lags, th, gusts)
 
 
 def full_state(axis, kind, sm, seg, x0):
     """The initial state of sm's states: the physical ones x0, the control lags at the
-    recorded controls, output filters at their first output, gust states at 0."""
+    recorded controls, structural modes at rest where the axis says so, output filters
+    at their first output, gust states at 0."""
     xs = np.zeros(sm.raw.A.shape[0])
     xs[:len(axis.STATES)] = x0
     for si, ui in axis.input_lags(kind):
         xs[si] = seg.u[0, ui]
+    if hasattr(axis, "settle_modes"):
+        axis.settle_modes(kind, sm.theta, sm.gusts, sm.raw.A, sm.raw.B, xs, seg.u[0])
     y0 = sm.raw.C @ xs + sm.raw.D @ seg.u[0] + sm.raw.k
     return np.concatenate([xs, y0[sm.lags > 0]])
 
@@ -229,49 +242,74 @@ def build(axis, kind, segs, outputs, ac, free, values):
     """The output-error oe.Problem, its Layout and the model-outputs function."""
     lay = Layout(axis, kind, outputs, segs, free, values)
     n_init = len(lay.initial)
+    last = {}                # the latest evaluation: least_squares asks f, then J, at x
 
     def outputs_of(theta):
-        th, per = lay.unpack(theta, values)
-        return [simulate(axis, kind, th, ac, seg, outputs, x0,
-                         bias_vector(axis, outputs, b, values))
-                for seg, (x0, b) in zip(segs, per)]
+        key = theta.tobytes()
+        if key not in last:
+            th, per = lay.unpack(theta, values)
+            last.clear()
+            last[key] = [simulate(axis, kind, th, ac, seg, outputs, x0,
+                                  bias_vector(axis, outputs, b, values))
+                         for seg, (x0, b) in zip(segs, per)]
+        return last[key]
 
     def residuals(theta):
         return [seg.z - y for seg, y in zip(segs, outputs_of(theta))]
 
     def sensitivities(theta, central=True):
+        """Central differences for the shared parameters (forward ones with
+        central=False: the iterations need only a direction); the initial states
+        and biases enter linearly: exact."""
         n_p = len(theta)
         sens = [np.zeros(seg.z.shape + (n_p,)) for seg in segs]
-        y0 = None if central else outputs_of(theta)
-        for j in range(lay.n_shared):               # differences, all segments
+        base = outputs_of(theta)
+        for j in range(lay.n_shared):
             h = 1e-3 * lay.scale[j]
-            tp, tm = theta.copy(), theta.copy()
+            tp = theta.copy()
             tp[j] += h
-            tm[j] -= h
+            plus = outputs_of(tp)
             if central:
-                for s, yp, ym in zip(sens, outputs_of(tp), outputs_of(tm)):
-                    s[..., j] = -(yp - ym) / (2 * h)
+                tm = theta.copy()
+                tm[j] -= h
+                minus, span = outputs_of(tm), 2 * h
             else:
-                for s, yp, y in zip(sens, outputs_of(tp), y0):
-                    s[..., j] = -(yp - y) / h
+                minus, span = base, h
+            for s, yp, ym in zip(sens, plus, minus):
+                s[..., j] = -(yp - ym) / span
         th, per = lay.unpack(theta, values)
         for i, (seg, (x0, b)) in enumerate(zip(segs, per)):
-            bias_vec = bias_vector(axis, outputs, b, values)
-            y = simulate(axis, kind, th, ac, seg, outputs, x0, bias_vec)
+            sm = segment_model(axis, kind, th, ac, seg, outputs)
+            xs = full_state(axis, kind, sm, seg, x0)
             cols = list(lay.segment_columns(i))
-            for c, j in enumerate(cols[:n_init]):     # linear in x0: one step exact
+            for c, j in enumerate(cols[:n_init]):     # linear in x0: its free response
                 x1 = np.array(x0, float)
                 x1[c] += lay.scale[j]
-                y1 = simulate(axis, kind, th, ac, seg, outputs, x1, bias_vec)
-                sens[i][..., j] = -(y1 - y) / lay.scale[j]
+                dx = full_state(axis, kind, sm, seg, x1) - xs
+                free = m.run_states(sm.dm.Ad, dx, np.zeros((len(seg.u) - 1, len(dx))))
+                sens[i][..., j] = -(free @ sm.dm.C.T) / lay.scale[j]
             for o, j in zip(lay.biases, cols[n_init:]):
                 sens[i][:, outputs.index(o), j] = -axis.BIAS_FACTOR.get(o, 1.0)
         return sens
 
+    def timing(theta):
+        """d(residual)/d(delay of every control): the response to -u'."""
+        th, per = lay.unpack(theta, values)
+        h = CONTROL_TIMING_S
+        out = []
+        for seg, (x0, b), y in zip(segs, per, outputs_of(theta)):
+            late = Segment(seg.label, seg.time, seg.u - h * np.gradient(seg.u, seg.dt, axis=0),
+                           seg.z, seg.cond, seg.lags, seg.record_filter)
+            y_late = simulate(axis, kind, th, ac, late, outputs, x0,
+                              bias_vector(axis, outputs, b, values))
+            out.append(-(y_late - y) / h)
+        return out
+
     lower, upper = lay.bounds()
     prob = oe.Problem(lay.names, lay.start, lay.scale, residuals, sensitivities,
                       list(outputs), lower, upper,
-                      iteration_sensitivities=lambda theta: sensitivities(theta, False))
+                      rough_sensitivities=lambda theta: sensitivities(theta, False),
+                      consider=[("control timing", CONTROL_TIMING_S, timing)])
     return prob, lay, outputs_of
 
 
