@@ -2,7 +2,8 @@
 flight (goal <= 20 s), the whole command from the flight file on, and the agreement
 figures docs/FREQUENCY.md quotes, over several seeds:
 
-    .venv/bin/python bench/bench_frequency.py [--seeds 4] [--turbulence]
+    .venv/bin/python bench/bench_frequency.py [--seeds 5] [--turbulence] [--only modes]
+        [--seconds 300]
 
 * sweeps: the card's rudder-sweeps (lateral mount) and elevator-sweeps (longitudinal)
   flights, calm air unless --turbulence; per response the share of 0.2-2 Hz with
@@ -10,7 +11,8 @@ figures docs/FREQUENCY.md quotes, over several seeds:
   noise-free H(f); each primary fit's J; the rudder's authority bandwidth
 * modes: powered-cruise (five minutes, the default air and its local gusts): the
   simulator's modes found within 3 % and 40 % (or 3 informative bounds), reported modes
-  that are none of them, the pedalling harmonics
+  that are none of them, the pedalling harmonics; --seconds flies a longer cruise (does
+  the recall grow with the record? docs/FREQUENCY.md "Measured")
 
 Wall-clock is what the goals are about; process CPU time is printed beside it because on
 this shared two-core machine the wall time of one run varies 2-4x with the load.
@@ -86,10 +88,10 @@ def sweeps(d, seeds, overrides):
           f"max; CPU {np.median([t[1] for t in times]):.1f} s median (goal 10 s)")
 
 
-def modes(d, seeds):
-    times, found = [], []
+def modes(d, seeds, seconds=None):
+    times, found, wrong = [], [], []
     for seed in seeds:
-        frames, src = fg.simulate("powered-cruise", seed=seed)
+        frames, src = fg.simulate("powered-cruise", seed=seed, seconds=seconds)
         path = fg.write_flight(d / f"cruise-{seed}.h5", frames, axes=src.axes)
         src.write_truth(d / f"cruise-{seed}-truth.h5")
         out = d / f"cruise-{seed}.json"
@@ -99,29 +101,37 @@ def modes(d, seeds):
         truth = freqtruth.structural_modes(d / f"cruise-{seed}-truth.h5")
         matched, false = freqtruth.score_modes(data["modes"], truth)
         found.append(len(matched))
+        wrong.append(len(false))
         harm = [round(m["frequency_hz"], 2) for m in data["modes"] if m["kind"] == "harmonic"]
         print(f"  seed {seed}: {wall:.1f} s ({cpu:.1f} s CPU); matched {len(matched)} "
               f"{sorted(matched)}, not true {len(false)} "
               f"{[round(m['frequency_hz'], 2) for m in false]}, harmonics {harm}")
     w = [t[0] for t in times]
-    print(f"  ledl modes on five minutes: wall {np.median(w):.1f} s median, {max(w):.1f} s "
-          f"max; CPU {np.median([t[1] for t in times]):.1f} s median (goal 20 s); modes "
-          f"matched per seed {found}")
+    goal = sum(f >= 4 and x <= 1 for f, x in zip(found, wrong))
+    print(f"  ledl modes on {seconds or 300:.0f} s: wall {np.median(w):.1f} s median, "
+          f"{max(w):.1f} s max; CPU {np.median([t[1] for t in times]):.1f} s median (goal 20 s "
+          f"on 300 s); matched per seed {found}, not true per seed {wrong}; the issue's goal "
+          f"(>= 4 matched, <= 1 not true) on {goal} of {len(found)} seeds")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=int(os.environ.get("BENCH_SEEDS", 4)))
+    ap.add_argument("--seeds", type=int, default=int(os.environ.get("BENCH_SEEDS", 5)),
+                    help="seeds 0 .. N-1")
+    ap.add_argument("--only", choices=("sweeps", "modes"), help="one of the two parts")
+    ap.add_argument("--seconds", type=float, help="the cruise's length (default 300 s)")
     ap.add_argument("--turbulence", action="store_true",
                     help="sweeps in the default air instead of calm")
     a = ap.parse_args()
     seeds = range(a.seeds)
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
-        print("sweeps (* primary outputs: share of 0.2-2 Hz reliable, worst error there, J)")
-        sweeps(d, seeds, {} if a.turbulence else CALM)
-        print("modes (powered cruise, default air)")
-        modes(d, seeds)
+        if a.only != "modes":
+            print("sweeps (* primary outputs: share of 0.2-2 Hz reliable, worst error there, J)")
+            sweeps(d, seeds, {} if a.turbulence else CALM)
+        if a.only != "sweeps":
+            print("modes (powered cruise, default air)")
+            modes(d, seeds, a.seconds)
 
 
 if __name__ == "__main__":

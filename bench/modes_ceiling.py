@@ -1,0 +1,66 @@
+"""What the stabilisation diagrams of `ledl modes` hold, against the simulator's modes:
+per seed, the true modes that some cluster of some channel group (kept by the bootstrap
+or rejected by it) matches within 3 % in frequency and 40 % in damping. An oracle's
+pick: the truth chooses among the clusters, so this is a ceiling for any acceptance rule
+on these clusters, not a result (docs/FREQUENCY.md "Measured"):
+
+    .venv/bin/python bench/modes_ceiling.py [--seeds 5]
+"""
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
+
+import flightgen as fg  # noqa: E402
+import freqtruth  # noqa: E402
+from ledl.analysis.flightdata import load_flight  # noqa: E402
+from ledl.analysis.frequency import harmonics, modes, oma  # noqa: E402
+from ledl.analysis.frequency.groups import channel_groups  # noqa: E402
+from ledl.analysis.frequency.settings import MODAL  # noqa: E402
+
+
+def clusters_of(fl, s=MODAL):
+    """(group, kept?, freq, damping) of every cluster of every group, as flight_modes
+    forms them (the whole flight)."""
+    names, pedal = modes.modal_channels(fl), modes._pedal_channels(fl)
+    sl = modes._stretch(fl, pedal, None)
+    YA = modes._highpassed(fl, pedal, sl, s)
+    lines = harmonics.find(YA, pedal, fl.rate_hz, s)
+    Y = harmonics.remove(YA[:, :len(names)], fl.rate_hz, lines)
+    columns = {n: Y[:, k] for k, n in enumerate(names)}
+    out = []
+    for group in channel_groups(names, fl.axes):
+        Z = group.columns(columns)
+        Z = Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0)
+        res = oma.identify(Z, fl.rate_hz, int(s.segment_s * fl.rate_hz),
+                           modes._group_settings(s, Z.shape[1]))
+        out += [(group.name, True, m.freq_hz, m.damping) for m in res.modes]
+        out += [(group.name, False, c.freq_hz, c.damping) for c in res.rejected]
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(a.seeds):
+            frames, src = fg.simulate("powered-cruise", seed=seed)
+            path = fg.write_flight(Path(tmp) / f"cruise-{seed}.h5", frames, axes=src.axes)
+            src.write_truth(Path(tmp) / "truth.h5")
+            truth = freqtruth.structural_modes(Path(tmp) / "truth.h5")
+            found = clusters_of(load_flight(path))
+            hit = {kept: sorted({n for n, f0, z0 in truth for g, k, f, z in found
+                                 if (k or not kept) and abs(f / f0 - 1) <= 0.03
+                                 and abs(z / z0 - 1) <= 0.4}) for kept in (True, False)}
+            print(f"seed {seed}: {len(found)} clusters; true modes some kept cluster "
+                  f"matches {hit[True]}, some cluster at all {hit[False]}")
+
+
+if __name__ == "__main__":
+    main()
