@@ -13,6 +13,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
@@ -42,7 +44,7 @@ def pyoma_modes(Z, rate, quick="Reynders"):
         print(f"  pyOMA2's {quick} clustering failed: {type(e).__name__}: {e}"[:160])
         return []
     res = alg.result.clustering_results["m"]
-    return [(float(f), float(z)) for f, z in zip(res.Fn, res.Xi)
+    return [(float(f), float(z)) for f, z in zip(np.atleast_1d(res.Fn), np.atleast_1d(res.Xi))
             if 0 < z <= MODAL.max_damping]
 
 
