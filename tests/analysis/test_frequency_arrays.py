@@ -50,6 +50,14 @@ def test_composite_recovers_a_known_filter_and_its_coherence_falls_with_noise():
     assert 0.5 < np.median(rel) / np.median(err2[band]) < 2.0
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 101, 400])
+def test_the_window_is_scipys_tukey(n):
+    from scipy.signal.windows import tukey
+
+    for alpha in (0.0, 0.1, 0.5, 1.0, 1.5):
+        assert np.allclose(composite.tukey(n, alpha), tukey(n, alpha)), (n, alpha)
+
+
 def test_random_error_is_bendat_and_piersol():
     g2 = np.array([0.25, 0.64, 0.9])
     e = composite.random_error(g2, np.array([4.0, 4.0, 10.0]))

@@ -12,16 +12,24 @@ negative) are taken out; longitudinal, the short period is the faster pair (the 
 the slower). Bounds: each free parameter's Cramer-Rao bound through the eigenvalues'
 derivatives, the parameters taken independent (the JSON keeps no covariance; correlated
 derivatives make this an approximation).
+
+The estimator's package (and the scipy.signal its model needs, ~2 s to import) is loaded
+only for a flight that holds estimates: the debrief's sweeps page asks of every flight.
 """
+import h5py
 import numpy as np
 
-from ..estimate import AXES
-from ..estimate import model as em
-from ..estimate.results import read_hdf5
 from ..frequency.rigid import Reference
 
 STEP = 1e-3          # finite-difference step, in parameters' typical sizes
 MODE = {"lateral": "dutch_roll", "longitudinal": "short_period"}
+
+
+def _estimator():
+    from .. import estimate
+    from ..estimate import model
+
+    return estimate.AXES, model
 
 
 def _theta(axis, params):
@@ -47,7 +55,8 @@ def _mode_eigenvalues(axis, kind, theta, ac, cond):
 def mode_eigenvalues(data, ac=None):
     """(mode, eigenvalues, bounds) of one saved estimate (its JSON dict): the Dutch roll
     of a lateral model, the short period of a longitudinal one."""
-    axis = AXES[data.get("axis", "lateral")]
+    axes, em = _estimator()
+    axis = axes[data.get("axis", "lateral")]
     ac = ac or em.Aircraft()
     kind = data.get("model", "lag")
     ms = data.get("manoeuvres") or [{}]
@@ -76,10 +85,16 @@ def references(path):
     """frequency.rigid.Reference per model saved in the flight file's estimate/ group
     (none when it has none): lateral models give the Dutch roll, longitudinal ones the
     short period."""
+    with h5py.File(path, "r") as h5:
+        if "estimate" not in h5:
+            return []
+    axes, _ = _estimator()
+    from ..estimate.results import read_hdf5
+
     out = []
     for key, data in read_hdf5(path).items():
-        if data.get("axis", "lateral") not in AXES or data.get("model") not in \
-                AXES[data.get("axis", "lateral")].MODELS:
+        if data.get("axis", "lateral") not in axes or data.get("model") not in \
+                axes[data.get("axis", "lateral")].MODELS:
             continue
         try:
             mode, eigs, bounds = mode_eigenvalues(data)

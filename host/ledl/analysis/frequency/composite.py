@@ -60,11 +60,25 @@ def _detrend(seg):
     return seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * t
 
 
+def tukey(n, alpha):
+    """scipy.signal.windows.tukey(n, alpha) (symmetric), written out: importing
+    scipy.signal costs ~2 s, most of a debrief page's sweeps."""
+    if n < 2 or alpha <= 0:
+        return np.ones(n)
+    alpha = min(alpha, 1.0)
+    k = np.arange(n)
+    width = int(np.floor(alpha * (n - 1) / 2.0))
+    w = np.ones(n)
+    lo, hi = k[:width + 1], k[n - width - 1:]
+    w[:width + 1] = 0.5 * (1 + np.cos(np.pi * (-1 + 2.0 * lo / alpha / (n - 1))))
+    w[n - width - 1:] = 0.5 * (1 + np.cos(np.pi * (-2.0 / alpha + 1
+                                                   + 2.0 * hi / alpha / (n - 1))))
+    return w
+
+
 def window_spectra(x, y, rate_hz, freq, length_s, s=RESPONSE):
     """Averaged spectra of one window length: (Gxx, Gyy, Gxy, n_d, f_lowest), each
     per frequency; None when the record is shorter than the window."""
-    from scipy.signal.windows import tukey
-
     n = int(round(length_s * rate_hz))
     if n > len(x) or n < 8:
         return None

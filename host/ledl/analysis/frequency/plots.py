@@ -55,15 +55,17 @@ def _panel(axes, resp, fit):
     ac.set_ylabel("coherence γ²")
     ac.set_xlabel("frequency (Hz)")
     for ax in axes:
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3)
         _hz_ticks(ax)
 
 
 def _hz_ticks(ax):
-    from matplotlib.ticker import FixedLocator, NullFormatter
+    """Labelled ticks at FREQ_TICKS and no minor ones: a log axis's minor ticks and
+    their grid lines were half the cost of drawing a Bode page (15 panels)."""
+    from matplotlib.ticker import FixedLocator, NullLocator
 
     ax.xaxis.set_major_locator(FixedLocator(FREQ_TICKS))
-    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.xaxis.set_minor_locator(NullLocator())
     ax.set_xticklabels([f"{t:g}" for t in FREQ_TICKS])
 
 
