@@ -80,7 +80,7 @@ def test_strip_chart_panels_units_marks_gaps_and_manoeuvres(flights):
     assert len(ticks) >= 5 and all(len(ax.get_xticks()) == 0 for ax in fig.axes[:-1])
     for ax in fig.axes:
         assert ax.get_xlim() == fig.axes[-1].get_xlim()
-        grid = next(c for c in ax.collections if c.get_zorder() == plots.GRID["zorder"])
+        grid = next(c for c in ax.collections if c.get_zorder() == figures.GRID_LOOK["zorder"])
         assert [seg[0][0] for seg in grid.get_segments()] == ticks
     legend = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert legend == ["yaw rate r (gyro1)", "roll rate p (gyro2)"]

@@ -15,6 +15,23 @@ UNIT_LABELS = {"degree": "deg", "degree/s": "deg/s", "m s-2": "m/s²", "count": 
 FONT = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8}
 
 
+# matplotlib's own grid look (rcParams grid.*, lines 0.4 wide at 0.6 alpha), drawn as one
+# collection a panel where a grid line would otherwise be a tick object of its own (a
+# tick is a mark, a grid line and two labels: most of a figure's drawing time)
+GRID_LOOK = dict(colors="#b0b0b0", linewidths=0.4, alpha=0.6, zorder=1.5)
+
+
+def grid_lines(ax, xs=(), ys=()):
+    """Grid lines at xs (data x, full height) and ys (data y, full width), one collection."""
+    from matplotlib.collections import LineCollection
+
+    for lines, transform in (([[(x, 0), (x, 1)] for x in xs], ax.get_xaxis_transform()),
+                             ([[(0, y), (1, y)] for y in ys], ax.get_yaxis_transform())):
+        if lines:
+            ax.add_collection(LineCollection(lines, transform=transform, **GRID_LOOK),
+                              autolim=False)
+
+
 def unit_label(units):
     """A unit as an axis label shows it: "deg/s" for "degree/s"."""
     return UNIT_LABELS.get(units, units or "")

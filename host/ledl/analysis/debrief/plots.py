@@ -8,7 +8,7 @@ import fnmatch
 
 import numpy as np
 
-from ..figures import new_figure, style, unit_label
+from ..figures import GRID_LOOK, grid_lines, new_figure, style, unit_label
 
 VERDICT_COLOURS = {"estimation": "#2ca02c", "qualitative": "#f0a020", "refly": "#d62728",
                    "": "#7f7f7f"}
@@ -77,22 +77,6 @@ def layout(fl, panels):
     return [(t, names) for t, names in rows if names]
 
 
-# matplotlib's own grid look (rcParams grid.*, lines 0.4 wide at 0.6 alpha), drawn as one
-# collection a panel where a grid line would otherwise be a tick object of its own
-GRID = dict(colors="#b0b0b0", linewidths=0.4, alpha=0.6, zorder=1.5)
-
-
-def _grid(ax, xs=(), ys=()):
-    """Grid lines at xs (data x, full height) and ys (data y, full width), one collection."""
-    from matplotlib.collections import LineCollection
-
-    for lines, transform in (([[(x, 0), (x, 1)] for x in xs], ax.get_xaxis_transform()),
-                             ([[(0, y), (1, y)] for y in ys], ax.get_yaxis_transform())):
-        if lines:
-            ax.add_collection(LineCollection(lines, transform=transform, **GRID),
-                              autolim=False)
-
-
 def _grid_axes(axes, t0, t1):
     """One time axis for a stack of panels, nine ticks labelled on the bottom panel; five
     y ticks a panel; the grid lines at the ticks drawn as one collection a panel. The
@@ -107,7 +91,7 @@ def _grid_axes(axes, t0, t1):
         lo, hi = ax.get_ylim()                 # autoscaled now; the grid does not move it
         ys = [y for y in MaxNLocator(5).tick_values(lo, hi) if lo <= y <= hi]
         ax.yaxis.set_major_locator(FixedLocator(ys))
-        _grid(ax, xs, ys)
+        grid_lines(ax, xs, ys)
     axes[-1].xaxis.set_major_locator(FixedLocator(xs))
 
 
@@ -285,7 +269,7 @@ def _minor_log_grid(ax):
     ax.yaxis.set_minor_locator(NullLocator())
     ax.add_collection(LineCollection([[(0, y), (1, y)] for y in ys],
                                      transform=ax.get_yaxis_transform(),
-                                     **dict(GRID, linewidths=0.3, alpha=0.5)),
+                                     **dict(GRID_LOOK, linewidths=0.3, alpha=0.5)),
                       autolim=False)
 
 

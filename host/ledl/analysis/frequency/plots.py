@@ -6,7 +6,7 @@ Bode page the frequencies below the reliable coherence, in the diagram the unsta
 """
 import numpy as np
 
-from ..figures import new_figure, unit_label
+from ..figures import grid_lines, new_figure, unit_label
 from .spectra import TABLE4_MODES
 
 RELIABLE_COLOUR = "#1f4e9c"
@@ -54,19 +54,28 @@ def _panel(axes, resp, fit):
     ap.set_ylabel("phase (deg)")
     ac.set_ylabel("coherence γ²")
     ac.set_xlabel("frequency (Hz)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        _hz_ticks(ax)
 
 
-def _hz_ticks(ax):
-    """Labelled ticks at FREQ_TICKS and no minor ones: a log axis's minor ticks and
-    their grid lines were half the cost of drawing a Bode page (15 panels)."""
-    from matplotlib.ticker import FixedLocator, NullLocator
+def _bode_axes(axes, lo, hi):
+    """One frequency axis per column, labelled at FREQ_TICKS on the bottom row only; five
+    y ticks a panel; grid lines as one collection a panel (analysis/figures.grid_lines).
+    Tick objects (a log axis's minor ones above all) were most of a 15-panel page's cost."""
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
 
-    ax.xaxis.set_major_locator(FixedLocator(FREQ_TICKS))
-    ax.xaxis.set_minor_locator(NullLocator())
-    ax.set_xticklabels([f"{t:g}" for t in FREQ_TICKS])
+    xs = [x for x in FREQ_TICKS if lo <= x <= hi]
+    for row, line in enumerate(axes):
+        for ax in line:
+            ax.set_xlim(lo, hi)
+            ax.xaxis.set_minor_locator(NullLocator())
+            y0, y1 = ax.get_ylim()
+            ys = [y for y in MaxNLocator(5).tick_values(y0, y1) if y0 <= y <= y1]
+            ax.yaxis.set_major_locator(FixedLocator(ys))
+            grid_lines(ax, xs, ys)
+            if row < len(axes) - 1:
+                ax.xaxis.set_major_locator(NullLocator())
+            else:
+                ax.xaxis.set_major_locator(FixedLocator(xs))
+                ax.set_xticklabels([f"{t:g}" for t in xs])
 
 
 def bode_figure(sweep, title=""):
@@ -74,9 +83,12 @@ def bode_figure(sweep, title=""):
     data, unreliable frequencies grey, the authority bandwidth marked."""
     n = max(1, len(sweep.responses))
     fig = new_figure(3.4 * n + 1.0, 7.2)
-    axes = fig.subplots(3, n, sharex=True, squeeze=False)
+    axes = fig.subplots(3, n, squeeze=False)
     for j, resp in enumerate(sweep.responses):
         _panel(axes[:, j], resp, sweep.fits.get(resp.output))
+    freqs = [f for r in sweep.responses for f in (r.freq_hz[0], r.freq_hz[-1])]
+    if freqs:
+        _bode_axes(axes, min(freqs), max(freqs))
     bw = sweep.bandwidth or {}
     if bw.get("frequency_hz"):
         j = next((k for k, r in enumerate(sweep.responses) if r.output == bw["output"]), None)
