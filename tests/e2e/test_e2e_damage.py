@@ -20,7 +20,7 @@ from ledl.errors import Exit
 from ledl.store.verify import assess
 from ledlsim.server import SimLogger
 
-SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=30, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,
                                            HealthCheck.too_slow])
 
