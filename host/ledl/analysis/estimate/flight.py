@@ -200,8 +200,7 @@ def windows(flight, numbers=(), window=None, axis=None, lead_s=2.0, tail_s=8.0):
                                     f"1..{len(table)}, as the report numbers them)")
         rows = [table[n - 1] for n in numbers]
     elif table:
-        rows = [mv for mv in table if mv["type"] in ESTIMATED
-                and mv["verdict"] in ("estimation", "")]
+        rows = [mv for mv in table if mv["type"] in ESTIMATED and _usable(mv)]
     else:
         out = []
         for a, b, controls in find_bursts(flight):
@@ -236,8 +235,13 @@ def judged_out(flight, axis=None):
     "M2 elevator doublet: qualitative": what the default selection skipped."""
     return [f"M{mv['number']} {mv['type'].replace('_', ' ')}: {mv['verdict']}"
             for mv in flight.manoeuvres or ()
-            if mv["type"] in ESTIMATED and mv["verdict"] not in ("estimation", "")
+            if mv["type"] in ESTIMATED and not _usable(mv)
             and axis in (None, TYPE_AXIS.get(mv["type"]))]
+
+
+def _usable(mv):
+    """The default selection's rule: judged usable for estimation, or not judged."""
+    return mv["verdict"] in ("estimation", "")
 
 
 def _controls(axis):
