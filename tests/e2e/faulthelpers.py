@@ -31,6 +31,12 @@ def ring_pages(memory):
     return out
 
 
+def pages_as_on_logger(dump, memory):
+    """The seqs of the dump's verified pages that are the logger's byte for byte."""
+    return {info.seq for info, rec in dump.best_pages()
+            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+
+
 def check_against_memory(report, memory):
     """Every verified page in the dump is the logger's page byte for byte, and every
     page of the logger is either verified in the dump or named by the report."""

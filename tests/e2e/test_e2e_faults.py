@@ -9,6 +9,7 @@ from click.testing import CliRunner
 
 from ledl.link import adapt
 from faulthelpers import (SPEED, START, When, bytes_to_host, check_against_memory, fetch,
+                          pages_as_on_logger,
                           ring_pages, sim_time)
 from ledl.cli import cli
 from ledlsim.line import BitErrors, Bursts, DropBytes, InsertBytes, Silence
@@ -135,8 +136,7 @@ def test_a_line_that_stays_dead_names_exactly_what_is_missing(tmp_path):
     from ledl.store.dump import read_dump
 
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
-    have = {info.seq for info, rec in dump.best_pages()
-            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    have = pages_as_on_logger(dump, memory)
     missing = sorted(set(ring_pages(memory)) - have)
     assert 0 < len(have) < 17 and missing
     from ledl.transfer.download import seq_ranges

@@ -8,6 +8,7 @@ import sys
 from click.testing import CliRunner
 
 from faulthelpers import (SPEED, START, check_against_memory, dump_records, fetch,
+                          pages_as_on_logger,
                           ring_pages, wait_until)
 from ledl.cli import cli
 from ledl.link.client import Client
@@ -64,8 +65,7 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
     # a record torn by the kill (rare: one write per record) stays, and costs nothing
     assert not assess(dump, load(dump.path)[1]).lost
     pages = ring_pages(memory)
-    have = {info.seq for info, rec in dump.best_pages()
-            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    have = pages_as_on_logger(dump, memory)
     assert have == set(pages)
     assert f"{verified_before} already in the dump" in r.output, r.output
     payload = 2048 * (len(pages) + 1)  # the ring pages and the configuration area

@@ -13,7 +13,8 @@ import time
 import pytest
 from click.testing import CliRunner
 
-from faulthelpers import (START, check_against_memory, dump_records, fetch, ring_pages,
+from faulthelpers import (START, check_against_memory, dump_records, fetch,
+                          pages_as_on_logger, ring_pages,
                           wait_until)
 from ledl.cli import cli
 from ledl.link.client import Client
@@ -53,8 +54,7 @@ def test_sigkill_mid_stream_then_resume_carries_little_more_than_the_payload(tmp
         line = sim.line.to_host.bytes_out - before
         memory = sim.memory_path.read_bytes()
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
-    have = {info.seq for info, rec in dump.best_pages()
-            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    have = pages_as_on_logger(dump, memory)
     assert have == set(ring_pages(memory))
     # a small memory: IDENTIFY, LIST and framing weigh more than on a full one (bench)
     assert line <= 1.10 * payload, (line, payload)
@@ -85,8 +85,7 @@ def test_a_restart_behind_a_deep_buffer_waits_for_it_and_keeps_its_pages(tmp_pat
         line = sim.line.to_host.bytes_out - before
         memory = sim.memory_path.read_bytes()
     dump = read_dump(next(tmp_path.glob("*/*.dump")))
-    have = {info.seq for info, rec in dump.best_pages()
-            if info.valid and rec.data == memory[rec.address:rec.address + 2048]}
+    have = pages_as_on_logger(dump, memory)
     assert have == set(ring_pages(memory))
     kept = int(r.output.split("kept ")[1].split(" B")[0])
     assert kept >= 96 * 1024, r.output  # the buffer's pages, not read again
