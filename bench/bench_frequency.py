@@ -91,14 +91,11 @@ def sweeps(d, seeds, overrides):
 def modes(d, seeds, seconds=None):
     times, found, wrong = [], [], []
     for seed in seeds:
-        frames, src = fg.simulate("powered-cruise", seed=seed, seconds=seconds)
-        path = fg.write_flight(d / f"cruise-{seed}.h5", frames, axes=src.axes)
-        src.write_truth(d / f"cruise-{seed}-truth.h5")
+        path, truth = freqtruth.cruise(d, seed, seconds)
         out = d / f"cruise-{seed}.json"
         wall, cpu = timed(["modes", str(path), "--json", str(out)])
         times.append((wall, cpu))
         data = json.loads(out.read_text())
-        truth = freqtruth.structural_modes(d / f"cruise-{seed}-truth.h5")
         matched, false = freqtruth.score_modes(data["modes"], truth)
         found.append(len(matched))
         wrong.append(len(false))

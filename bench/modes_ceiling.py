@@ -16,7 +16,6 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
-import flightgen as fg  # noqa: E402
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
 from ledl.analysis.frequency import harmonics, modes, oma  # noqa: E402
@@ -50,10 +49,7 @@ def main():
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(a.seeds):
-            frames, src = fg.simulate("powered-cruise", seed=seed)
-            path = fg.write_flight(Path(tmp) / f"cruise-{seed}.h5", frames, axes=src.axes)
-            src.write_truth(Path(tmp) / "truth.h5")
-            truth = freqtruth.structural_modes(Path(tmp) / "truth.h5")
+            path, truth = freqtruth.cruise(Path(tmp), seed)
             found = clusters_of(load_flight(path))
             hit = {kept: sorted({n for n, f0, z0 in truth for g, k, f, z in found
                                  if (k or not kept) and abs(f / f0 - 1) <= 0.03

@@ -18,7 +18,6 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
-import flightgen as fg  # noqa: E402
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
 from ledl.analysis.frequency import harmonics, modes  # noqa: E402
@@ -57,10 +56,7 @@ def main():
     warnings.simplefilter("ignore")
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(a.seeds):
-            frames, src = fg.simulate("powered-cruise", seed=seed)
-            path = fg.write_flight(Path(tmp) / f"cruise-{seed}.h5", frames, axes=src.axes)
-            src.write_truth(Path(tmp) / "truth.h5")
-            truth = freqtruth.structural_modes(Path(tmp) / "truth.h5")
+            path, truth = freqtruth.cruise(Path(tmp), seed)
             fl = load_flight(path)
             names, pedal = modes.modal_channels(fl), modes._pedal_channels(fl)
             sl = modes._stretch(fl, pedal, None)

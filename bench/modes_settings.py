@@ -21,7 +21,6 @@ sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
 import numpy as np  # noqa: E402
 
-import flightgen as fg  # noqa: E402
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
 from ledl.analysis.frequency import harmonics, modes, oma, output  # noqa: E402
@@ -97,11 +96,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         flights = []
         for seed in range(a.seeds):
-            frames, src = fg.simulate("powered-cruise", seed=seed)
-            path = fg.write_flight(Path(tmp) / f"cruise-{seed}.h5", frames, axes=src.axes)
-            src.write_truth(Path(tmp) / f"truth-{seed}.h5")
-            flights.append((load_flight(path),
-                            freqtruth.structural_modes(Path(tmp) / f"truth-{seed}.h5")))
+            path, truth = freqtruth.cruise(Path(tmp), seed)
+            flights.append((load_flight(path), truth))
         if a.consensus:
             found, wrong = [], []
             for fl, truth in flights:

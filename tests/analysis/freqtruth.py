@@ -9,10 +9,10 @@ channels pass the same recording filter, so their ratio is H itself.
 import h5py
 import numpy as np
 
+import flightgen as fg
+from ledl.vocab import G0
 from ledlmodel import sensors
 from ledlmodel.response import frequency_response
-
-G0 = 9.80665
 
 
 def response(src, control, channel, freq):
@@ -20,6 +20,17 @@ def response(src, control, channel, freq):
                             params=src.P, axes=src.axes)
     H = fr.of(channel, control)
     return H * G0 if sensors.CHANNELS[channel][0] == "g" else H
+
+
+def cruise(folder, seed, seconds=None):
+    """(flight file, the truth's structural modes) of a simulated powered cruise (the
+    card's scenario for the modes; seconds: its length, default five minutes), written
+    into folder."""
+    frames, src = fg.simulate("powered-cruise", seed=seed, seconds=seconds)
+    path = fg.write_flight(folder / f"cruise-{seed}.h5", frames, axes=src.axes)
+    truth = folder / f"cruise-{seed}-truth.h5"
+    src.write_truth(truth)
+    return path, structural_modes(truth)
 
 
 def structural_modes(truth_path):

@@ -10,7 +10,6 @@ import json
 import pytest
 from click.testing import CliRunner
 
-import flightgen as fg
 import freqtruth
 from ledl.cli import cli
 
@@ -21,14 +20,11 @@ SEED = 0
 def cruise(tmp_path_factory):
     """(JSON of `ledl modes`, its text, truth modes, the flight, the diagram)."""
     d = tmp_path_factory.mktemp("cruise")
-    frames, src = fg.simulate("powered-cruise", seed=SEED)
-    path = fg.write_flight(d / "flight-001.h5", frames, axes=src.axes)
-    src.write_truth(d / "truth.h5")
+    path, truth = freqtruth.cruise(d, SEED)
     r = CliRunner().invoke(cli, ["modes", str(path), "--json", str(d / "modes.json")])
     assert r.exit_code == 0, r.output
-    return (json.loads((d / "modes.json").read_text()), r.output,
-            freqtruth.structural_modes(d / "truth.h5"), path,
-            d / "flight-001-stabilisation.png")
+    return (json.loads((d / "modes.json").read_text()), r.output, truth, path,
+            path.with_name(f"{path.stem}-stabilisation.png"))
 
 
 def test_modes_of_the_simulator_are_found_with_their_damping(cruise):
