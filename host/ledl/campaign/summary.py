@@ -58,14 +58,10 @@ def find(db, type_=None, verdict=None, speed=None, tags=None):
 def estimates(db, model):
     """The estimate rows of one model kind ("lag", "rigid") on every axis: the lateral
     result is saved under the kind, the others under "<axis>-<kind>"
-    (analysis/estimate/results.result_key); their parameter names differ."""
-    from ..analysis.estimate import AXES
-    from ..analysis.estimate.results import result_key
-
-    keys = sorted({result_key(axis, model) for axis in AXES})
-    marks = ", ".join("?" * len(keys))
-    return _rows(db, f"SELECT * FROM estimates WHERE model IN ({marks}) "
-                     "ORDER BY flight, parameter", tuple(keys))
+    (analysis/estimate/results.result_key; not imported: the estimator's package costs
+    1.5 s, most of `ledl campaign`); their parameter names differ."""
+    return _rows(db, "SELECT * FROM estimates WHERE model = ? OR model LIKE '%-' || ? "
+                     "ORDER BY flight, parameter", (model, model))
 
 
 def models(db):
