@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.signal import lfilter
 
 R = 180.0 / math.pi
 
@@ -193,7 +192,11 @@ def run_states(Ad, x0, drive):
 
 def _modal_run(Ad, x0, drive):
     """x[k+1] = Ad x[k] + drive[k] in modal coordinates, one first-order recursion per
-    eigenvalue (scipy.signal.lfilter); None when the eigenvectors are ill-conditioned."""
+    eigenvalue (scipy.signal.lfilter); None when the eigenvectors are ill-conditioned.
+    scipy.signal is imported here, not with the module: it costs ~1.3 s, and reading a
+    saved estimate (the campaign's scan, the debrief) needs the package, not a fit."""
+    from scipy.signal import lfilter
+
     lam, V = np.linalg.eig(Ad)
     if np.linalg.cond(V) > 1e6:
         return None
