@@ -24,7 +24,8 @@ def day_download(tmp_path_factory):
     seconds = flightgen.day_seconds()
     with SimLogger(flights=[seconds], speed=40, scenario="day", seed=5,
                    start_time=1765600000, truth=truth) as sim:
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(out)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(out)])
         assert r.exit_code == 0, r.output
     h5 = next(out.glob("*/flight-001.h5"))
     return h5.parent, h5, truth

@@ -47,7 +47,7 @@ def calibrated(tmp_path_factory):
     try:
         port = proc.stdout.readline().strip()
         assert port.startswith("/dev/"), proc.stderr.read()
-        r = _ledl("download", "--port", port, "--out", out)
+        r = _ledl("download", "--no-report", "--port", port, "--out", out)
         assert r.exit_code == 0, r.output + r.stderr
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -58,7 +58,7 @@ def calibrated(tmp_path_factory):
     truth = tmp / "turn-truth.h5"
     with SimLogger(flights=[50], speed=40, scenario="steady-turn", memory=memory,
                    start_time=START + 3600, truth=truth) as sim:
-        r = _ledl("download", "--port", sim.port, "--out", out)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", out)
         assert r.exit_code == 0, r.output + r.stderr
     return dict(folder=folder, sheet=sheet, fitted=fitted, truth=truth, tmp=tmp)
 
@@ -154,7 +154,7 @@ def _bad_run(tmp_path, faults):
     sheet = tmp_path / "sheet.toml"            # faults as `ledl sim --rig-fault` takes them
     with SimLogger(speed=40, scenario="calibration", start_time=START, sheet=sheet,
                    rig_faults=faults) as sim:
-        r = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0, r.output + r.stderr
     return tmp_path / str(DEFAULT_LOGGER_ID) / "flight-001.h5", sheet
 

@@ -38,7 +38,7 @@ def test_plain_and_compressed_flights_download_bit_for_bit(tmp_path, encoding, n
                    start_time=START, memory=memory, truth=truth, encoding=encoding) as sim:
         with Client.open(sim.port) as client:
             assert client.get_config()["encoding"] == encoding
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
+        r = CliRunner().invoke(cli, ["download", "--no-report", "--port", sim.port, "--out",
                                      str(tmp_path / "out")])
         assert r.exit_code == 0, r.output
         image = sim.memory_path.read_bytes()

@@ -30,7 +30,7 @@ def test_config_reaches_the_next_flights_header(tmp_path):
         assert busy.exit_code != 0 and "recording" in busy.output.lower()
         assert _ledl("stop", "--port", sim.port).exit_code == 0
         assert _ledl("clock", "--port", sim.port).output.strip() == "clock set"
-        r = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0, r.output
     with h5py.File(next(tmp_path.glob("*/flight-001.h5"))) as f:
         header = json.loads(f.attrs["header_json"])

@@ -49,7 +49,7 @@ def _memory(sim):
 
 def test_download_reproduces_the_logger_memory_bit_for_bit(tmp_path):
     with SimLogger(flights=[40, 12], speed=SPEED, start_time=START, seed=4) as sim:
-        r = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0, r.output
         memory = _memory(sim)
         stats = sim.line.stats()
@@ -71,7 +71,7 @@ def test_download_reproduces_the_logger_memory_bit_for_bit(tmp_path):
 
 def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
     with SimLogger(flights=[20], speed=SPEED, start_time=START, seed=5) as sim:
-        r = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0, r.output
         memory = _memory(sim)
     out = next(tmp_path.iterdir())
@@ -109,13 +109,13 @@ def test_outputs_open_in_xarray_and_the_hex_reads_back_with_objcopy(tmp_path):
 
 def test_second_download_fetches_only_what_is_new(tmp_path):
     with SimLogger(flights=[9], speed=SPEED, start_time=START) as sim:
-        r1 = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r1 = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r1.exit_code == 0, r1.output
         assert _ledl("start", "--port", sim.port).exit_code == 0
         _wait_frames(sim.port, 160)  # 8 s of flight 2 committed
         assert _ledl("mark", "--port", sim.port).exit_code == 0
         assert _ledl("stop", "--port", sim.port).exit_code == 0
-        r2 = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r2 = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r2.exit_code == 0, r2.output
         memory = _memory(sim)
     assert "already in the dump" in r2.output
@@ -136,7 +136,7 @@ def test_info_on_a_dump_and_on_the_port(tmp_path):
     with SimLogger(flights=[6, 3], speed=SPEED, start_time=START) as sim:
         live = _ledl("info", sim.port)
         assert live.exit_code == 0, live.output
-        r = _ledl("download", "--port", sim.port, "--out", tmp_path)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", tmp_path)
         assert r.exit_code == 0
     offline = _ledl("info", str(next(next(tmp_path.iterdir()).glob("*.dump"))))
     assert offline.exit_code == 0, offline.output
@@ -166,7 +166,8 @@ def test_a_firmware_killed_mid_flight_keeps_what_it_committed(tmp_path):
             except Exception:
                 pass
         with SimLogger(flights=[], speed=SPEED, memory=memory) as sim2:
-            r = _ledl("download", "--port", sim2.port, "--out", tmp_path / f"t{trial}")
+            r = _ledl("download", "--no-report",
+                      "--port", sim2.port, "--out", tmp_path / f"t{trial}")
             assert r.exit_code == 0, r.output
             assert "0 damaged" in r.output, r.output
         out = next((tmp_path / f"t{trial}").iterdir())

@@ -41,7 +41,7 @@ def flight(tmp_path_factory):
     try:
         port = proc.stdout.readline().strip()
         assert port.startswith("/dev/"), proc.stderr.read()
-        r = _ledl("download", "--port", port, "--out", out)
+        r = _ledl("download", "--no-report", "--port", port, "--out", out)
         assert r.exit_code == 0, r.output
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -51,7 +51,7 @@ def flight(tmp_path_factory):
     assert r.exit_code == 0, r.output
     with SimLogger(flights=[25], speed=40, scenario="rudder-doublet", memory=memory,
                    start_time=START + 3600, params=PARAMS) as sim:
-        r = _ledl("download", "--port", sim.port, "--out", out)
+        r = _ledl("download", "--no-report", "--port", sim.port, "--out", out)
         assert r.exit_code == 0, r.output
     return folder / "flight-002.h5"
 

@@ -127,7 +127,8 @@ def test_a_line_that_stays_dead_names_exactly_what_is_missing(tmp_path):
     with SimLogger(encoding="plain", flights=FLIGHTS, speed=SPEED, seed=6) as sim:
         cut = When(lambda: bytes_to_host(sim) >= 15000, sim.disconnect)
         cut.start()
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path),
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path),
                                      "--patience", "1", "--no-convert"])
         cut.join_checked()
         memory = sim.memory_path.read_bytes()

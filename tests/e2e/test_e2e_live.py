@@ -77,7 +77,8 @@ def test_recording_with_live_on_loses_no_frame(tmp_path):
         finally:
             stream.close()
             link.close()
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
     counts = src.all()
     h5 = next(tmp_path.glob(f"*/flight-{flight:03d}.h5"))

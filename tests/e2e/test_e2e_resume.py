@@ -21,7 +21,7 @@ LEDL = [sys.executable, "-m", "ledl.cli"]
 
 
 def _spawn(port, out):
-    return subprocess.Popen(LEDL + ["download", "--port", port, "--out", str(out),
+    return subprocess.Popen(LEDL + ["download", "--no-report", "--port", port, "--out", str(out),
                                     "--no-convert", "--baud-max", "9600"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint)
@@ -57,7 +57,8 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
         assert 8 <= kept < pages, kept  # killed mid-stream
         verified_before = sum(rec.status == 0 for rec in
                               read_dump(next(tmp_path.glob("*/*.dump"))).records)
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
         line = sim.line.to_host.bytes_out - before
         memory = sim.memory_path.read_bytes()

@@ -27,7 +27,7 @@ LEDL = [sys.executable, "-m", "ledl.cli"]
 
 
 def _spawn(port, out, *extra):
-    return subprocess.Popen(LEDL + ["download", "--port", port, "--out", str(out),
+    return subprocess.Popen(LEDL + ["download", "--no-report", "--port", port, "--out", str(out),
                                     "--no-convert", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -48,7 +48,8 @@ def test_sigkill_mid_stream_then_resume_carries_little_more_than_the_payload(tmp
         finally:
             proc.send_signal(signal.SIGKILL)
             proc.wait(10)
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path),
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path),
                                      "--no-convert"])
         assert r.exit_code == 0, r.output
         line = sim.line.to_host.bytes_out - before
@@ -79,7 +80,8 @@ def test_a_restart_behind_a_deep_buffer_waits_for_it_and_keeps_its_pages(tmp_pat
         wait_until(lambda: len(sim.line.to_host.fifo) >= 100 * 1024, what="a full buffer")
         dead.kill()
         dead.wait(10)
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path),
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path),
                                      "--no-convert", "--patience", "3"])
         assert r.exit_code == 0, r.output
         line = sim.line.to_host.bytes_out - before
@@ -116,7 +118,8 @@ def test_damaged_dump_is_topped_up_from_the_logger_and_reports_what_is_gone(tmp_
         path.write_bytes(bytes(blob))
         with Client.open(sim.port) as client:
             client.erase()
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
     assert r.exit_code == Exit.DATA_LOST, r.output
     assert "LOST" in r.output and f"bytes {victim.offset}-" in r.output, r.output
     assert path.read_bytes()[:len(blob)] == bytes(blob)  # nothing cut or rewritten
@@ -166,7 +169,7 @@ class FakePort(threading.Thread):
 @pytest.mark.parametrize("command", ["download", "info"])
 def test_a_port_with_no_logger_fails_fast_naming_it(tmp_path, mode, command):
     with FakePort(mode) as port:
-        args = ["download", "--port", port.path, "--out", str(tmp_path)] \
+        args = ["download", "--no-report", "--port", port.path, "--out", str(tmp_path)] \
             if command == "download" else ["info", port.path]
         t0 = time.monotonic()
         r = subprocess.run(LEDL + args, capture_output=True, text=True, timeout=60)
@@ -184,11 +187,11 @@ def test_a_second_download_on_the_same_port_or_folder_is_refused(tmp_path):
     with SimLogger(encoding="plain", flights=[20], speed=10, start_time=START, seed=33) as sim:
         with Client.open(sim.port) as client:
             lid = client.identify().logger_id
-            r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
+            r = CliRunner().invoke(cli, ["download", "--no-report", "--port", sim.port, "--out",
                                          str(tmp_path)])
             assert r.exit_code == 7 and "in use" in r.output, r.output
         with FolderLock(tmp_path / str(lid)):
-            r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out",
+            r = CliRunner().invoke(cli, ["download", "--no-report", "--port", sim.port, "--out",
                                          str(tmp_path)])
             assert r.exit_code == 7 and "being written by process" in r.output, r.output
         # a lock left by a killed process does not block the next run
@@ -200,7 +203,8 @@ def test_a_second_download_on_the_same_port_or_folder_is_refused(tmp_path):
         assert holder.stdout.readline().strip() == "locked"
         holder.kill()
         holder.wait(10)
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
 
 

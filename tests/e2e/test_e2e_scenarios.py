@@ -16,7 +16,8 @@ def _download(tmp_path, scenario, seconds, seed=2):
     truth = tmp_path / "truth.h5"
     with SimLogger(flights=[seconds], speed=40, scenario=scenario, seed=seed,
                    start_time=1765600000, truth=truth) as sim:
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
     h5 = next(tmp_path.glob("*/flight-001.h5"))
     return h5, truth

@@ -24,7 +24,8 @@ def test_a_flight_recorded_on_the_rp2_board_downloads_bit_for_bit(tmp_path):
     # the tick counters wrap 30 s into the 40 s of flights
     with _sim(flights=[25, 15], logger_id=77, seed=3,
               extra_args=["--ticks-to-wrap-ms", "30000"]) as sim:
-        r = CliRunner().invoke(cli, ["download", "--port", sim.port, "--out", str(tmp_path)])
+        r = CliRunner().invoke(cli, ["download", "--no-report",
+                                     "--port", sim.port, "--out", str(tmp_path)])
         assert r.exit_code == 0, r.output
         memory = sim.memory_path.read_bytes()
     assert "logger 77:" in r.output and "0 damaged" in r.output, r.output
