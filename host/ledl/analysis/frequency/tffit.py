@@ -1,6 +1,6 @@
 """Low-order transfer-function fits to a frequency response, scored by the CIFER cost
-(Tischler & Remple ch. 11), on scipy.optimize.least_squares (scipy has no invfreqs;
-python-control cannot fit measured responses).
+(Tischler & Remple ch. 11), by bounded Levenberg-Marquardt (levmar.py; scipy has no
+invfreqs, python-control cannot fit measured responses).
 
     H(s) = K  prod (s + z_i) prod (s^2 + 2 zeta_j wz_j s + wz_j^2)
               ---------------------------------------------------   e^(-tau s)
@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import levmar
 from .rational import factor_roots, sk_fit, stable
 from .settings import FIT
 
@@ -271,9 +272,7 @@ def _start(freq, H, w, n_num, n_den, tau):
 
 
 def _refine(layout, theta0, freq, H, w, band, s):
-    """Least-J parameters from theta0 (bounded trust region, analytic jacobian)."""
-    from scipy.optimize import least_squares
-
+    """Least-J parameters from theta0 (bounded Levenberg-Marquardt, analytic jacobian)."""
     logs = layout.log_coordinates()
     sign = np.sign(theta0[0]) or 1.0
     res, jac = _weighted(layout, freq, H, w, s)
@@ -290,10 +289,9 @@ def _refine(layout, theta0, freq, H, w, band, s):
     x0 = np.where(logs, np.log(np.maximum(np.abs(theta0), 1e-12)), theta0)
     x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
     with np.errstate(all="ignore"):
-        r = least_squares(lambda x: res(theta_of(x)), x0,
-                          jac=lambda x: jac(theta_of(x)) * dtheta(x)[None, :],
-                          bounds=(lo, hi), method="trf", x_scale="jac",
-                          max_nfev=MAX_EVALUATIONS)
+        r = levmar.minimise(lambda x: res(theta_of(x)),
+                            lambda x: jac(theta_of(x)) * dtheta(x)[None, :],
+                            x0, lo, hi, max_nfev=MAX_EVALUATIONS)
     theta = theta_of(r.x)
     return float(np.sum(r.fun ** 2)), theta, jac(theta)
 
