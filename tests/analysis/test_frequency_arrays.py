@@ -209,3 +209,22 @@ def test_pedalling_lines_are_found_as_harmonics_and_taken_out():
     assert np.allclose(after[at11], before[at11], rtol=0.2)  # ... the mode is not
     assert harmonics.find(synthetic(KNOWN, seconds=120, seed=7), list("abcdef"), FS,
                           MODAL) == []
+
+
+def test_bode_page_leaves_out_a_response_with_nothing_reliable_and_says_so():
+    from types import SimpleNamespace
+
+    from ledl.analysis.frequency.plots import bode_figure
+    from ledl.analysis.frequency.sweeps import Sweep
+
+    freq = np.geomspace(0.1, 3.0, 60)
+    good = _response(1.0 / (2j * np.pi * freq + 2.0), freq)
+    noise = dataclasses.replace(good, output="sideslip", channel="beta",
+                                coherence=np.full(60, 0.5))
+    sweep = Sweep(6, SimpleNamespace(verdict="estimation"), "rudder", 10.0, 70.0,
+                  responses=[good, noise])
+    fig = bode_figure(sweep)
+    assert len(fig.axes) == 3                       # one column: magnitude, phase, coherence
+    assert "not drawn" in fig._suptitle.get_text() and "sideslip" in fig._suptitle.get_text()
+    everything_grey = dataclasses.replace(sweep, responses=[noise])
+    assert len(bode_figure(everything_grey).axes) == 3       # nothing hidden when all is grey

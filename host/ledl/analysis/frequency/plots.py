@@ -79,27 +79,36 @@ def _bode_axes(axes, lo, hi):
 
 
 def bode_figure(sweep, title=""):
-    """Magnitude, phase and coherence of each response of one sweep, the fits over the
-    data, unreliable frequencies grey, the authority bandwidth marked."""
-    n = max(1, len(sweep.responses))
+    """Magnitude, phase and coherence of each response of one sweep that has a reliable
+    frequency or a fit (the others are named in the title: an all-grey column says
+    less than the page's table and costs a third of the page), the fits over the data,
+    unreliable frequencies grey, the authority bandwidth marked."""
+    shown = [r for r in sweep.responses
+             if r.reliable_band() is not None or r.output in sweep.fits] or sweep.responses
+    left_out = [r.output for r in sweep.responses if r not in shown]
+    n = max(1, len(shown))
     fig = new_figure(3.4 * n + 1.0, 7.2)
+    fig.subplots_adjust(wspace=0.33)     # room for each column's own y label
     axes = fig.subplots(3, n, squeeze=False)
-    for j, resp in enumerate(sweep.responses):
+    for j, resp in enumerate(shown):
         _panel(axes[:, j], resp, sweep.fits.get(resp.output))
-    freqs = [f for r in sweep.responses for f in (r.freq_hz[0], r.freq_hz[-1])]
+    freqs = [f for r in shown for f in (r.freq_hz[0], r.freq_hz[-1])]
     if freqs:
         _bode_axes(axes, min(freqs), max(freqs))
     bw = sweep.bandwidth or {}
     if bw.get("frequency_hz"):
-        j = next((k for k, r in enumerate(sweep.responses) if r.output == bw["output"]), None)
+        j = next((k for k, r in enumerate(shown) if r.output == bw["output"]), None)
         if j is not None:
             for ax in axes[:, j]:
                 ax.axvline(bw["frequency_hz"], color="k", lw=0.8, ls="--")
             axes[0, j].text(bw["frequency_hz"], axes[0, j].get_ylim()[0],
                             f" -3 dB {bw['frequency_hz']:.2f} Hz", fontsize=7,
                             va="bottom")
-    fig.suptitle(title or f"Sweep {sweep.number}: {sweep.input} ({sweep.verdict}); "
-                 "grey: coherence below 0.8", fontsize=10)
+    if not title:
+        title = f"Sweep {sweep.number}: {sweep.input} ({sweep.verdict}); grey: coherence below 0.8"
+        if left_out:
+            title += f"\nnot drawn, no frequency of coherence 0.8 or more: {', '.join(left_out)}"
+    fig.suptitle(title, fontsize=10)
     return fig
 
 
