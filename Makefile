@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv lint test demo bench firmware flash clean
+.PHONY: venv bytecode lint test demo bench firmware flash clean
 
 venv: $(STAMP)
 
@@ -16,18 +16,26 @@ $(STAMP): pyproject.toml
 	$(BIN)/mpy-cross --version
 	touch $(STAMP)
 
+# The editable install leaves our own modules uncompiled, and with PYTHONDONTWRITEBYTECODE
+# (set on this workplace's machines) every process compiled them again: 0.15 s of each
+# `ledl` command's start, and of every test process and simulated logger. compileall
+# writes them whatever that variable says (as pip does for an installed package) and
+# skips what is up to date.
+bytecode: venv
+	$(BIN)/python -m compileall -q -j 0 host sim model
+
 # ruff (pyflakes, pycodestyle, bugbear) and the dead-code check; `make test` runs it first
 lint: venv
 	$(BIN)/ruff check -q host sim model tests bench tools firmware
 	$(BIN)/python tools/deadcode.py
 
-test: venv lint
+test: venv bytecode lint
 	$(BIN)/python -m pytest
 
-demo: venv
+demo: venv bytecode
 	$(BIN)/python -m ledlsim.demo --out demo-out
 
-bench: venv
+bench: venv bytecode
 	$(BIN)/python bench/run_all.py
 
 ARCH ?= armv6m
