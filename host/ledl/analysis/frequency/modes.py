@@ -7,7 +7,8 @@ the loads that shake the structure, turbulence and the pilot, are not measured).
        out of the channels the modes come from (harmonics.remove)
     4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
        gauges and gyros, each scaled to unit variance
-    5. each mode: a line at a pedalling multiple is a harmonic; the channels that see it;
+    5. each mode: a line at a pedalling multiple, or a pole inside the band its removal
+      notched, is a harmonic; the channels that see it;
        the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
 
 Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a record
@@ -102,9 +103,14 @@ def au_damping_bound(freq_hz, damping, seconds):
 
 
 def _harmonic_of(freq, damping, lines, s):
+    """The pedalling line a pole is: near a multiple and lightly damped (the line, or
+    what its removal left), or, whatever its damping, inside the band the removal
+    notched (harmonics.AMPLITUDE_BAND_HZ either side: what is left there is the
+    removal's, and a longer record makes it stable)."""
     for h in lines:
-        if abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and \
-                damping < s.harmonic_damping:
+        if abs(freq - h.freq_hz) <= harmonics.AMPLITUDE_BAND_HZ or (
+                abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and
+                damping < s.harmonic_damping):
             return h
     return None
 

@@ -7,25 +7,22 @@ frequency and shape; a pole the noise made does not (it moves or vanishes). So e
 cluster is re-identified in `bootstrap` resamples of the blocks' correlations (at the
 orders it was stable at); its support is the share of resamples that find it, and its
 bounds are the spread of their frequencies and dampings combined with the spread over
-model orders. Modes supported by fewer than MIN_SUPPORT of the resamples are dropped.
+model orders. Which clusters are modes: evidence.py (support, share, damping bound,
+the damping reproduced by the resamples).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import ssi
+from . import evidence, ssi
 from .settings import MODAL
 from .stabilisation import clusters, diagram
 
-MIN_SUPPORT = 0.9       # a mode found in fewer resamples than this is not reported
 MATCH_FREQ = 0.05       # a resample's pole is the mode's within 5 % ...
-MATCH_MAC = 0.8         # ... and this shape agreement
+MATCH_MAC = 0.8         # ... and this shape agreement; the nearest of those in
+MATCH_DAMPING_LOG = np.log(2.0)  # frequency (in units of 5 %) and damping (of a factor 2)
 ORDERS_PER_CHECK = 3    # orders the bootstrap re-identifies a mode at
 CHECK_STEP = 8          # ... preferably multiples of this
-MIN_SHARE = 0.01        # of the correlations a mode must carry (measured: the synthetic
-#                         modes 0.04-0.5, the simulator's 0.01-0.8, noise poles 0.003)
-MAX_DAMPING_CV = 0.75   # a damping bound above 75 % of the damping: not a mode (measured:
-#                         the simulator's modes came with 30-70 %, noise poles 80-100 %)
 
 
 @dataclass(frozen=True)
@@ -38,13 +35,14 @@ class IdentifiedMode:
     orders: tuple                 # where it was stable
     support: float                # share of the bootstrap resamples that found it
     share: float                  # of the output correlations it carries (median)
+    resampled: tuple = (np.nan, np.nan)  # median (freq, damping) over the resamples
 
 
 @dataclass(frozen=True)
 class OmaResult:
     points: list                  # stabilisation.DiagramPole: every in-band pole
     modes: list                   # IdentifiedMode, lowest frequency first
-    rejected: list                # clusters the bootstrap did not support
+    rejected: list                # IdentifiedMode: clusters evidence.py did not accept
 
 
 def _check_orders(cluster):
@@ -58,34 +56,43 @@ def _check_orders(cluster):
     return sorted({orders[int(round(k))] for k in pick})
 
 
-def _match(P, freq, shape):
-    """(freq, damping) of the pole of P that is this mode, or None."""
+def _match(P, freq, damping, shape):
+    """(freq, damping) of the pole of P that is this mode, or None: among the poles
+    within MATCH_FREQ whose shapes agree, the nearest in frequency and damping together
+    (a single channel's shapes all agree: the nearest pole, not the first)."""
     if not len(P.freq_hz):
         return None
-    near = np.abs(P.freq_hz - freq) <= MATCH_FREQ * freq
-    if not near.any():
+    near = np.flatnonzero((np.abs(P.freq_hz - freq) <= MATCH_FREQ * freq) &
+                          (ssi.mac(shape, P.shapes)[0] >= MATCH_MAC))
+    if not near.size:
         return None
-    m = ssi.mac(shape, P.shapes[near])[0]
-    k = int(np.argmax(m))
-    if m[k] < MATCH_MAC:
-        return None
-    return P.freq_hz[near][k], P.damping[near][k]
+    z = np.maximum(P.damping[near], 1e-4)
+    gap = np.abs(P.freq_hz[near] / freq - 1) / MATCH_FREQ + \
+        np.abs(np.log(z / max(damping, 1e-4))) / MATCH_DAMPING_LOG
+    k = near[int(np.argmin(gap))]
+    return P.freq_hz[k], P.damping[k]
 
 
-def identify(Y, rate_hz, block, s=MODAL, seed=0):
-    """Modes of the outputs Y (n, channels): zero-mean, comparably scaled. block: the
+def identify(Y, rate_hz, block, s=MODAL, seed=0, refs=None):
+    """Modes of the outputs Y (n, channels): zero-mean, comparably scaled; refs (n, r):
+    reference channels the correlations are taken with (SSI-COV/ref, Peeters & De
+    Roeck 1999), default Y itself. block: the
     bootstrap's block length in samples. BLAS on one thread: the matrices are a few
     hundred wide, and threaded OpenBLAS on a loaded two-core machine made each SVD
     ~30x slower (measured, as the estimator's oe.py)."""
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return _identify(Y, rate_hz, block, s, seed)
+        return _identify(Y, rate_hz, block, s, seed, refs)
 
 
-def _identify(Y, rate_hz, block, s, seed):
+def _identify(Y, rate_hz, block, s, seed, refs):
     i = s.block_rows
-    Rb = ssi.block_correlations(Y, 2 * i, block)
+    if refs is None:
+        Rb = ssi.block_correlations(Y, 2 * i, block)
+    else:
+        l = Y.shape[1]
+        Rb = ssi.block_correlations(np.hstack([Y, refs]), 2 * i, block)[:, :, :l, l:]
     R = Rb.mean(axis=0)
     basis = ssi.decompose(R, i, max(s.orders))
     all_poles = [ssi.poles(basis, n, rate_hz) for n in s.orders if n <= basis.max_order]
@@ -101,22 +108,22 @@ def _identify(Y, rate_hz, block, s, seed):
         bs = ssi.decompose(Rs, i, max(needed))
         P = {n: ssi.poles(bs, n, rate_hz, shares=False) for n in needed}
         for k, c in enumerate(found):
-            hits = [h for h in (_match(P[n], c.freq_hz, c.shape) for n in checks[k]) if h]
+            hits = [h for h in (_match(P[n], c.freq_hz, c.damping, c.shape) for n in checks[k]) if h]
             if hits:
                 draws[k].append(np.median(np.array(hits), axis=0))
-    modes, rejected = [], []
+    candidates = []
     for k, c in enumerate(found):
         got = np.array(draws[k]) if draws[k] else np.zeros((0, 2))
         support = len(got) / s.bootstrap if nb > 1 else 1.0
         fb = np.std(got[:, 0]) if len(got) > 1 else np.nan
         zb = np.std(got[:, 1]) if len(got) > 1 else np.nan
-        # not found again, or its damping hardly told from zero: the noise's, not a mode
-        if support < MIN_SUPPORT or c.share < MIN_SHARE or \
-                not np.hypot(zb, c.damping_spread) < MAX_DAMPING_CV * c.damping:
-            rejected.append(c)
-            continue
-        modes.append(IdentifiedMode(
+        # one resample set (nb == 1): the record's own estimate stands for the resamples
+        resampled = tuple(np.median(got, axis=0)) if len(got) else \
+            ((c.freq_hz, c.damping) if nb == 1 else (np.nan, np.nan))
+        candidates.append(IdentifiedMode(
             c.freq_hz, c.damping, float(np.hypot(fb, c.freq_spread)),
             float(np.hypot(zb, c.damping_spread)), c.shape, tuple(c.orders),
-            float(support), c.share))
-    return OmaResult(points, modes, rejected)
+            float(support), c.share, resampled))
+    modes = evidence.distinct([m for m in candidates if not evidence.rejection(m)])
+    kept = {id(m) for m in modes}
+    return OmaResult(points, modes, [m for m in candidates if id(m) not in kept])
