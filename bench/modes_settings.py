@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
-from ledl.analysis.frequency import harmonics, modes, oma, output  # noqa: E402
+from ledl.analysis.frequency import evidence, harmonics, modes, output  # noqa: E402
 from ledl.analysis.frequency.settings import MODAL  # noqa: E402
 
 # name: (ModalSettings fields, {(module, constant): value})
@@ -35,8 +35,8 @@ VARIANTS = {
     "orders to 40": ({"orders": tuple(range(4, 41, 2))}, {}),
     "block rows 60 (120 wide)": ({"block_rows": 60}, {(modes, "MIN_TOEPLITZ"): 120}),
     "block rows 80 (160 wide)": ({"block_rows": 80}, {(modes, "MIN_TOEPLITZ"): 160}),
-    "support 75 %": ({}, {(oma, "MIN_SUPPORT"): 0.75}),
-    "damping bound up to 100 %": ({}, {(oma, "MAX_DAMPING_CV"): 1.0}),
+    "support 75 %": ({}, {(evidence, "MIN_SUPPORT"): 0.75}),
+    "damping bound up to 100 %": ({}, {(evidence, "MAX_DAMPING_CV"): 1.0}),
 }
 
 

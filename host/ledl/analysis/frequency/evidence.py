@@ -14,9 +14,9 @@ families, so in two groups).
 
 Measured on the simulator's five-minute powered cruise, seeds 0-15
 (bench/modes_evidence.py; docs/FREQUENCY.md "Measured"): support, share and the damping
-bound alone, at any thresholds, trade recall for false modes one for one; the damping's
-reproduction removes a third of the false ones at the same recall (true modes: 30 of 34
-within a factor 1.6, the rejected clusters 115 of 228).
+bound alone, at any thresholds, trade recall for false modes about one for one; of the
+clusters they pass, the damping's reproduction keeps 50 of the 55 true modes and drops
+10 of the 38 that are no mode at all.
 """
 import numpy as np
 
@@ -27,7 +27,7 @@ MIN_SHARE = 0.01          # of the correlations (measured: the synthetic modes 0
 MAX_DAMPING_CV = 0.75     # a damping bound above 75 % of the damping: not a mode (the
 #                           simulator's modes came with 30-70 %, noise poles 80-100 %)
 DAMPING_REPRODUCED = (0.6, 1.6)   # the resamples' median damping within this factor of
-#                           the record's (true modes: 30 of 34 inside, noise 113 of 228)
+#                           the record's (0.5-2 and 0.7-1.4 measured: no better)
 SAME_MODE_FREQ = 0.025    # one group's modes this close are one (the clustering's 2 %
 #                           tolerance splits a 10-25 % damped mode's poles over two seeds)
 

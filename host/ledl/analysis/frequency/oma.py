@@ -73,26 +73,20 @@ def _match(P, freq, damping, shape):
     return P.freq_hz[k], P.damping[k]
 
 
-def identify(Y, rate_hz, block, s=MODAL, seed=0, refs=None):
-    """Modes of the outputs Y (n, channels): zero-mean, comparably scaled; refs (n, r):
-    reference channels the correlations are taken with (SSI-COV/ref, Peeters & De
-    Roeck 1999), default Y itself. block: the
+def identify(Y, rate_hz, block, s=MODAL, seed=0):
+    """Modes of the outputs Y (n, channels): zero-mean, comparably scaled. block: the
     bootstrap's block length in samples. BLAS on one thread: the matrices are a few
     hundred wide, and threaded OpenBLAS on a loaded two-core machine made each SVD
     ~30x slower (measured, as the estimator's oe.py)."""
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return _identify(Y, rate_hz, block, s, seed, refs)
+        return _identify(Y, rate_hz, block, s, seed)
 
 
-def _identify(Y, rate_hz, block, s, seed, refs):
+def _identify(Y, rate_hz, block, s, seed):
     i = s.block_rows
-    if refs is None:
-        Rb = ssi.block_correlations(Y, 2 * i, block)
-    else:
-        l = Y.shape[1]
-        Rb = ssi.block_correlations(np.hstack([Y, refs]), 2 * i, block)[:, :, :l, l:]
+    Rb = ssi.block_correlations(Y, 2 * i, block)
     R = Rb.mean(axis=0)
     basis = ssi.decompose(R, i, max(s.orders))
     all_poles = [ssi.poles(basis, n, rate_hz) for n in s.orders if n <= basis.max_order]
@@ -108,7 +102,8 @@ def _identify(Y, rate_hz, block, s, seed, refs):
         bs = ssi.decompose(Rs, i, max(needed))
         P = {n: ssi.poles(bs, n, rate_hz, shares=False) for n in needed}
         for k, c in enumerate(found):
-            hits = [h for h in (_match(P[n], c.freq_hz, c.damping, c.shape) for n in checks[k]) if h]
+            hits = [h for h in (_match(P[n], c.freq_hz, c.damping, c.shape)
+                                for n in checks[k]) if h]
             if hits:
                 draws[k].append(np.median(np.array(hits), axis=0))
     candidates = []

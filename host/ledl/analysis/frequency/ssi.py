@@ -44,11 +44,10 @@ def block_correlations(y, lags, block):
 
 
 def toeplitz(R, i):
-    """The block Toeplitz matrix of R_1 .. R_2i-1 (R: (lags + 1, l, r): l outputs, r
-    references; r = l when every output is its own reference)."""
-    _, nch, nref = R.shape
+    """The block Toeplitz matrix of R_1 .. R_2i-1 (R: (lags + 1, l, l))."""
+    nch = R.shape[1]
     lag = i + np.arange(i)[:, None] - np.arange(i)[None, :]          # (i, i): i + r - c
-    return R[lag].transpose(0, 2, 1, 3).reshape(i * nch, i * nref)
+    return R[lag].transpose(0, 2, 1, 3).reshape(i * nch, i * nch)
 
 
 @dataclass(frozen=True)
@@ -72,12 +71,12 @@ def decompose(R, i, max_order):
     """The Basis of the Toeplitz matrix of R up to max_order. The state matrix of order
     n is A = S^-1/2 (U_up^+ U_down) S^1/2: similar to U_up^+ U_down, so S drops out of
     the poles and of the shapes (C psi = U[:l] psi_U)."""
-    _, nch, nref = R.shape
+    nch = R.shape[1]
     T = toeplitz(R, i)
-    U, _, _ = np.linalg.svd(T, full_matrices=False)
+    U, _, _ = np.linalg.svd(T)
     N = min(max_order, U.shape[1])
     U = U[:, :N]
-    return Basis(U[:nch], U[:-nch].T @ U[nch:], U[-nch:], U.T @ T[:, -nref:], 2 * i - 1,
+    return Basis(U[:nch], U[:-nch].T @ U[nch:], U[-nch:], U.T @ T[:, -nch:], 2 * i - 1,
                  float(np.sum(R[1:2 * i] ** 2)), nch)
 
 
