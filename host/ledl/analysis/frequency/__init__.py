@@ -12,6 +12,7 @@ docs/FREQUENCY.md).
     ssi.py           SSI-COV on arrays (correlations, Toeplitz, poles per order)
     stabilisation.py the stabilisation diagram and its clusters
     oma.py           the modal identification: diagram, clusters, bootstrap bounds
+    evidence.py      which clusters are modes: the evidence the record gives
     harmonics.py     pedalling: found, reported as harmonics, taken out
     modes.py         a flight's structural modes (`ledl modes`)
     plots.py         Bode pages and the stabilisation diagram

@@ -20,7 +20,10 @@ LINE_RESOLUTION_HZ = 0.02     # the spectra that find the lines: 50-s segments
 LINE_PROMINENCE = 8.0         # a line stands this many times above its neighbourhood
 NEIGHBOURHOOD_HZ = 0.4        # ... the median of the spectrum within +-this
 TRACK_HALF_BAND_HZ = 0.25     # band-pass around the fundamental for its phase
-AMPLITUDE_BAND_HZ = 0.08      # how fast a harmonic's amplitude may change (low-pass)
+AMPLITUDE_BAND_HZ = 0.02      # how fast a harmonic's amplitude may change (low-pass): the
+#                               notch it cuts around the tracked line is this wide either
+#                               side (0.08 notched 12 and 13's half-power bands; 0.02 found
+#                               more modes and fewer false ones: docs/FREQUENCY.md)
 MAX_HARMONIC = 3              # fundamental, 2nd, 3rd (the crank's kinematics)
 SINE_KURTOSIS = 2.2           # below: a sine's band (1.5); a random response's is 3
 

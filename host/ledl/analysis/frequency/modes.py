@@ -104,11 +104,10 @@ def au_damping_bound(freq_hz, damping, seconds):
 
 def _harmonic_of(freq, damping, lines, s):
     """The pedalling line a pole is: near a multiple and lightly damped (the line, or
-    what its removal left), or, whatever its damping, inside the band the removal
-    notched (harmonics.AMPLITUDE_BAND_HZ either side: what is left there is the
-    removal's, and a longer record makes it stable)."""
+    what its removal left), or, whatever its damping, within harmonic_band_hz of it
+    (what is left there is the removal's, and a longer record makes it stable)."""
     for h in lines:
-        if abs(freq - h.freq_hz) <= harmonics.AMPLITUDE_BAND_HZ or (
+        if abs(freq - h.freq_hz) <= s.harmonic_band_hz or (
                 abs(freq - h.freq_hz) <= s.harmonic_tolerance * h.freq_hz and
                 damping < s.harmonic_damping):
             return h

@@ -73,6 +73,9 @@ class ModalSettings:
     #                                 (or what its removal left, a band 0.1-0.2 Hz wide) ...
     harmonic_tolerance: float = 0.05  # ... within 5 % of the multiple (the cadence wanders
     #                                   a few per cent [seed II])
+    harmonic_band_hz: float = 0.08  # a pole this near a line is the line's, whatever its
+    #                                 damping (what the removal leaves: 1.94-2.10 Hz on
+    #                                 20-minute records, made stable by their length)
     pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
     table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
 
