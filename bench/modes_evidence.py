@@ -14,12 +14,14 @@ true mode. The truth only labels and scores; the rules see what the tool sees
 prints each seed's clusters with their evidence and labels; `rules` replays acceptance
 rules on the dump (evidence.distinct per group, modes._harmonic_of, modes._merge as the
 command does) and scores them as bench_frequency.py does. --first-match dumps with the
-bootstrap's matching before 2026-12-18 (the rules "before" and "first-match ..." need it).
+bootstrap's matching before 2026-12-18 (with --amplitude-band 0.08, the rule "before" on
+such a dump is the first pass's method).
 """
 import argparse
 import json
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -138,9 +140,12 @@ def _score(c):
     return c.support * np.log10(max(c.share, 1e-4) / 1e-3) / (0.2 + c.damping_bound / c.damping)
 
 
-# name: (accept(cluster, every cluster of the flight), per-group cap or None)
+# name: (accept(cluster, every cluster of the flight), per-group cap or None); "before":
+# the first pass's acceptance, without evidence.distinct and the harmonic band
+BEFORE = "before"
 RULES = {
     "default (evidence.py)": (lambda c, _: not evidence.rejection(c), None),
+    BEFORE: (_support(0.9), None),
     "support 90 %, no reproduction": (_support(0.9), None),
     "support 85 %, no reproduction": (_support(0.85), None),
     "support 80 %, no reproduction": (_support(0.8), None),
@@ -160,8 +165,9 @@ RULES = {
 }
 
 
-def replay(d, accept, cap):
+def replay(d, accept, cap, before=False):
     """The reported modes (JSON-like dicts) of one dumped flight under a rule."""
+    s = replace(MODAL, harmonic_band_hz=0.0) if before else MODAL
     clusters = [SimpleNamespace(freq_hz=c["freq"], damping=c["damping"], freq_bound=c["fb"],
                                 damping_bound=c["zb"], support=c["support"],
                                 share=c["share"], resampled=tuple(c["resampled"]),
@@ -172,8 +178,8 @@ def replay(d, accept, cap):
         mine = [c for c in clusters if c.group == g and accept(c, clusters)]
         if cap:
             mine = sorted(mine, key=_score, reverse=True)[:cap]
-        for c in evidence.distinct(mine):
-            if modes._harmonic_of(c.freq_hz, c.damping, lines, MODAL) is None:
+        for c in (mine if before else evidence.distinct(mine)):
+            if modes._harmonic_of(c.freq_hz, c.damping, lines, s) is None:
                 found.append(modes.ModalResult("mode", c.freq_hz, c.damping, c.freq_bound,
                                                max(c.damping_bound, c.au), [], group=g))
     return [{"kind": "mode", "frequency_hz": m.freq_hz, "damping": m.damping,
@@ -187,7 +193,8 @@ def rules(seeds, cache, names=None):
         accept, cap = RULES[name]
         found, wrong = [], []
         for d in flights:
-            matched, false = freqtruth.score_modes(replay(d, accept, cap), d["truth"])
+            matched, false = freqtruth.score_modes(replay(d, accept, cap, name == BEFORE),
+                                                   d["truth"])
             found.append(len(matched))
             wrong.append(len(false))
         goal = sum(f >= 4 and x <= 1 for f, x in zip(found, wrong))

@@ -15,8 +15,9 @@ families, so in two groups).
 Measured on the simulator's five-minute powered cruise, seeds 0-15
 (bench/modes_evidence.py; docs/FREQUENCY.md "Measured"): support, share and the damping
 bound alone, at any thresholds, trade recall for false modes about one for one; of the
-clusters they pass, the damping's reproduction keeps 50 of the 55 true modes and drops
-10 of the 38 that are no mode at all.
+clusters they pass, the damping's reproduction keeps 51 of the 56 true modes and drops
+14 of the 25 that are no mode at all (matched 50, not true 6 with it; 54 and 16
+without).
 """
 import numpy as np
 

@@ -8,7 +8,7 @@ the loads that shake the structure, turbulence and the pilot, are not measured).
     4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
        gauges and gyros, each scaled to unit variance
     5. each mode: a line at a pedalling multiple, or a pole inside the band its removal
-      notched, is a harmonic; the channels that see it;
+       notched, is a harmonic; the channels that see it;
        the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
 
 Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a record
