@@ -6,7 +6,7 @@ true mode. The truth only labels and scores; the rules see what the tool sees
 (docs/FREQUENCY.md "Measured"):
 
     .venv/bin/python bench/modes_evidence.py dump [--seeds 0-7] [--cache DIR]
-        [--first-match] [--amplitude-band HZ]
+        [--first-match] [--amplitude-band HZ] [--segment S]
     .venv/bin/python bench/modes_evidence.py table [--seeds 0-7] [--cache DIR]
     .venv/bin/python bench/modes_evidence.py rules [--seeds 0-7] [--cache DIR] [--rule NAME]
 
@@ -89,12 +89,12 @@ def label(c, truth):
     return c
 
 
-def dump(seeds, cache):
+def dump(seeds, cache, s=MODAL):
     cache.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
             path, truth = freqtruth.cruise(Path(tmp), seed)
-            lines, cands = candidates_of(load_flight(path))
+            lines, cands = candidates_of(load_flight(path), s)
             (cache / f"seed-{seed}.json").write_text(json.dumps(
                 {"seed": seed, "lines": lines, "truth": truth, "candidates": cands}))
             print(f"seed {seed}: {len(cands)} clusters", flush=True)
@@ -210,6 +210,7 @@ def main():
     ap.add_argument("--cache", type=Path, default=Path("/tmp/modes-evidence"))
     ap.add_argument("--amplitude-band", type=float,
                     help="harmonics.AMPLITUDE_BAND_HZ for the dump (default the module's)")
+    ap.add_argument("--segment", type=float, help="dump: the bootstrap's block length, s")
     ap.add_argument("--first-match", action="store_true",
                     help="the bootstrap's old matching (first_match)")
     a = ap.parse_args()
@@ -219,8 +220,11 @@ def main():
         harmonics.AMPLITUDE_BAND_HZ = a.amplitude_band
     if a.what == "rules":
         rules(seeds_of(a.seeds), a.cache, a.rule)
+    elif a.what == "dump":
+        dump(seeds_of(a.seeds), a.cache,
+             replace(MODAL, segment_s=a.segment) if a.segment else MODAL)
     else:
-        {"dump": dump, "table": table}[a.what](seeds_of(a.seeds), a.cache)
+        table(seeds_of(a.seeds), a.cache)
 
 
 if __name__ == "__main__":
