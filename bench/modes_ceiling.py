@@ -11,33 +11,24 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
-from ledl.analysis.frequency import harmonics, modes, oma  # noqa: E402
-from ledl.analysis.frequency.groups import channel_groups  # noqa: E402
+from ledl.analysis.frequency import modes  # noqa: E402
 from ledl.analysis.frequency.settings import MODAL  # noqa: E402
 
 
 def clusters_of(fl, s=MODAL):
     """(group, kept?, freq, damping) of every cluster of every group, as flight_modes
     forms them (the whole flight)."""
-    names, pedal = modes.modal_channels(fl), modes._pedal_channels(fl)
-    sl = modes._stretch(fl, pedal, None)
-    YA = modes._highpassed(fl, pedal, sl, s)
-    lines = harmonics.find(YA, pedal, fl.rate_hz, s)
-    Y = harmonics.remove(YA[:, :len(names)], fl.rate_hz, lines)
-    columns = {n: Y[:, k] for k, n in enumerate(names)}
+    pedal = modes._pedal_channels(fl)
+    *_, grouped = modes.group_records(fl, pedal, modes._stretch(fl, pedal, None), s)
     out = []
-    for group in channel_groups(names, fl.axes):
-        Z = group.columns(columns)
-        Z = Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0)
-        res = oma.identify(Z, fl.rate_hz, int(s.segment_s * fl.rate_hz),
-                           modes._group_settings(s, Z.shape[1]))
+    for group, Z in grouped:
+        res = modes.identify_group(Z, fl.rate_hz, s)
         out += [(group.name, True, m.freq_hz, m.damping) for m in res.modes]
         out += [(group.name, False, c.freq_hz, c.damping) for c in res.rejected]
     return out

@@ -33,7 +33,6 @@ sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
 from ledl.analysis.frequency import evidence, harmonics, modes, oma  # noqa: E402
-from ledl.analysis.frequency.groups import channel_groups  # noqa: E402
 from ledl.analysis.frequency.settings import MODAL  # noqa: E402
 
 
@@ -57,19 +56,13 @@ def seeds_of(text):
 
 def candidates_of(fl, s=MODAL):
     """(lines, [dict of a cluster's evidence]) as flight_modes forms them."""
-    names, pedal = modes.modal_channels(fl), modes._pedal_channels(fl)
+    pedal = modes._pedal_channels(fl)
     sl = modes._stretch(fl, pedal, None)
-    YA = modes._highpassed(fl, pedal, sl, s)
-    lines = harmonics.find(YA, pedal, fl.rate_hz, s)
-    Y = harmonics.remove(YA[:, :len(names)], fl.rate_hz, lines)
-    columns = {n: Y[:, k] for k, n in enumerate(names)}
+    lines, _, grouped = modes.group_records(fl, pedal, sl, s)
     seconds = (sl.stop - sl.start) / fl.rate_hz
     out = []
-    for group in channel_groups(names, fl.axes):
-        Z = group.columns(columns)
-        Z = Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0)
-        res = oma.identify(Z, fl.rate_hz, int(s.segment_s * fl.rate_hz),
-                           modes._group_settings(s, Z.shape[1]))
+    for group, Z in grouped:
+        res = modes.identify_group(Z, fl.rate_hz, s)
         for m in res.modes + res.rejected:
             out.append({"group": group.name, "kept": any(m is k for k in res.modes),
                         "freq": m.freq_hz, "damping": m.damping, "fb": m.freq_bound,

@@ -20,8 +20,7 @@ sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
 import freqtruth  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
-from ledl.analysis.frequency import harmonics, modes  # noqa: E402
-from ledl.analysis.frequency.groups import channel_groups  # noqa: E402
+from ledl.analysis.frequency import modes  # noqa: E402
 from ledl.analysis.frequency.settings import MODAL  # noqa: E402
 
 
@@ -58,17 +57,12 @@ def main():
         for seed in range(a.seeds):
             path, truth = freqtruth.cruise(Path(tmp), seed)
             fl = load_flight(path)
-            names, pedal = modes.modal_channels(fl), modes._pedal_channels(fl)
-            sl = modes._stretch(fl, pedal, None)
-            YA = modes._highpassed(fl, pedal, sl, MODAL)
-            lines = harmonics.find(YA, pedal, fl.rate_hz, MODAL)
-            Y = harmonics.remove(YA[:, :len(names)], fl.rate_hz, lines)
-            Y = Y / Y.std(axis=0)
-            columns = {n: Y[:, k] for k, n in enumerate(names)}
-            sets = {"all six": Y}
-            for g in channel_groups(names, fl.axes):
-                Z = g.columns(columns)
-                sets[g.name] = Z / Z.std(axis=0)
+            pedal = modes._pedal_channels(fl)
+            lines, channels, grouped = modes.group_records(
+                fl, pedal, modes._stretch(fl, pedal, None), MODAL)
+            Y = np.column_stack(list(channels.values()))
+            sets = {"all six": Y / Y.std(axis=0)}
+            sets.update({g.name: Z / Z.std(axis=0) for g, Z in grouped})
             found = {k: pyoma_modes(Z, fl.rate_hz, a.quick) for k, Z in sets.items()}
             groups = [m for k, ms in found.items() if k != "all six" for m in ms]
             for label, ms in (("all six", found["all six"]), ("groups", groups)):

@@ -15,6 +15,7 @@ Damping bounds: the bootstrap's spread, never below Au's asymptotic bound for a 
 of this length (Au, MSSP 48, 2014: CoV(zeta) ~ 1 / sqrt(2 pi zeta N_c), N_c cycles).
 """
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -166,12 +167,37 @@ def _group_settings(s, n_columns):
     return replace(s, block_rows=i, orders=tuple(o for o in s.orders if o <= top))
 
 
-def _modes_of_group(group, Y, rate, lines, seconds, s):
+class Records(NamedTuple):
+    lines: list           # harmonics.Line: the pedalling found
+    channels: dict        # modal channel -> its record, high-passed, pedalling out
+    groups: list          # [(groups.Group, its columns)]
+
+
+def group_records(fl, pedal, sl, s=MODAL):
+    """The Records of stretch sl: the modal channels high-passed, the pedalling found
+    (on `pedal`, _pedal_channels) and taken out, combined by channel group.
+    flight_modes and the bench scripts that study its clusters start here."""
+    names = modal_channels(fl)
+    YA = _highpassed(fl, pedal, sl, s)
+    lines = harmonics.find(YA, pedal, fl.rate_hz, s)
+    Y = harmonics.remove(YA[:, :len(names)], fl.rate_hz, lines)
+    columns = {n: Y[:, k] for k, n in enumerate(names)}
+    return Records(lines, columns,
+                   [(g, g.columns(columns)) for g in channel_groups(names, fl.axes)])
+
+
+def identify_group(Y, rate, s=MODAL):
+    """oma.identify on one group's columns as flight_modes runs it (prewhitened as the
+    settings say, each column scaled to unit variance, the group's block rows)."""
     gs = _group_settings(s, Y.shape[1])
     for _ in range(s.prewhiten):
         Y = np.diff(Y, axis=0)
     Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
-    res = oma.identify(Y, rate, int(s.segment_s * rate), gs)
+    return oma.identify(Y, rate, int(s.segment_s * rate), gs)
+
+
+def _modes_of_group(group, Y, rate, lines, seconds, s):
+    res = identify_group(Y, rate, s)
     found = []
     for m in res.modes:
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
@@ -239,15 +265,11 @@ def flight_modes(fl, window=None, s=MODAL):
     if window is not None and (out.window[0] > window[0] + 1 or out.window[1] < window[1] - 1):
         out.notes.append(f"gaps: analysed {out.window[0]:.1f}-{out.window[1]:.1f} s, the "
                          "longest stretch without any")
-    YA = _highpassed(fl, pedal, sl, s)
-    lines = harmonics.find(YA, pedal, rate, s)
+    lines, _, grouped = group_records(fl, pedal, sl, s)
     out.harmonics = lines
-    Y = harmonics.remove(YA[:, :len(names)], rate, lines)
-    columns = {n: Y[:, k] for k, n in enumerate(names)}
     seconds = (sl.stop - sl.start) / rate
     found, points, stack = [], [], []
-    for group in channel_groups(names, fl.axes):
-        Z = group.columns(columns)
+    for group, Z in grouped:
         stack.append(Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0))
         got, pts = _modes_of_group(group, Z, rate, lines, seconds, s)
         found += got
