@@ -4,6 +4,8 @@ Figure API on Agg through analysis/figures.py (one function per figure, returnin
 Figure; `save` writes it atomically). What the data do not support is drawn grey: on a
 Bode page the frequencies below the reliable coherence, in the diagram the unstable poles.
 """
+import textwrap
+
 import numpy as np
 
 from ..figures import grid_lines, new_figure, unit_label
@@ -87,7 +89,8 @@ def bode_figure(sweep, title=""):
              if r.reliable_band() is not None or r.output in sweep.fits] or sweep.responses
     left_out = [r.output for r in sweep.responses if r not in shown]
     n = max(1, len(shown))
-    fig = new_figure(3.4 * n + 1.0, 7.2)
+    width = max(3.4 * n + 1.0, 6.0)          # one column still has room for the title
+    fig = new_figure(width, 7.2)
     fig.subplots_adjust(wspace=0.33)     # room for each column's own y label
     axes = fig.subplots(3, n, squeeze=False)
     for j, resp in enumerate(shown):
@@ -107,7 +110,12 @@ def bode_figure(sweep, title=""):
     if not title:
         title = f"Sweep {sweep.number}: {sweep.input} ({sweep.verdict}); grey: coherence below 0.8"
         if left_out:
-            title += f"\nnot drawn, no frequency of coherence 0.8 or more: {', '.join(left_out)}"
+            # ~12 characters of 10-pt text an inch
+            title += "\n" + "\n".join(textwrap.wrap(
+                f"not drawn, no frequency of coherence 0.8 or more: {', '.join(left_out)}",
+                int(12 * width)))
+    lines = title.count("\n") + 1
+    fig.subplots_adjust(top=1 - (0.45 + 0.17 * lines) / 7.2)    # the title's lines clear
     fig.suptitle(title, fontsize=10)
     return fig
 
