@@ -9,11 +9,17 @@ float64 channels with `units`, `sensor_axis`, the filter attributes, a `time` sc
 and optionally a manoeuvre table.
 """
 import json
+import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
 
-from ledlmodel import Params, calibration, scenario_source
+sys.path.insert(0, str(Path(__file__).parents[1] / "e2e"))
+
+from reference import reference_samples  # noqa: E402
+
+from ledlmodel import Params, calibration, scenario_source  # noqa: E402
 
 G0 = 9.80665
 UNITS = {"N m": "N m", "deg/s": "degree/s", "g": "m s-2", "deg": "degree", "m/s": "m/s",
@@ -26,18 +32,6 @@ HEADER = {"format": 1, "rate_hz": 20, "oversample": 10, "adc_bits": 12,
                      "delay_s": 0.0296}}
 
 
-def firmware_samples(counts, oversample=10):
-    """(n, k) ADC counts at 200 Hz -> (n // 10 + 1, k) int16 frames (FORMAT.md)."""
-    x = np.clip(counts.astype(np.int64), 0, 4095) << 12
-    y = x[0].copy()
-    out = [(y + 2048) >> 12]
-    for i in range(1, len(x)):
-        y = y + (((x[i] - y) * 37) >> 8)
-        if i % oversample == 0:
-            out.append((y + 2048) >> 12)
-    return np.array(out, dtype=np.int16)
-
-
 def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, axes=None):
     """Fly the flight model; returns (frames int16 (n, 16), source). axes: the gyro and
     accelerometer mount (None: the scenario's own; write_flight(axes=src.axes))."""
@@ -45,7 +39,7 @@ def simulate(scenario="rudder-doublet", seed=0, overrides=None, seconds=None, ax
     src = scenario_source(scenario, seed=seed, seconds=seconds, params=P, axes=axes)
     n = int(round(src.seconds * src.tick_hz))
     counts = src.next_ticks(n)
-    return firmware_samples(counts), src
+    return reference_samples(counts), src
 
 
 def write_flight(path, frames, manoeuvres=None, drop_filter=False, axes=None):
