@@ -10,9 +10,9 @@ scripts), linked to and from the debrief's day pages (`OUT/<logger-id>/report/`)
     derivatives vs speed  a figure (figures.save)
     flights               every flight, linked to its debrief page
 """
-import html
 from pathlib import Path
 
+from ..analysis.debrief.markup import e, page
 from . import rollup, testplan
 
 STATUS_COLOURS = {testplan.COMPLETE: "#2ca02c", testplan.AWAITING: "#98df8a",
@@ -31,16 +31,6 @@ img{max-width:100%;height:auto;border:1px solid #eee} .num{text-align:right}
 .flag{color:#d62728;font-weight:bold}
 """
 FIGURE = "derivatives.png"
-
-
-def _e(x):
-    return html.escape(str(x))
-
-
-def _page(title, body):
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<meta name=\"viewport\" content=\"width=device-width\"><title>{_e(title)}</title>"
-            f"<style>{CSS}</style></head><body>\n{body}\n</body></html>\n")
 
 
 def flight_page(root, key):
@@ -65,14 +55,14 @@ def day_pages(root, keys):
 
 def _link(root, key, text, anchor=""):
     href = flight_page(root, key)
-    return f'<a href="{_e(href + anchor)}">{_e(text)}</a>' if href else _e(text)
+    return f'<a href="{e(href + anchor)}">{e(text)}</a>' if href else e(text)
 
 
 def _grid(s):
     plan = s.plan
     cov = {(c.point.input, c.point.condition): c for c in s.coverage}
     head = "<tr><th>Control inputs</th>" + "".join(
-        f"<th>{_e(c.label)}<br><span class=small>priority {c.priority}</span></th>"
+        f"<th>{e(c.label)}<br><span class=small>priority {c.priority}</span></th>"
         for c in plan.conditions) + "<th>Comments</th></tr>"
     rows = []
     for inp in plan.inputs:
@@ -87,14 +77,14 @@ def _grid(s):
             counts = (f"{c.count('estimation')}/{c.point.repeats} usable"
                       + (f", {c.count('qualitative')} qual." if c.count("qualitative") else "")
                       + (f", {c.count('refly')} refly" if c.count("refly") else ""))
-            cells.append(f'<td style="background:{colour};color:{fg}"><b>{_e(c.point.cell)}'
-                         f'</b><br>{_e(c.status)}<br><span style="font-size:.85em">'
-                         f'{_e(counts)}</span></td>')
-        rows.append(f"<tr><th>{_e(inp.label)}</th>{''.join(cells)}"
-                    f"<td class=small>{_e(inp.comment)}</td></tr>")
+            cells.append(f'<td style="background:{colour};color:{fg}"><b>{e(c.point.cell)}'
+                         f'</b><br>{e(c.status)}<br><span style="font-size:.85em">'
+                         f'{e(counts)}</span></td>')
+        rows.append(f"<tr><th>{e(inp.label)}</th>{''.join(cells)}"
+                    f"<td class=small>{e(inp.comment)}</td></tr>")
     legend = " ".join(f'<span class=v style="background:{STATUS_COLOURS[st]};color:'
                       f'{"#fff" if st in (testplan.COMPLETE, testplan.REFLY) else "#222"}">'
-                      f'{_e(st)} {n}</span>' for st, n in s.counts().items())
+                      f'{e(st)} {n}</span>' for st, n in s.counts().items())
     return (f'<table class=grid>{head}{"".join(rows)}</table><p>{legend}</p>'
             f'<p class=small>Status derived from the manoeuvres flown in each condition and '
             f'their verdicts (usable = judged for estimation); cell: Table 5\'s entry.</p>')
@@ -111,24 +101,24 @@ def _refly(root, s):
                                 if m["verdict"] != "estimation" and m["reasons"]}))
         ms = ", ".join(_link(root, m["flight"], f"{m['flight']} #{m['number']}",
                              f"#m{m['number']}") for m in c.manoeuvres)
-        items.append(f"<li><b>{_e(c.point.input.replace('_', ' '))}</b>, {_e(cond.label)} "
-                     f"(priority {c.point.priority}): {_e(c.status)}, "
+        items.append(f"<li><b>{e(c.point.input.replace('_', ' '))}</b>, {e(cond.label)} "
+                     f"(priority {c.point.priority}): {e(c.status)}, "
                      f"{c.count('estimation')} of {c.point.repeats} usable. {ms}"
-                     + (f"<br><span class=small>{_e(why)}</span>" if why else "") + "</li>")
+                     + (f"<br><span class=small>{e(why)}</span>" if why else "") + "</li>")
     return "<ul>" + "".join(items) + "</ul>"
 
 
 def _table6(s):
     if not s.derivatives:
-        return (f"<p>No estimates of the {_e(s.model)} model in the catalogue yet "
+        return (f"<p>No estimates of the {e(s.model)} model in the catalogue yet "
                 "(ledl estimate FLIGHT.h5 saves them in the flight file).</p>")
     head = ("<tr><th>parameter</th><th>n</th><th>mean ± bound</th><th>scatter</th>"
             "<th>scatter / bound</th><th>QUADPAN</th><th>seed pEst (lag)</th><th></th></tr>")
     rows = "".join(
-        "<tr>" + "".join(f"<td class=num>{_e(x)}</td>" if i in (1, 2, 3, 4, 5, 6)
-                         else f"<td>{_e(x)}</td>" for i, x in enumerate(r[:7]))
-        + f"<td class=flag>{_e(r[7])}</td></tr>" for r in rollup.table_rows(s.derivatives))
-    return (f"<table>{head}{rows}</table><p class=small>Model {_e(s.model)}; one estimate "
+        "<tr>" + "".join(f"<td class=num>{e(x)}</td>" if i in (1, 2, 3, 4, 5, 6)
+                         else f"<td>{e(x)}</td>" for i, x in enumerate(r[:7]))
+        + f"<td class=flag>{e(r[7])}</td></tr>" for r in rollup.table_rows(s.derivatives))
+    return (f"<table>{head}{rows}</table><p class=small>Model {e(s.model)}; one estimate "
             "per flight. Mean: inverse-variance weighted, its bound (Σ1/σ²)^-½; scatter: "
             "sample standard deviation; scatter/bound against the rms per-flight bound, ~1 "
             f"when the bounds are honest, flagged above {rollup.RATIO_FLAG:g}.</p>")
@@ -149,12 +139,12 @@ def _flights_table(root, s):
         powered = "?" if f["powered"] is None else f"yes ({f['pedal_hz']:g} Hz)" \
             if f["powered"] else "no"
         tags = ", ".join(f"{k}={v}" for k, v in f["tag_dict"].items()) or "–"
-        rows.append(f"<tr><td>{_link(root, key, key)}</td><td>{_e(f['start_time'])}</td>"
-                    f"<td class=num>{f['duration_s']:.0f} s</td><td class=num>{_e(speed)}</td>"
-                    f"<td>{_e(powered)}</td><td>{_e(f['launch'] or '–')}</td>"
-                    f"<td>{_e(f['mount'] or '–')}</td><td>{_e(tags)}</td>"
+        rows.append(f"<tr><td>{_link(root, key, key)}</td><td>{e(f['start_time'])}</td>"
+                    f"<td class=num>{f['duration_s']:.0f} s</td><td class=num>{e(speed)}</td>"
+                    f"<td>{e(powered)}</td><td>{e(f['launch'] or '–')}</td>"
+                    f"<td>{e(f['mount'] or '–')}</td><td>{e(tags)}</td>"
                     f"<td class=num>{n}</td><td class=num>{u}</td>"
-                    f"<td class=small>{_e(f['calibration'])}</td></tr>")
+                    f"<td class=small>{e(f['calibration'])}</td></tr>")
     return f"<table>{head}{''.join(rows)}</table>"
 
 
@@ -164,14 +154,14 @@ def render(root, s, out_dir):
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    parts = [f"<h1>Campaign: {_e(s.plan.title)}</h1>",
+    parts = [f"<h1>Campaign: {e(s.plan.title)}</h1>",
              f"<p class=small>{len(s.flights)} flights, {len(s.manoeuvres)} manoeuvres; test "
-             f"card {_e(s.plan.path.name if s.plan.path else 'seed Table 5')}; made by "
+             f"card {e(s.plan.path.name if s.plan.path else 'seed Table 5')}; made by "
              "ledl campaign from the catalogue (campaign.sqlite).</p>"]
     days = day_pages(root, s.flights)
     if days:
         parts.append("<p>Day pages: " + " · ".join(
-            f'<a href="{_e(h)}">{_e(folder)}</a>' for folder, h in days) + "</p>")
+            f'<a href="{e(h)}">{e(folder)}</a>' for folder, h in days) + "</p>")
     parts += ["<h2>Test card coverage</h2>", _grid(s), "<h2>To fly again</h2>", _refly(root, s),
               "<h2>Table 6 across flights</h2>", _table6(s)]
     with style():
@@ -184,10 +174,10 @@ def render(root, s, out_dir):
     parts += ["<h2>Flights</h2>", _flights_table(root, s)]
     if s.skipped:
         parts.append("<h2>Files skipped</h2><ul>" + "".join(
-            f"<li>{_e(x['path'])}: {_e(x['problem'])}</li>" for x in s.skipped) + "</ul>")
+            f"<li>{e(x['path'])}: {e(x['problem'])}</li>" for x in s.skipped) + "</ul>")
     from ..store.atomic import atomic_path
 
     index = out_dir / "index.html"
     with atomic_path(index, force=True) as tmp:
-        tmp.write_text(_page("ledl campaign", "\n".join(parts)), encoding="utf-8")
+        tmp.write_text(page("ledl campaign", "\n".join(parts), css=CSS), encoding="utf-8")
     return index

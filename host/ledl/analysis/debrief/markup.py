@@ -23,10 +23,11 @@ def e(x):
     return html.escape(str(x))
 
 
-def page(title, body):
+def page(title, body, css=CSS):
+    """A whole HTML page (the campaign's pages pass their own style sheet)."""
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width\"><title>{e(title)}</title>"
-            f"<style>{CSS}</style></head><body>\n{body}\n</body></html>\n")
+            f"<style>{css}</style></head><body>\n{body}\n</body></html>\n")
 
 
 def img(src, alt):
