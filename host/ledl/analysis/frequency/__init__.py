@@ -7,10 +7,12 @@ docs/FREQUENCY.md).
     composite.py     composite responses from several windows, coherence, random error
     rational.py      linear rational fits (Sanathanan-Koerner): the fits' starts
     tffit.py         low-order transfer functions with a delay, CIFER cost J, bounds
+    levmar.py        bounded Levenberg-Marquardt, the fits' minimiser
     sweeps.py        a flight's rudder and elevator sweeps: responses, fits, bandwidth
     rigid.py         the sweeps' Dutch roll and short period against other eigenvalues
     ssi.py           SSI-COV on arrays (correlations, Toeplitz, poles per order)
     stabilisation.py the stabilisation diagram and its clusters
+    groups.py        the strain gauges and gyros combined into channel families
     oma.py           the modal identification: diagram, clusters, bootstrap bounds
     evidence.py      which clusters are modes: the evidence the record gives
     harmonics.py     pedalling: found, reported as harmonics, taken out
