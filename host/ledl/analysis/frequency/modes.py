@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import FrequencyError, harmonics, oma
+from . import FrequencyError, evidence, harmonics, oma
 from .groups import channel_groups
 from .settings import MODAL
 from .spectra import STRAINS, TABLE4_MODES
@@ -186,20 +186,41 @@ def group_records(fl, pedal, sl, s=MODAL):
                    [(g, g.columns(columns)) for g in channel_groups(names, fl.axes)])
 
 
-def identify_group(Y, rate, s=MODAL):
+def identify_group(Y, rate, s=MODAL, rows=None):
     """oma.identify on one group's columns as flight_modes runs it (prewhitened as the
-    settings say, each column scaled to unit variance, the group's block rows)."""
+    settings say, each column scaled to unit variance, the group's block rows, or
+    `rows` of them)."""
     gs = _group_settings(s, Y.shape[1])
+    if rows:
+        gs = replace(gs, block_rows=rows,
+                     orders=tuple(o for o in s.orders if o <= (rows - 2) * Y.shape[1]))
     for _ in range(s.prewhiten):
         Y = np.diff(Y, axis=0)
     Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
     return oma.identify(Y, rate, int(s.segment_s * rate), gs)
 
 
+def second_pass(Y, rate, s=MODAL):
+    """identify_group on the group's record decimated by s.second_decimation (its band
+    up to s.second_max_hz): the same block rows then span that many times the lags,
+    several periods of the heavily damped low modes; None when the settings ask none."""
+    q = s.second_decimation
+    if q < 1:
+        return None
+    from scipy.signal import decimate
+
+    Z = decimate(Y, q, ftype="fir", zero_phase=True, axis=0) if q > 1 else Y
+    return identify_group(Z, rate / q, replace(s, band_hz=(s.band_hz[0], s.second_max_hz)),
+                          s.second_block_rows or None)
+
+
 def _modes_of_group(group, Y, rate, lines, seconds, s):
     res = identify_group(Y, rate, s)
+    extra = second_pass(Y, rate, s)
+    kept = res.modes if extra is None else evidence.distinct(
+        res.modes + [m for m in extra.modes if m.support >= s.second_min_support])
     found = []
-    for m in res.modes:
+    for m in kept:
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
         kind = "harmonic" if line is not None else "mode"
         zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))

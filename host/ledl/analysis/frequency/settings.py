@@ -78,6 +78,11 @@ class ModalSettings:
     #                                 20-minute records, made stable by their length)
     pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
     table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
+    second_decimation: int = 0      # a second SSI pass on the record decimated so
+    #                                 (0: none) ...
+    second_max_hz: float = 3.0      # ... over 0.4 Hz to this
+    second_block_rows: int = 0      # ... with these block rows (0: the group's own) ...
+    second_min_support: float = 0.95  # ... its modes found in this share of resamples
 
 
 # the defaults, made once (a default argument is evaluated once anyway: these name it)

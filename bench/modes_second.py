@@ -1,0 +1,112 @@
+"""A second estimator beside SSI-COV for `ledl modes` (issue 23, third pass), measured on
+cached simulated cruises so that each seed is flown once:
+
+    .venv/bin/python bench/modes_second.py fly [--seeds 0-15] [--cache DIR]
+    .venv/bin/python bench/modes_second.py score [--seeds 0-15] [--cache DIR] [--set k=v]
+
+`fly` writes DIR/cruise-N.h5 and DIR/truth-N.json (the simulator's modes, for scoring
+only); `score` runs modes.flight_modes on each with ModalSettings replaced by --set
+(e.g. --set second_decimation=0 for SSI alone) and scores as bench_frequency.py does.
+"""
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
+
+import freqtruth  # noqa: E402
+from ledl.analysis.flightdata import load_flight  # noqa: E402
+from ledl.analysis.frequency import modes  # noqa: E402
+from ledl.analysis.frequency.settings import MODAL  # noqa: E402
+
+
+def seeds_of(text):
+    a, _, b = text.partition("-")
+    return range(int(a), int(b or a) + 1)
+
+
+def fly(seeds, cache, seconds=None):
+    cache.mkdir(parents=True, exist_ok=True)
+    for seed in seeds:
+        path, truth = freqtruth.cruise(cache, seed, seconds)
+        (cache / f"truth-{seed}.json").write_text(json.dumps(truth))
+        print(f"seed {seed}: {path}", flush=True)
+
+
+def as_json(m):
+    return {"kind": m.kind, "frequency_hz": m.freq_hz, "damping": m.damping,
+            "frequency_bound": m.freq_bound, "damping_bound": m.damping_bound}
+
+
+def score(seeds, cache, s):
+    found, wrong, times = [], [], []
+    for seed in seeds:
+        truth = json.loads((cache / f"truth-{seed}.json").read_text())
+        fl = load_flight(cache / f"cruise-{seed}.h5")
+        t0 = time.process_time()
+        res = modes.flight_modes(fl, None, s)
+        times.append(time.process_time() - t0)
+        matched, false = freqtruth.score_modes([as_json(m) for m in res.modes], truth)
+        found.append(len(matched))
+        wrong.append(len(false))
+        print(f"seed {seed}: matched {sorted(matched)} not true "
+              f"{[round(m['frequency_hz'], 2) for m in false]} ({times[-1]:.1f} s CPU)",
+              flush=True)
+    goal = sum(f >= 4 and x <= 1 for f, x in zip(found, wrong))
+    print(f"matched {found} ({sum(found)}), not true {wrong} ({sum(wrong)}); goal on "
+          f"{goal} of {len(found)}; CPU max {max(times):.1f} s", flush=True)
+
+
+def settings_of(pairs):
+    out = {}
+    for p in pairs or ():
+        k, _, v = p.partition("=")
+        kind = type(getattr(MODAL, k))
+        out[k] = tuple(float(x) for x in v.split(",")) if kind is tuple else kind(float(v))
+    return replace(MODAL, **out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("what", choices=("fly", "score", "ceiling"))
+    ap.add_argument("--seeds", default="0-15", help="first-last")
+    ap.add_argument("--cache", type=Path, default=Path("/tmp/modes-second"))
+    ap.add_argument("--set", action="append", help="score: a ModalSettings field=value")
+    a = ap.parse_args()
+    if a.what == "fly":
+        fly(seeds_of(a.seeds), a.cache)
+    elif a.what == "score":
+        score(seeds_of(a.seeds), a.cache, settings_of(a.set))
+    else:
+        ceiling(seeds_of(a.seeds), a.cache, settings_of(a.set))
+
+
+def ceiling(seeds, cache, s):
+    """Per seed, the true modes some cluster (kept or not) of SSI-COV alone and of the
+    second pass matches (3 %, 40 %): what any acceptance rule could reach on each."""
+    for seed in seeds:
+        truth = json.loads((cache / f"truth-{seed}.json").read_text())
+        fl = load_flight(cache / f"cruise-{seed}.h5")
+        pedal = modes._pedal_channels(fl)
+        lines, _, grouped = modes.group_records(fl, pedal, modes._stretch(fl, pedal, None), s)
+        hit = {"ssi": set(), "second": set(), "second kept": set(), "ssi kept": set()}
+        for group, Z in grouped:
+            for name, res in (("ssi", modes.identify_group(Z, fl.rate_hz, s)),
+                              ("second", modes.second_pass(Z, fl.rate_hz, s))):
+                for kept, ms in ((True, res.modes), (False, res.rejected)):
+                    for m in ms:
+                        n, f0, z0 = min(truth, key=lambda t: abs(t[1] - m.freq_hz))
+                        if abs(m.freq_hz / f0 - 1) <= 0.03 and abs(m.damping / z0 - 1) <= 0.4:
+                            hit[name].add(n)
+                            if kept:
+                                hit[name + " kept"].add(n)
+        print(f"seed {seed}: " + "; ".join(f"{k} {sorted(v)}" for k, v in hit.items()),
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
