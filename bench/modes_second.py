@@ -1,12 +1,17 @@
-"""A second estimator beside SSI-COV for `ledl modes` (issue 23, third pass), measured on
-cached simulated cruises so that each seed is flown once:
+"""A second SSI pass beside SSI-COV for `ledl modes` (issue 23, third pass;
+modes.second_pass, off by default), measured on cached simulated cruises so that each
+seed is flown once (docs/FREQUENCY.md "Measured"):
 
-    .venv/bin/python bench/modes_second.py fly [--seeds 0-15] [--cache DIR]
+    .venv/bin/python bench/modes_second.py fly [--seeds 0-15] [--cache DIR] [--seconds S]
     .venv/bin/python bench/modes_second.py score [--seeds 0-15] [--cache DIR] [--set k=v]
+    .venv/bin/python bench/modes_second.py ceiling [--seeds 0-7] [--cache DIR] [--set k=v]
 
 `fly` writes DIR/cruise-N.h5 and DIR/truth-N.json (the simulator's modes, for scoring
-only); `score` runs modes.flight_modes on each with ModalSettings replaced by --set
-(e.g. --set second_decimation=0 for SSI alone) and scores as bench_frequency.py does.
+only); `score` runs modes.flight_modes on each with ModalSettings fields replaced by
+--set (default: the command's own settings, SSI-COV alone; the short-lag pass:
+--set second_decimation=1 --set second_block_rows=28; a decimated one:
+--set second_decimation=2) and scores as bench_frequency.py does; `ceiling` lists the
+true modes some cluster of each pass matches, kept or not (an oracle's pick).
 """
 import argparse
 import json
@@ -75,10 +80,11 @@ def main():
     ap.add_argument("what", choices=("fly", "score", "ceiling"))
     ap.add_argument("--seeds", default="0-15", help="first-last")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/modes-second"))
+    ap.add_argument("--seconds", type=float, help="fly: the cruise's length (default 300 s)")
     ap.add_argument("--set", action="append", help="score: a ModalSettings field=value")
     a = ap.parse_args()
     if a.what == "fly":
-        fly(seeds_of(a.seeds), a.cache)
+        fly(seeds_of(a.seeds), a.cache, a.seconds)
     elif a.what == "score":
         score(seeds_of(a.seeds), a.cache, settings_of(a.set))
     else:

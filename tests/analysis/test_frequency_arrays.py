@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete, lfilter
 
-from ledl.analysis.frequency import composite, harmonics, oma, ssi, tffit
+from ledl.analysis.frequency import composite, harmonics, modes, oma, ssi, tffit
 from ledl.analysis.frequency.response import FrequencyResponse
 from ledl.analysis.frequency.settings import FIT, MODAL, RESPONSE
 
@@ -228,3 +228,19 @@ def test_bode_page_leaves_out_a_response_with_nothing_reliable_and_says_so():
     assert "not drawn" in fig._suptitle.get_text() and "sideslip" in fig._suptitle.get_text()
     everything_grey = dataclasses.replace(sweep, responses=[noise])
     assert len(bode_figure(everything_grey).axes) == 3       # nothing hidden when all is grey
+
+
+def test_second_pass_is_off_by_default_and_with_short_lags_finds_a_damped_low_mode():
+    """modes.second_pass (opt-in, docs/FREQUENCY.md "Measured"): none by default; with
+    28 block rows on two channels it finds a 20 %-damped 0.6 Hz mode beside lighter
+    ones, within the issue's 3 % and 40 %."""
+    known = [(0.6, 0.2), (1.2, 0.15), (2.6, 0.05)]
+    Y = synthetic(known, seconds=300, channels=2, seed=4)
+    assert modes.second_pass(Y, FS, MODAL) is None
+    found = modes.second_pass(Y, FS, dataclasses.replace(
+        MODAL, second_decimation=1, second_block_rows=28)).modes
+    for f0, z0 in known:
+        m = min(found, key=lambda m: abs(m.freq_hz - f0))
+        assert m.freq_hz == pytest.approx(f0, rel=0.03)
+        assert m.damping == pytest.approx(z0, rel=0.4)
+    assert len(found) <= len(known) + 1

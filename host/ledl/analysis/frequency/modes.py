@@ -7,6 +7,7 @@ the loads that shake the structure, turbulence and the pilot, are not measured).
        out of the channels the modes come from (harmonics.remove)
     4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
        gauges and gyros, each scaled to unit variance
+       (an opt-in second pass with other lags, second_pass, joins its modes: off)
     5. each mode: a line at a pedalling multiple, or a pole inside the band its removal
        notched, is a harmonic; the channels that see it;
        the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
@@ -201,16 +202,19 @@ def identify_group(Y, rate, s=MODAL, rows=None):
 
 
 def second_pass(Y, rate, s=MODAL):
-    """identify_group on the group's record decimated by s.second_decimation (its band
-    up to s.second_max_hz): the same block rows then span that many times the lags,
-    several periods of the heavily damped low modes; None when the settings ask none."""
+    """identify_group with other lags, or None when the settings ask none (the default):
+    on the record decimated by s.second_decimation (1: as it is) with
+    s.second_block_rows, band up to s.second_max_hz and 80 % of the new Nyquist.
+    Short lags (28 rows, 1.4 s) are where a 20 %-damped mode's correlations still stand
+    above their noise; decimation lengthens them (docs/FREQUENCY.md "Measured")."""
     q = s.second_decimation
     if q < 1:
         return None
     from scipy.signal import decimate
 
     Z = decimate(Y, q, ftype="fir", zero_phase=True, axis=0) if q > 1 else Y
-    return identify_group(Z, rate / q, replace(s, band_hz=(s.band_hz[0], s.second_max_hz)),
+    top = min(s.second_max_hz, 0.4 * rate / q)
+    return identify_group(Z, rate / q, replace(s, band_hz=(s.band_hz[0], top)),
                           s.second_block_rows or None)
 
 
