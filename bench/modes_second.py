@@ -1,5 +1,5 @@
-"""A second SSI pass beside SSI-COV for `ledl modes` (issue 23, third pass;
-modes.second_pass, off by default), measured on cached simulated cruises so that each
+"""The short-lag SSI pass beside SSI-COV for `ledl modes` (issue 23, third pass;
+modes.short_lag_pass), measured on cached simulated cruises so that each
 seed is flown once (docs/FREQUENCY.md "Measured"):
 
     .venv/bin/python bench/modes_second.py fly [--seeds 0-15] [--cache DIR] [--seconds S]
@@ -8,10 +8,10 @@ seed is flown once (docs/FREQUENCY.md "Measured"):
 
 `fly` writes DIR/cruise-N.h5 and DIR/truth-N.json (the simulator's modes, for scoring
 only); `score` runs modes.flight_modes on each with ModalSettings fields replaced by
---set (default: the command's own settings, SSI-COV alone; the short-lag pass:
---set second_decimation=1 --set second_block_rows=28; a decimated one:
---set second_decimation=2) and scores as bench_frequency.py does; `ceiling` lists the
-true modes some cluster of each pass matches, kept or not (an oracle's pick).
+--set (default: the command's own settings, with the short-lag pass; SSI-COV alone:
+--set short_lag_rows=0; other lags: --set short_lag_rows=24) and scores as
+bench_frequency.py does; `ceiling` lists the true modes some cluster of each pass
+matches, kept or not (an oracle's pick).
 """
 import argparse
 import json
@@ -93,16 +93,18 @@ def main():
 
 def ceiling(seeds, cache, s):
     """Per seed, the true modes some cluster (kept or not) of SSI-COV alone and of the
-    second pass matches (3 %, 40 %): what any acceptance rule could reach on each."""
+    short-lag pass matches (3 %, 40 %): what any acceptance rule could reach on each."""
     for seed in seeds:
         truth = json.loads((cache / f"truth-{seed}.json").read_text())
         fl = load_flight(cache / f"cruise-{seed}.h5")
         pedal = modes._pedal_channels(fl)
         lines, _, grouped = modes.group_records(fl, pedal, modes._stretch(fl, pedal, None), s)
-        hit = {"ssi": set(), "second": set(), "second kept": set(), "ssi kept": set()}
+        hit = {"ssi": set(), "short": set(), "short kept": set(), "ssi kept": set()}
         for group, Z in grouped:
             for name, res in (("ssi", modes.identify_group(Z, fl.rate_hz, s)),
-                              ("second", modes.second_pass(Z, fl.rate_hz, s))):
+                              ("short", modes.short_lag_pass(Z, fl.rate_hz, s))):
+                if res is None:
+                    continue
                 for kept, ms in ((True, res.modes), (False, res.rejected)):
                     for m in ms:
                         n, f0, z0 = min(truth, key=lambda t: abs(t[1] - m.freq_hz))

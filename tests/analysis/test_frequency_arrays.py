@@ -230,15 +230,14 @@ def test_bode_page_leaves_out_a_response_with_nothing_reliable_and_says_so():
     assert len(bode_figure(everything_grey).axes) == 3       # nothing hidden when all is grey
 
 
-def test_second_pass_is_off_by_default_and_with_short_lags_finds_a_damped_low_mode():
-    """modes.second_pass (opt-in, docs/FREQUENCY.md "Measured"): none by default; with
-    28 block rows on two channels it finds a 20 %-damped 0.6 Hz mode beside lighter
-    ones, within the issue's 3 % and 40 %."""
+def test_the_short_lag_pass_finds_a_damped_low_mode():
+    """modes.short_lag_pass (docs/FREQUENCY.md "Measured"): with its 28 block rows on two
+    channels it finds a 20 %-damped 0.6 Hz mode beside lighter ones, within the issue's
+    3 % and 40 %; short_lag_rows=0 turns it off."""
     known = [(0.6, 0.2), (1.2, 0.15), (2.6, 0.05)]
     Y = synthetic(known, seconds=300, channels=2, seed=4)
-    assert modes.second_pass(Y, FS, MODAL) is None
-    found = modes.second_pass(Y, FS, dataclasses.replace(
-        MODAL, second_decimation=1, second_block_rows=28)).modes
+    assert modes.short_lag_pass(Y, FS, dataclasses.replace(MODAL, short_lag_rows=0)) is None
+    found = modes.short_lag_pass(Y, FS, MODAL).modes
     for f0, z0 in known:
         m = min(found, key=lambda m: abs(m.freq_hz - f0))
         assert m.freq_hz == pytest.approx(f0, rel=0.03)

@@ -48,16 +48,22 @@ def rejection(m):
 
 
 def distinct(modes):
-    """One group's kept modes, one per mode: of two closer than SAME_MODE_FREQ the one
-    with the smaller frequency bound stays."""
+    """One group's kept modes, one per mode: of two closer than SAME_MODE_FREQ, or whose
+    frequencies agree within their bounds (the two passes' estimates of one mode), the
+    one with the smaller frequency bound stays."""
     out = []
     for m in sorted(modes, key=lambda r: r.freq_hz):
-        if out and abs(m.freq_hz - out[-1].freq_hz) <= SAME_MODE_FREQ * out[-1].freq_hz:
+        if out and _same(m, out[-1]):
             if _tighter(m, out[-1]):
                 out[-1] = m
             continue
         out.append(m)
     return out
+
+
+def _same(a, b):
+    bounds = sum(x.freq_bound for x in (a, b) if np.isfinite(x.freq_bound))
+    return abs(a.freq_hz - b.freq_hz) <= max(SAME_MODE_FREQ * b.freq_hz, bounds)
 
 
 def _tighter(a, b):

@@ -7,7 +7,7 @@ the loads that shake the structure, turbulence and the pilot, are not measured).
        out of the channels the modes come from (harmonics.remove)
     4. SSI-COV, stabilisation diagram, clusters, bootstrap (oma.identify) on the strain
        gauges and gyros, each scaled to unit variance
-       (an opt-in second pass with other lags, second_pass, joins its modes: off)
+       (a second pass with short lags, short_lag_pass, joins its modes)
     5. each mode: a line at a pedalling multiple, or a pole inside the band its removal
        notched, is a harmonic; the channels that see it;
        the nearest Table 4 mode; Table 4's close pairs separated or said unresolved
@@ -32,6 +32,7 @@ FAMILY = {7: "wing symmetric", 8: "tail boom sideways", 9: "wing antisymmetric",
           13: "wing symmetric", 14: "wing antisymmetric", 15: "wing antisymmetric",
           16: "wing symmetric"}
 SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
+SHORT_LAGS = ", short lags"           # the short-lag pass's points in the diagram: group + this
 MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
 MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
 #                                      closest pair is 3 % apart)
@@ -201,28 +202,22 @@ def identify_group(Y, rate, s=MODAL, rows=None):
     return oma.identify(Y, rate, int(s.segment_s * rate), gs)
 
 
-def second_pass(Y, rate, s=MODAL):
-    """identify_group with other lags, or None when the settings ask none (the default):
-    on the record decimated by s.second_decimation (1: as it is) with
-    s.second_block_rows, band up to s.second_max_hz and 80 % of the new Nyquist.
-    Short lags (28 rows, 1.4 s) are where a 20 %-damped mode's correlations still stand
-    above their noise; decimation lengthens them (docs/FREQUENCY.md "Measured")."""
-    q = s.second_decimation
-    if q < 1:
+def short_lag_pass(Y, rate, s=MODAL):
+    """identify_group with s.short_lag_rows block rows over s.band_hz up to
+    s.short_lag_max_hz, or None when the settings ask none. Short lags (28 rows, 1.4 s)
+    are where a 20 %-damped mode's correlations still stand above their noise; the
+    first pass's longer ones form the lightly damped modes (docs/FREQUENCY.md)."""
+    if s.short_lag_rows < 1:
         return None
-    from scipy.signal import decimate
-
-    Z = decimate(Y, q, ftype="fir", zero_phase=True, axis=0) if q > 1 else Y
-    top = min(s.second_max_hz, 0.4 * rate / q)
-    return identify_group(Z, rate / q, replace(s, band_hz=(s.band_hz[0], top)),
-                          s.second_block_rows or None)
+    top = min(s.short_lag_max_hz, s.band_hz[1])
+    return identify_group(Y, rate, replace(s, band_hz=(s.band_hz[0], top)), s.short_lag_rows)
 
 
 def _modes_of_group(group, Y, rate, lines, seconds, s):
     res = identify_group(Y, rate, s)
-    extra = second_pass(Y, rate, s)
-    kept = res.modes if extra is None else evidence.distinct(
-        res.modes + [m for m in extra.modes if m.support >= s.second_min_support])
+    short = short_lag_pass(Y, rate, s)
+    kept = res.modes if short is None else evidence.distinct(
+        res.modes + [m for m in short.modes if m.support >= s.short_lag_min_support])
     found = []
     for m in kept:
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
@@ -233,7 +228,10 @@ def _modes_of_group(group, Y, rate, lines, seconds, s):
         found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
                                  group.seen_by(m.shape, SHAPE_SHARE), t4, f4, m.support,
                                  m.orders, note, group=group.name))
-    return found, [(group.name, p) for p in res.points]
+    points = [(group.name, p) for p in res.points]
+    if short is not None:
+        points += [(f"{group.name}{SHORT_LAGS}", p) for p in short.points]
+    return found, points
 
 
 def _merge(found):

@@ -124,18 +124,28 @@ def stabilisation_figure(result, title=""):
     """Model order against frequency: every in-band pole (grey), the stable ones (a
     marker per channel group), the modes found (solid lines), harmonics (dashed
     orange), Table 4 (ticks on top), the groups' summed spectrum behind (right axis)."""
-    fig = new_figure(11.0, 5.5)
-    fig.subplots_adjust(right=1 - 0.8 / 11.0)          # room for the spectrum's axis
+    fig = new_figure(11.0, 6.0)
+    # room for the spectrum's axis, and for the legend under the frequency axis
+    fig.subplots_adjust(right=1 - 0.8 / 11.0, bottom=1.05 / 6.0)
     ax = fig.subplots()
-    groups = list(dict.fromkeys(g for g, _ in result.points))
+    from .modes import SHORT_LAGS      # here: a Bode page needs none of the modes' code
+
+    groups = list(dict.fromkeys(g.removesuffix(SHORT_LAGS) for g, _ in result.points))
     for k, g in enumerate(groups):
-        pts = [p for gg, p in result.points if gg == g]
-        un = [p for p in pts if not p.stable]
-        st = [p for p in pts if p.stable]
-        ax.plot([p.freq_hz for p in un], [p.order for p in un], ".",
-                color=UNRELIABLE_COLOUR, ms=3, label="pole" if k == 0 else None)
-        ax.plot([p.freq_hz for p in st], [p.order for p in st], GROUP_MARKERS[k % 4],
-                color=GROUP_COLOURS[k % 4], ms=3.5, mfc="none", label=f"stable: {g}")
+        # a group's short-lag pass (modes.short_lag_pass): its colour, crosses
+        for name, marker in ((g, GROUP_MARKERS[k % 4]), (g + SHORT_LAGS, "x")):
+            pts = [p for gg, p in result.points if gg == name]
+            un = [p for p in pts if not p.stable]
+            st = [p for p in pts if p.stable]
+            ax.plot([p.freq_hz for p in un], [p.order for p in un], ".",
+                    color=UNRELIABLE_COLOUR, ms=3, label="pole" if k == 0 and name == g else None)
+            if st:
+                ax.plot([p.freq_hz for p in st], [p.order for p in st], marker,
+                        color=GROUP_COLOURS[k % 4], ms=3.5, mfc="none",
+                        label=f"stable: {g}" if name == g else None)
+    if any(g.endswith(SHORT_LAGS) for g, _ in result.points):
+        ax.plot([], [], "x", color="0.3", ms=3.5, label="x: the short-lag pass's, the "
+                "group's colour")
     for m in result.modes:
         colour = HARMONIC_COLOUR if m.kind == "harmonic" else MODE_COLOUR
         ax.axvline(m.freq_hz, color=colour, lw=1.2, ls="--" if m.kind == "harmonic" else "-",
@@ -152,7 +162,8 @@ def stabilisation_figure(result, title=""):
     ax.set_xlim(0.0, max(5.2, max((m.freq_hz for m in result.modes), default=0) + 0.3))
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("model order")
-    ax.legend(loc="upper left", fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=7,
+              frameon=False)
     ax.grid(alpha=0.3)
     fig.suptitle(title or "Stabilisation diagram (SSI-COV): green lines modes, orange "
                  "dashed pedalling harmonics", fontsize=10)

@@ -78,16 +78,17 @@ class ModalSettings:
     #                                 20-minute records, made stable by their length)
     pedal_band_hz: tuple = (1.5, 2.6)  # where a pilot pedals [seed II: "about 2 Hz"]
     table4_tolerance: float = 0.15  # the nearest Table 4 mode within 15 %
-    second_decimation: int = 0      # a second SSI pass (modes.second_pass) on the record
-    #                                 decimated so (1: as it is; 0: no second pass). Off:
-    #                                 with 28 block rows it matched 57 and 8 not true on
-    #                                 seeds 0-15 (SSI alone 50 and 6): more false modes
-    #                                 than the pass was to allow (6); decimated by 2 or 3
-    #                                 (longer lags): only more false (FREQUENCY.md)
-    second_max_hz: float = 5.0      # ... its band up to this (below the decimated Nyquist)
-    second_block_rows: int = 0      # ... its block rows (0: the group's own, >= 40) ...
-    second_min_support: float = 0.95  # ... and its modes found in this share of the
-    #                                   resamples (0.85 as SSI's: 61 / 12 on seeds 0-15)
+    short_lag_rows: int = 28        # a second SSI pass with this many block rows (1.4 s
+    #                                 of lags; 0: none), modes.short_lag_pass: where a
+    #                                 20 %-damped mode's correlations still stand above
+    #                                 their noise. Measured (FREQUENCY.md), five-minute
+    #                                 cruises, matched / not true, seeds with the goal:
+    #                                 seeds 0-15 57 / 8, 8 of 16 (SSI alone 50 / 6, 5);
+    #                                 held-out 16-23 32 / 3, 6 of 8 (29 / 2, 4). 24 or 34
+    #                                 rows: no better; longer lags (decimated): worse
+    short_lag_max_hz: float = 5.0   # ... its band up to this
+    short_lag_min_support: float = 0.95  # ... its modes found in this share of the
+    #                                      resamples (0.85 as SSI's: 61 / 12, 7 of 16)
 
 
 # the defaults, made once (a default argument is evaluated once anyway: these name it)
