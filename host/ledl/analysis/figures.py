@@ -21,14 +21,16 @@ FONT = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fonts
 GRID_LOOK = dict(colors="#b0b0b0", linewidths=0.4, alpha=0.6, zorder=1.5)
 
 
-def grid_lines(ax, xs=(), ys=()):
-    """Grid lines at xs (data x, full height) and ys (data y, full width), one collection."""
+def grid_lines(ax, xs=(), ys=(), **look):
+    """Grid lines at xs (data x, full height) and ys (data y, full width), one collection;
+    look: LineCollection properties over GRID_LOOK (a minor grid's thinner lines)."""
     from matplotlib.collections import LineCollection
 
+    look = {**GRID_LOOK, **look}
     for lines, transform in (([[(x, 0), (x, 1)] for x in xs], ax.get_xaxis_transform()),
                              ([[(0, y), (1, y)] for y in ys], ax.get_yaxis_transform())):
         if lines:
-            ax.add_collection(LineCollection(lines, transform=transform, **GRID_LOOK),
+            ax.add_collection(LineCollection(lines, transform=transform, **look),
                               autolim=False)
 
 

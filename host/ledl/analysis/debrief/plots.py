@@ -8,7 +8,7 @@ import fnmatch
 
 import numpy as np
 
-from ..figures import GRID_LOOK, grid_lines, new_figure, style, unit_label
+from ..figures import grid_lines, new_figure, style, unit_label
 
 VERDICT_COLOURS = {"estimation": "#2ca02c", "qualitative": "#f0a020", "refly": "#d62728",
                    "": "#7f7f7f"}
@@ -261,16 +261,12 @@ def kept_manoeuvre_figure(fl, m, number):
 def _minor_log_grid(ax):
     """The 2..9 lines of each decade of a log y axis as one collection: as minor ticks
     they were 60 tick objects a panel, most of the figure's drawing time."""
-    from matplotlib.collections import LineCollection
     from matplotlib.ticker import LogLocator, NullLocator
 
     lo, hi = ax.get_ylim()                    # autoscaled now; the lines do not move it
     ys = [y for y in LogLocator(subs=np.arange(2, 10)).tick_values(lo, hi) if lo <= y <= hi]
     ax.yaxis.set_minor_locator(NullLocator())
-    ax.add_collection(LineCollection([[(0, y), (1, y)] for y in ys],
-                                     transform=ax.get_yaxis_transform(),
-                                     **dict(GRID_LOOK, linewidths=0.3, alpha=0.5)),
-                      autolim=False)
+    grid_lines(ax, ys=ys, linewidths=0.3, alpha=0.5)
 
 
 def spectra_figure(fl, spectra, modes):
