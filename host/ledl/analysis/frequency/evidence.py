@@ -8,8 +8,9 @@ bootstrap (oma.py):
     reproduced    the resamples' median damping against the whole record's: a mode has
                   one damping in every part of the record, a noise pole whatever it draws
 
-and, within one channel group, two kept clusters closer than SAME_MODE_FREQ are one mode
-split over two seeds of the clustering (Table 4's closest pair, 3 % apart, lies in two
+and, within one channel group, two kept clusters closer than SAME_MODE_FREQ, or whose
+frequencies agree within their bounds, are one mode: split over two seeds of the
+clustering, or found by both SSI passes (Table 4's closest pair, 3 % apart, lies in two
 families, so in two groups).
 
 Measured on the simulator's five-minute powered cruise, seeds 0-15

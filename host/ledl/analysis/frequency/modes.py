@@ -161,10 +161,11 @@ def _pairs(modes):
     return out
 
 
-def _group_settings(s, n_columns):
+def _group_settings(s, n_columns, rows=None):
     """Block rows and orders for a group of n columns: the Toeplitz matrix at least
-    MIN_TOEPLITZ wide, so one or two channels still reach the orders many do."""
-    i = max(s.block_rows, -(-MIN_TOEPLITZ // n_columns))
+    MIN_TOEPLITZ wide, so one or two channels still reach the orders many do (or `rows`
+    block rows, the short-lag pass's); orders the rows can hold."""
+    i = rows or max(s.block_rows, -(-MIN_TOEPLITZ // n_columns))
     top = min(max(s.orders), (i - 2) * n_columns)     # the full U has no shift solution
     return replace(s, block_rows=i, orders=tuple(o for o in s.orders if o <= top))
 
@@ -192,10 +193,7 @@ def identify_group(Y, rate, s=MODAL, rows=None):
     """oma.identify on one group's columns as flight_modes runs it (prewhitened as the
     settings say, each column scaled to unit variance, the group's block rows, or
     `rows` of them)."""
-    gs = _group_settings(s, Y.shape[1])
-    if rows:
-        gs = replace(gs, block_rows=rows,
-                     orders=tuple(o for o in s.orders if o <= (rows - 2) * Y.shape[1]))
+    gs = _group_settings(s, Y.shape[1], rows)
     for _ in range(s.prewhiten):
         Y = np.diff(Y, axis=0)
     Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)

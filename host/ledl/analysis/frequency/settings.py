@@ -81,11 +81,11 @@ class ModalSettings:
     short_lag_rows: int = 28        # a second SSI pass with this many block rows (1.4 s
     #                                 of lags; 0: none), modes.short_lag_pass: where a
     #                                 20 %-damped mode's correlations still stand above
-    #                                 their noise. Measured (FREQUENCY.md), five-minute
-    #                                 cruises, matched / not true, seeds with the goal:
-    #                                 seeds 0-15 57 / 8, 8 of 16 (SSI alone 50 / 6, 5);
-    #                                 held-out 16-23 32 / 3, 6 of 8 (29 / 2, 4). 24 or 34
-    #                                 rows: no better; longer lags (decimated): worse
+    #                                 their noise. Measured (FREQUENCY.md "Modes now"),
+    #                                 five-minute cruises, matched / not true, seeds with
+    #                                 the goal: seeds 0-23 87 / 10, 13 of 24 (SSI alone
+    #                                 79 / 8, 9). 24 or 34 rows: no better; longer lags
+    #                                 (decimated): worse
     short_lag_max_hz: float = 5.0   # ... its band up to this
     short_lag_min_support: float = 0.95  # ... its modes found in this share of the
     #                                      resamples (0.85 as SSI's: 61 / 12, 7 of 16)
