@@ -165,8 +165,13 @@ def test_spectra_figure_marks_table4_modes(flights):
     assert _ylabels(fig) == ["Strain gauges\nPSD [(N m)²/Hz]", "Rate gyros\nPSD [(deg/s)²/Hz]"]
     assert fig.axes[0].get_yscale() == "log"
     assert "frequency [Hz]" in fig.axes[-1].get_xlabel()
-    vlines = [ln.get_xdata()[0] for ln in fig.axes[0].get_lines() if ln.get_linestyle() == ":"]
-    assert vlines == [f for _, f, _ in spectra.TABLE4_MODES]
+    dotted = [c for c in fig.axes[0].collections if c.get_linestyle()[0][1]]   # dashed
+    assert [seg[0, 0] for seg in dotted[0].get_segments()] == \
+        [f for _, f, _ in spectra.TABLE4_MODES]
+    numbers = [t for t in fig.axes[0].texts if t.get_text().isdigit()]
+    assert [int(t.get_text()) for t in numbers] == [n for n, _, _ in spectra.TABLE4_MODES]
+    # close modes' numbers (10 and 11, 12 and 13) do not sit on each other
+    assert len({(t.xy[0] // 0.1, t.xyann[1]) for t in numbers}) == len(numbers)
     rows = spectra.mode_table(sp)
     assert [r[0] for r in rows] == list(range(7, 17))
     assert all(r[3] is None or abs(r[3] - r[1]) <= 0.15 * r[1] for r in rows)

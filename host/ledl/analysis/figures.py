@@ -80,6 +80,19 @@ def save(fig, path, dpi=100):
 
 
 PNG_LEVEL = 3   # zlib: level 6 took a quarter of the report's time for 5 % smaller files
+ISAL_LEVEL = 2  # ISA-L's deflate: zlib 3's size in a sixth of its time (2 vs 13 ms a page)
+
+
+def _deflate(data):
+    """zlib-format deflate of a PNG's rows: ISA-L's (python-isal) where it is installed,
+    zlib's otherwise (the same PNG to a reader). zlib was a tenth of the pack's CPU."""
+    try:
+        from isal import isal_zlib
+    except ImportError:
+        import zlib
+
+        return zlib.compress(data, PNG_LEVEL)
+    return isal_zlib.compress(data, ISAL_LEVEL)
 
 
 def _png(fig, dpi):
@@ -107,7 +120,7 @@ def _png(fig, dpi):
         fig.dpi = kept
     header = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)  # 8-bit RGBA
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_LEVEL)) + chunk(b"IEND", b""))
+            + chunk(b"IDAT", _deflate(memoryview(rows))) + chunk(b"IEND", b""))
 
 
 def style():

@@ -269,6 +269,19 @@ def _minor_log_grid(ax):
     grid_lines(ax, ys=ys, linewidths=0.3, alpha=0.5)
 
 
+def _mode_numbers(ax, modes, span_hz):
+    """Table 4's numbers over their lines; a number closer to the last than its own
+    width (10 and 11 at 1.13 and 1.18 Hz) goes a line higher."""
+    room = span_hz / 60          # ~two digits of 7-pt text on the 10-in axis
+    last, up = -np.inf, False
+    for number, f0, _desc in modes:
+        up = not up if f0 - last < room else False
+        last = f0
+        ax.annotate(str(number), (f0, 1.0), xycoords=("data", "axes fraction"),
+                    xytext=(0, 9 if up else 2), textcoords="offset points", ha="center",
+                    fontsize=7, color="#444444")
+
+
 def spectra_figure(fl, spectra, modes):
     """Welch PSDs per panel, Table 4 modes as numbered lines, found peaks as dots."""
     by_name = {s.channel: s for s in spectra}
@@ -284,11 +297,9 @@ def spectra_figure(fl, spectra, modes):
                 line, = ax.semilogy(s.freq[1:], s.psd[1:], lw=0.9, label=channel_label(fl, name))
                 pk = [p for p in s.peaks]
                 ax.plot(pk, np.interp(pk, s.freq, s.psd), "o", ms=4, color=line.get_color())
-            for number, f0, _desc in modes:
-                ax.axvline(f0, color="#444444", ls=":", lw=0.8)
-                ax.annotate(str(number), (f0, 1.0), xycoords=("data", "axes fraction"),
-                            xytext=(0, 2), textcoords="offset points", ha="center",
-                            fontsize=7, color="#444444")
+            grid_lines(ax, [f0 for _, f0, _ in modes], colors="#444444", linestyles=":",
+                       linewidths=0.8, alpha=1.0, zorder=2)
+            _mode_numbers(ax, modes, min(6.0, fl.rate_hz / 2))
             u = unit_label(units.pop()) if len(units) == 1 else "units"
             ax.set_ylabel(f"{title}\nPSD [({u})²/Hz]")
             ax.grid(True, lw=0.3, alpha=0.5)

@@ -5,6 +5,7 @@ first costs twice the next, which is drawn again on the figure the worker kept).
 A free worker takes, in this order: a task of a batch it has drawn; a task of no batch;
 a task of a batch no worker has started; any task (the work is shared out at the end).
 """
+import gc
 import multiprocessing
 import multiprocessing.connection
 import signal
@@ -37,6 +38,9 @@ def run(n, tasks, done):
     """Run tasks on n workers forked now; done(task, result) is called here as each
     finishes and returns the tasks it makes possible (or None)."""
     context = multiprocessing.get_context("fork")
+    # what exists now is the workers' inheritance: out of the collector's sight, so that
+    # their collections neither walk it nor copy the pages it lies on (Python's gc docs)
+    gc.freeze()
     workers = [_Worker(context) for _ in range(n)]
     queue = list(tasks)
     finished = False
@@ -63,6 +67,7 @@ def run(n, tasks, done):
         finished = True
     finally:
         _stop(workers, finished)
+        gc.unfreeze()
 
 
 def _pick(queue, worker, workers):

@@ -16,6 +16,8 @@ gives coherence 1 whatever the noise). The composite averages the windows' spect
 weighted by 1 / e^2 of each, where their coherence is usable (CIFER's composite weights
 the windows by their random error).
 """
+import functools
+
 import numpy as np
 
 from .settings import RESPONSE
@@ -76,6 +78,16 @@ def tukey(n, alpha):
     return w
 
 
+@functools.lru_cache(maxsize=8)
+def _kernel(n, rate_hz, taper, freq_bytes):
+    """The tapered DFT at `freq` of an n-sample window: the same for every response of a
+    sweep (a sweep's outputs share its frequencies and windows), so made once."""
+    freq = np.frombuffer(freq_bytes)
+    kernel = np.exp(-2j * np.pi * np.outer(freq, np.arange(n) / rate_hz)) * tukey(n, taper)
+    kernel.flags.writeable = False
+    return kernel
+
+
 def window_spectra(x, y, rate_hz, freq, length_s, s=RESPONSE):
     """Averaged spectra of one window length: (Gxx, Gyy, Gxy, n_d, f_lowest), each
     per frequency; None when the record is shorter than the window."""
@@ -84,7 +96,7 @@ def window_spectra(x, y, rate_hz, freq, length_s, s=RESPONSE):
         return None
     starts = _segments(len(x), n, s.overlap)
     w = tukey(n, s.taper)
-    kernel = np.exp(-2j * np.pi * np.outer(freq, np.arange(n) / rate_hz)) * w
+    kernel = _kernel(n, float(rate_hz), float(s.taper), np.asarray(freq, float).tobytes())
     idx = starts[:, None] + np.arange(n)
     xs, ys = _detrend(x[idx]), _detrend(y[idx])
     X, Y = xs @ kernel.T, ys @ kernel.T                  # (segments, freq)

@@ -220,14 +220,22 @@ def _weighted(st, freq, H, w, s):
     logH = np.log(H)
     kp = np.sqrt(s.phase_weight) * _DEG
 
+    last = [None, None]           # theta, _log_model(theta): the jacobian is asked for
+                                  # where the residuals were just computed
+
+    def model(theta):
+        if last[0] is None or not np.array_equal(last[0], theta):
+            last[:] = np.array(theta, copy=True), _log_model(st, theta, freq)
+        return last[1]
+
     def res(theta):
-        logT, _ = _log_model(st, theta, freq)
+        logT, _ = model(theta)
         d = logT - logH
         return np.concatenate([scale * _DB * d.real,
                                scale * kp * np.angle(np.exp(1j * d.imag))])
 
     def jac(theta):
-        _, D = _log_model(st, theta, freq)
+        _, D = model(theta)
         return np.vstack([scale[:, None] * _DB * D.real, scale[:, None] * kp * D.imag])
 
     return res, jac
