@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import FrequencyError, evidence, harmonics, oma
+from . import FrequencyError, evidence, harmonics, mlpass, oma
 from .groups import channel_groups
 from .settings import MODAL
 from .spectra import STRAINS, TABLE4_MODES
@@ -211,11 +211,27 @@ def short_lag_pass(Y, rate, s=MODAL):
     return identify_group(Y, rate, replace(s, band_hz=(s.band_hz[0], top)), s.short_lag_rows)
 
 
+def spectral_pass(Y, rate, ssi_results, lines, s=MODAL):
+    """mlpass.identify on one group's columns (scaled as identify_group scales them),
+    started from the SSI passes' clusters; None when the settings ask none."""
+    if s.ml_pass < 1:
+        return None
+    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
+    return mlpass.identify(Y, rate, ssi_results, lines, s)
+
+
 def _modes_of_group(group, Y, rate, lines, seconds, s):
     res = identify_group(Y, rate, s)
     short = short_lag_pass(Y, rate, s)
     kept = res.modes if short is None else evidence.distinct(
         res.modes + [m for m in short.modes if m.support >= s.short_lag_min_support])
+    ml = spectral_pass(Y, rate, (res, short), lines, s)
+    if ml is not None:
+        extra = mlpass.reported(ml, s)
+        if s.ml_fill_only:
+            extra = [m for m in extra if not any(len(evidence.distinct([m, k])) < 2
+                                                 for k in kept)]
+        kept = evidence.distinct(kept + extra)
     found = []
     for m in kept:
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)

@@ -89,6 +89,13 @@ class ModalSettings:
     short_lag_max_hz: float = 5.0   # ... its band up to this
     short_lag_min_support: float = 0.95  # ... its modes found in this share of the
     #                                      resamples (0.85 as SSI's: 61 / 12, 7 of 16)
+    ml_pass: int = 1                # the spectral-fit pass (mlpass.py) joins its modes (0: none)
+    ml_segment_s: float = 30.0      # ... its Welch segments (0.033 Hz bins, ~19 of them in
+    #                                 five minutes at 50 % overlap)
+    ml_min_share: float = 0.1       # ... its modes carry this share of the group's spectra
+    ml_max_damping_cv: float = 0.5  # ... with a damping bound at most this share of it
+    ml_disagreement: int = 1        # ... bounds hold its distance from its SSI start
+    ml_fill_only: int = 0           # ... 1: its modes only where SSI's passes have none
 
 
 # the defaults, made once (a default argument is evaluated once anyway: these name it)
