@@ -51,7 +51,7 @@ def cached_ssi(cache):
 
     modes.identify_group = identify_group
     real_ml = modes.spectral_pass
-    accept = ("ml_min_share", "ml_max_damping_cv", "ml_fill_only", "ml_disagreement")
+    accept = ("ml_min_share", "ml_max_damping_cv")
 
     def spectral_pass(Y, rate, ssi_results, lines, s=modes.MODAL):
         h = hashlib.sha1(Y.tobytes())

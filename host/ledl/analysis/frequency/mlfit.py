@@ -27,6 +27,11 @@ from . import levmar
 
 SCATTER_SMOOTH_BINS = 5     # the weights: the segments' scatter averaged over this many
 #                             bins (one bin's scatter from ~19 segments is +-16 %)
+CR_INFLATION = 2.0          # the Cramer-Rao bounds of independent bins, times this: a Welch
+#                             bin's matrix elements are correlated (Wishart) and so are
+#                             neighbouring Hann bins; on records of known modes with the
+#                             model exact (tests/analysis/test_mlfit.py's kind, 12 seeds,
+#                             300 s) the errors were 1.7-2.7 of the bare bounds (rms)
 MAX_NFEV = 60               # LM evaluations per fit (most converge in 10-40 from SSI's poles)
 
 
@@ -269,7 +274,7 @@ def fit(sp, data, freq_hz, damping, freq_limits, damping_limits, max_nfev=MAX_NF
     dof = max(1, len(r) - A.shape[1] - 2 * n)
     try:
         cov = np.linalg.pinv(J.T @ J) * chi2 / dof
-        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        sd = CR_INFLATION * np.sqrt(np.maximum(np.diag(cov), 0.0))
     except np.linalg.LinAlgError:
         sd = np.full(2 * n, np.nan)
     return Fit(f, z, f * sd[:n], z * sd[n:], _shares(sp, data, f, z, beta), chi2, dof, beta)

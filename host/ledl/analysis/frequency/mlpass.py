@@ -113,9 +113,19 @@ def _identify(Y, rate_hz, ssi_results, lines, s, seed):
         # one fit of the whole record: its support is 1 and it reproduces itself; what
         # decides is rejection() below (evidence.rejection passes it on these)
         modes.append(IdentifiedMode(f, z, float(res.freq_bound[k]), float(res.damping_bound[k]),
-                                    np.ones(Y.shape[1], complex) / np.sqrt(Y.shape[1]), (),
-                                    1.0, float(res.share[k]), (f, z)))
+                                    _shape(res.linear, k, Y.shape[1]), (), 1.0,
+                                    float(res.share[k]), (f, z)))
     return PassResult(modes, origins, res)
+
+
+def _shape(linear, k, nch):
+    """Pole k's shape: the leading left singular vector of its residue C - i D (rows:
+    the channels the correlation is of; a mode's residue is its shape times a row)."""
+    per = nch * nch
+    C = linear[2 * k * per:(2 * k + 1) * per].reshape(nch, nch)
+    D = linear[(2 * k + 1) * per:(2 * k + 2) * per].reshape(nch, nch)
+    u = np.linalg.svd(C - 1j * D)[0][:, 0]
+    return u / np.linalg.norm(u)
 
 
 def reported(result, s):
@@ -126,9 +136,8 @@ def reported(result, s):
     modes no candidate started -- biases a heavily damped mode's frequency 5-10 %)."""
     out = []
     for m, (f0, z0) in zip(result.modes, result.starts):
-        if s.ml_disagreement:
-            m = replace(m, freq_bound=float(np.hypot(m.freq_bound, m.freq_hz - f0)),
-                        damping_bound=float(np.hypot(m.damping_bound, m.damping - z0)))
+        m = replace(m, freq_bound=float(np.hypot(m.freq_bound, m.freq_hz - f0)),
+                    damping_bound=float(np.hypot(m.damping_bound, m.damping - z0)))
         if abs(m.freq_hz / f0 - 1) >= PINNED * FREQ_FREEDOM:
             continue                      # at its frequency limit: not an estimate
         if not rejection(m, s):

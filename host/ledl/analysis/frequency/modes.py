@@ -33,6 +33,8 @@ FAMILY = {7: "wing symmetric", 8: "tail boom sideways", 9: "wing antisymmetric",
           16: "wing symmetric"}
 SHAPE_SHARE = 0.3                    # a channel sees a mode: |shape| >= 30 % of the largest
 SHORT_LAGS = ", short lags"           # the short-lag pass's points in the diagram: group + this
+FIT_NOTE = ("spectral fit (no resamples: bounds from its curvature and its distance "
+            "from SSI's cluster)")
 MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
 MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
 #                                      closest pair is 3 % apart)
@@ -226,22 +228,28 @@ def _modes_of_group(group, Y, rate, lines, seconds, s):
     kept = res.modes if short is None else evidence.distinct(
         res.modes + [m for m in short.modes if m.support >= s.short_lag_min_support])
     ml = spectral_pass(Y, rate, (res, short), lines, s)
+    fitted = set()
     if ml is not None:
-        extra = mlpass.reported(ml, s)
-        if s.ml_fill_only:
-            extra = [m for m in extra if not any(len(evidence.distinct([m, k])) < 2
-                                                 for k in kept)]
+        # where SSI has a mode, its estimate stays (letting the tighter-bounded of the
+        # two stand: one false mode more over seeds 0-15, one match more)
+        extra = [m for m in mlpass.reported(ml, s)
+                 if not any(len(evidence.distinct([m, k])) < 2 for k in kept)]
+        fitted = {id(m) for m in extra}
         kept = evidence.distinct(kept + extra)
     found = []
     for m in kept:
+        by_fit = id(m) in fitted
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
         kind = "harmonic" if line is not None else "mode"
         zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
         t4, f4 = _nearest_table4(m.freq_hz, s, group.name) if kind == "mode" else (None, None)
         note = f"pedalling harmonic {line.number}" if line is not None else ""
+        if by_fit:
+            note = (note + "; " if note else "") + FIT_NOTE
         found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
-                                 group.seen_by(m.shape, SHAPE_SHARE), t4, f4, m.support,
-                                 m.orders, note, group=group.name))
+                                 group.seen_by(m.shape, SHAPE_SHARE), t4, f4,
+                                 None if by_fit else m.support, m.orders, note,
+                                 group=group.name))
     points = [(group.name, p) for p in res.points]
     if short is not None:
         points += [(f"{group.name}{SHORT_LAGS}", p) for p in short.points]

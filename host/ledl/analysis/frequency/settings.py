@@ -89,14 +89,16 @@ class ModalSettings:
     short_lag_max_hz: float = 5.0   # ... its band up to this
     short_lag_min_support: float = 0.95  # ... its modes found in this share of the
     #                                      resamples (0.85 as SSI's: 61 / 12, 7 of 16)
-    ml_pass: int = 1                # the spectral-fit pass (mlpass.py) joins its modes (0: none)
-    ml_segment_s: float = 30.0      # ... its Welch segments (0.033 Hz bins, ~19 of them in
-    #                                 five minutes at 50 % overlap)
+    ml_pass: int = 1                # the spectral-fit pass (mlpass.py) adds its modes where
+    #                                 the SSI passes have none (0: no fit). Measured
+    #                                 (FREQUENCY.md "Modes now"): goal on 15 of 24 seeds
+    #                                 (13 without), not true 10 (10)
+    ml_segment_s: float = 30.0      # ... its Welch segments (0.033 Hz bins, 19 in five
+    #                                 minutes at 50 % overlap; 20 or 40 s: no better)
     ml_min_share: float = 0.1       # ... its modes carry this share of the group's spectra
+    #                                 (0.2, 0.3: the same modes)
     ml_max_damping_cv: float = 0.5  # ... with a damping bound at most this share of it
-    ml_disagreement: int = 1        # ... bounds hold its distance from its SSI start
-    ml_fill_only: int = 0           # ... 1: its modes only where SSI's passes have none
-
+    #                                 (0.75: two modes more, the same seeds)
 
 # the defaults, made once (a default argument is evaluated once anyway: these name it)
 RESPONSE = ResponseSettings()
