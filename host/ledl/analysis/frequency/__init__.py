@@ -15,6 +15,8 @@ docs/FREQUENCY.md).
     groups.py        the strain gauges and gyros combined into channel families
     oma.py           the modal identification: diagram, clusters, bootstrap bounds
     evidence.py      which clusters are modes: the evidence the record gives
+    mlfit.py         a spectral matrix fitted with modal terms (variable projection)
+    mlpass.py        that fit on a channel group, from SSI's clusters: its modes
     harmonics.py     pedalling: found, reported as harmonics, taken out
     modes.py         a flight's structural modes (`ledl modes`)
     plots.py         Bode pages and the stabilisation diagram

@@ -128,7 +128,7 @@ def stabilisation_figure(result, title=""):
     # room for the spectrum's axis, and for the legend under the frequency axis
     fig.subplots_adjust(right=1 - 0.8 / 11.0, bottom=1.05 / 6.0)
     ax = fig.subplots()
-    from .modes import SHORT_LAGS      # here: a Bode page needs none of the modes' code
+    from .modes import FIT_NOTE, SHORT_LAGS   # here: a Bode page needs none of the modes' code
 
     groups = list(dict.fromkeys(g.removesuffix(SHORT_LAGS) for g, _ in result.points))
     for k, g in enumerate(groups):
@@ -146,10 +146,16 @@ def stabilisation_figure(result, title=""):
     if any(g.endswith(SHORT_LAGS) for g, _ in result.points):
         ax.plot([], [], "x", color="0.3", ms=3.5, label="x: the short-lag pass's, the "
                 "group's colour")
+    fitted = False
     for m in result.modes:
         colour = HARMONIC_COLOUR if m.kind == "harmonic" else MODE_COLOUR
-        ax.axvline(m.freq_hz, color=colour, lw=1.2, ls="--" if m.kind == "harmonic" else "-",
-                   alpha=0.8)
+        # a mode only the spectral fit gave (mlpass.py) has no poles here: dotted
+        by_fit = FIT_NOTE in m.note
+        fitted |= by_fit
+        ax.axvline(m.freq_hz, color=colour, lw=1.4 if by_fit else 1.2, alpha=0.8,
+                   ls="--" if m.kind == "harmonic" else (":" if by_fit else "-"))
+    if fitted:
+        ax.plot([], [], ":", color=MODE_COLOUR, label="dotted: a mode of the spectral fit")
     top = ax.secondary_xaxis("top")
     top.set_xticks([f for _, f, _ in TABLE4_MODES])
     top.set_xticklabels([str(n) for n, _, _ in TABLE4_MODES], fontsize=7)
