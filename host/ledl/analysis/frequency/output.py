@@ -115,10 +115,12 @@ def modes_dict(path, res):
     return {"flight": str(path), "window_s": [_num(w, 2) for w in res.window],
             "channels": list(res.channels), "modes": [mode_dict(m) for m in res.modes],
             "close_pairs": res.pairs, "notes": list(res.notes),
-            "conventions": "frequency_bound, damping_bound: 1 sigma (bootstrap over 30-s "
+            "conventions": "frequency_bound, damping_bound: 1 sigma (bootstrap over 60-s "
                            "blocks and the spread over model orders; damping never below "
                            "Au's bound for the record); damping as a ratio of critical; "
-                           "support: share of bootstrap resamples that found the mode"}
+                           "support: share of bootstrap resamples that found the mode "
+                           "(null for a mode of the spectral fit, noted so: its bounds "
+                           "are its curvature's and its distance from SSI's cluster)"}
 
 
 def modes_text(path, res):
