@@ -23,7 +23,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests" / "analysis"))
 
-import freqtruth  # noqa: E402
 import modes_second  # noqa: E402
 from ledl.analysis.flightdata import load_flight  # noqa: E402
 from ledl.analysis.frequency import mlpass, modes  # noqa: E402

@@ -13,12 +13,12 @@ model is the expected estimate, not the spectrum). Given the poles, the residues
 D_r (real, channels x channels) and a white floor enter linearly: variable projection
 (Golub & Pereyra 1973) leaves two nonlinear parameters per pole, fitted by the bounded
 Levenberg-Marquardt of levmar.py; each bin weighted by its segments' scatter (smoothed
-over neighbouring bins: a bin's own scatter is too noisy a weight). Bounds from the
-curvature (Cramer-Rao of the weighted least squares, scaled by the fit's chi-square).
-Background poles (heavily damped: the load's colour, the high-pass and the recording
-filter) are fitted too and never reported. Bins near the pedalling lines are left out.
+over neighbouring bins: a bin's own scatter is too noisy a weight), then by the first
+fit's own model variances (model_weights). Bounds from the curvature (Cramer-Rao of the
+weighted least squares, scaled by the fit's chi-square, times CR_INFLATION).
+A caller (mlpass.py) adds heavily damped background poles (the load's colour, the
+high-pass, the recording filter) and leaves out the bins near the pedalling lines.
 """
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -79,15 +79,15 @@ def _stack(G, pairs):
     return np.concatenate(parts)
 
 
-def fit_data(sp, band_hz, excluded=(), pick=None):
+def fit_data(sp, band_hz, excluded=()):
     """Data for the bins of band_hz not within any (lo, hi) of `excluded`, from the mean
-    of the segments (or of those indexed by `pick`, a resample)."""
+    of the segments."""
     f = sp.freq
     ok = (f >= band_hz[0]) & (f <= band_hz[1])
     for lo, hi in excluded:
         ok &= ~((f >= lo) & (f <= hi))
     keep = np.flatnonzero(ok)
-    S = sp.segments if pick is None else sp.segments[pick]
+    S = sp.segments
     G = S.mean(axis=0)
     pairs = _pairs(G.shape[1])
     y = _stack(G[keep], pairs)
