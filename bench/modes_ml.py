@@ -4,11 +4,13 @@ fourth pass), on the cruises bench/modes_second.py flies (docs/FREQUENCY.md "Mea
     .venv/bin/python bench/modes_ml.py score [--seeds 0-15] [--cache DIR] [--set k=v]
     .venv/bin/python bench/modes_ml.py detail [--seeds 0-3] [--cache DIR] [--set k=v]
 
-`score` runs modes.flight_modes as modes_second.py score does, with the SSI passes'
-results kept in DIR/ssi-cache (they do not depend on the ml_* settings, so trying
+`score` runs modes.flight_modes as modes_second.py score does (the command's settings,
+the fit on; --set ml_pass=0: the method before it), with the SSI passes' results kept
+in DIR/ssi-cache (they do not depend on the ml_* settings, so trying
 those costs the fit only; the cache is keyed by the settings the SSI passes use);
-`detail` lists per group every pole the fit kept, its support, bounds and why
-evidence.py rejects it, beside the truth (for study only: the tool never sees it).
+`detail` lists per group every pole the fit kept, its Cramer-Rao bounds, share and
+whether it is reported (or why not), beside the truth (for study only: the tool never
+sees it).
 """
 import argparse
 import hashlib
@@ -79,13 +81,16 @@ def detail(seeds, cache, s):
             ml = modes.spectral_pass(Z, fl.rate_hz, (res, short), lines, s)
             ssi = sorted(f"{m.freq_hz:.2f}" for m in res.modes + short.modes)
             print(f"  {group.name}: SSI kept {ssi}")
-            for m in ml.modes:
+            reported = {m.freq_hz: m for m in mlpass.reported(ml, s)}
+            for m, (fs, _) in zip(ml.modes, ml.starts):
                 n, f0, z0 = min(truth, key=lambda t: abs(t[1] - m.freq_hz))
                 hit = abs(m.freq_hz / f0 - 1) <= 0.03 and abs(m.damping / z0 - 1) <= 0.4
-                why = mlpass.rejection(m, s) or "kept"
+                why = (f"reported (bounds {reported[m.freq_hz].freq_bound:.3f}, "
+                       f"{reported[m.freq_hz].damping_bound:.3f})" if m.freq_hz in reported
+                       else mlpass.rejection(m, s) or "at its frequency limit")
+                why += f", from SSI's {fs:.2f} Hz"
                 print(f"    {m.freq_hz:5.2f} Hz z {m.damping:.3f} +-{m.freq_bound:.3f} "
-                      f"+-{m.damping_bound:.3f} sup {m.support:.2f} share {m.share:.3f} "
-                      f"res {m.resampled[1]:.3f}: {why}; truth {n} {f0} {z0}"
+                      f"+-{m.damping_bound:.3f} share {m.share:.3f}: {why}; truth {n} {f0} {z0}"
                       f"{' HIT' if hit else ''}", flush=True)
 
 
