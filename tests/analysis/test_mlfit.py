@@ -34,7 +34,7 @@ def _fit(Y, starts=((0.72, 0.05), (1.10, 0.10), (2.50, 0.08))):
     f0, z0 = zip(*starts)
     limits = [(f * 0.8, f * 1.25) for f in f0]
     first = mlfit.fit(sp, data, f0, z0, limits, [(0.005, 0.4)] * len(f0))
-    weighted = mlfit.model_weights(sp, data, first.freq_hz, first.damping, first.linear)
+    weighted = mlfit.model_weights(sp, data, first.model)
     return mlfit.fit(sp, weighted, first.freq_hz, first.damping, limits,
                      [(0.005, 0.4)] * len(f0))
 

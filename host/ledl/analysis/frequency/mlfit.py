@@ -189,15 +189,15 @@ class Fit(NamedTuple):
     chi2: float                 # weighted sum of squares at the optimum
     dof: int
     linear: np.ndarray          # the linear parameters
+    model: np.ndarray           # the fitted observations (unweighted)
 
 
-def model_weights(sp, data, f, z, beta):
-    """Data with weights from the fitted model's own spectra (Whittle: a Welch
+def model_weights(sp, data, model):
+    """Data with weights from a fit's model spectra (Fit.model; Whittle: a Welch
     estimate's scatter is that of a complex Wishart variable of the true matrix), so a
     bin that drew low is not weighted up; the effective number of segments from the
     data's scatter where the model says it should be one."""
-    A = design(sp, data, f, z)
-    G = _unstack(A @ beta, data.pairs, sp.segments.shape[2])
+    G = _unstack(model, data.pairs, sp.segments.shape[2])
     d = np.real(np.einsum("fii->fi", G))
     d = np.maximum(d, 1e-6 * max(float(d.max()), 1e-300))
     parts = []
@@ -277,7 +277,8 @@ def fit(sp, data, freq_hz, damping, freq_limits, damping_limits, max_nfev=MAX_NF
         sd = CR_INFLATION * np.sqrt(np.maximum(np.diag(cov), 0.0))
     except np.linalg.LinAlgError:
         sd = np.full(2 * n, np.nan)
-    return Fit(f, z, f * sd[:n], z * sd[n:], _shares(sp, data, f, z, beta), chi2, dof, beta)
+    return Fit(f, z, f * sd[:n], z * sd[n:], _shares(sp, data, f, z, beta), chi2, dof, beta,
+               (A @ beta) / data.weight)
 
 
 def _shares(sp, data, f, z, beta):

@@ -71,7 +71,7 @@ def _fit(sp, data, starts, origins, weighted=None):
     z0 = [z for _, z in starts] + [b[3] for b in BACKGROUND]
     if weighted is None:
         first = mlfit.fit(sp, data, f0, z0, fl, zl)
-        weighted = mlfit.model_weights(sp, data, first.freq_hz, first.damping, first.linear)
+        weighted = mlfit.model_weights(sp, data, first.model)
         f0, z0 = first.freq_hz, first.damping
     return mlfit.fit(sp, weighted, f0, z0, fl, zl), weighted
 
