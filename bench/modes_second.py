@@ -47,23 +47,39 @@ def as_json(m):
             "frequency_bound": m.freq_bound, "damping_bound": m.damping_bound}
 
 
+STRICT = (0.03, 0.05)   # stricter readings of "not a true mode": none within this share
+
+
+def _beyond(reported, truth, share):
+    return sum(1 for m in reported if m["kind"] == "mode" and
+               min(abs(m["frequency_hz"] / f0 - 1) for _, f0, _ in truth) > share)
+
+
 def score(seeds, cache, s):
     found, wrong, times = [], [], []
+    strict = {share: [] for share in STRICT}
     for seed in seeds:
         truth = json.loads((cache / f"truth-{seed}.json").read_text())
         fl = load_flight(cache / f"cruise-{seed}.h5")
         t0 = time.process_time()
         res = modes.flight_modes(fl, None, s)
         times.append(time.process_time() - t0)
-        matched, false = freqtruth.score_modes([as_json(m) for m in res.modes], truth)
+        reported = [as_json(m) for m in res.modes]
+        matched, false = freqtruth.score_modes(reported, truth)
         found.append(len(matched))
         wrong.append(len(false))
+        for share in STRICT:
+            strict[share].append(_beyond(reported, truth, share))
         print(f"seed {seed}: matched {sorted(matched)} not true "
               f"{[round(m['frequency_hz'], 2) for m in false]} ({times[-1]:.1f} s CPU)",
               flush=True)
     goal = sum(f >= 4 and x <= 1 for f, x in zip(found, wrong))
     print(f"matched {found} ({sum(found)}), not true {wrong} ({sum(wrong)}); goal on "
           f"{goal} of {len(found)}; CPU max {max(times):.1f} s", flush=True)
+    for share, beyond in strict.items():
+        goal = sum(f >= 4 and x <= 1 for f, x in zip(found, beyond))
+        print(f"  'not true' = no true mode within {share:.0%}: {sum(beyond)} such modes, "
+              f"goal on {goal} of {len(found)}", flush=True)
 
 
 def settings_of(pairs):

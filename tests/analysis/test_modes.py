@@ -82,3 +82,22 @@ def test_window_and_bad_requests(cruise, tmp_path):
     assert r.exit_code == 2
     r = CliRunner().invoke(cli, ["modes", str(path), "--json", str(path)])
     assert r.exit_code == 2 and "never replace inputs" in r.output
+
+
+def test_the_spectral_fit_is_asked_for_by_its_flag(cruise, monkeypatch):
+    """--spectral-fit turns the spectral-fit pass on (off by default: FREQUENCY.md 5b);
+    the pass itself is tested on arrays (test_mlfit.py)."""
+    from ledl.analysis.frequency import modes
+
+    _, _, _, path, _ = cruise
+    real, asked = modes.flight_modes, []
+
+    def spy(fl, window=None, s=modes.MODAL):
+        asked.append(s.ml_pass)
+        return real(fl, window, s)
+
+    monkeypatch.setattr(modes, "flight_modes", spy)
+    for flag in (["--spectral-fit"], []):   # a short window: refused, cheaply
+        r = CliRunner().invoke(cli, ["modes", str(path), "--window", "10:40", *flag])
+        assert r.exit_code == 1 and "too short a stretch" in r.output
+    assert asked == [1, 0]

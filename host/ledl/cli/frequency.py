@@ -1,5 +1,6 @@
 """`ledl frequency` and `ledl modes`: what the sweeps and the structure say
 (docs/FREQUENCY.md)."""
+import dataclasses
 from pathlib import Path
 
 import click
@@ -81,7 +82,10 @@ def frequency(flight, number, json_path, plot_path):
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="The stabilisation diagram (default: FLIGHT-stabilisation.png beside "
                    "the flight file).")
-def modes(flight, window, json_path, plot_path):
+@click.option("--spectral-fit", is_flag=True,
+              help="Also fit the channel groups' spectra with modal terms: modes SSI "
+                   "misses, with wide frequency bounds (docs/FREQUENCY.md, 5b; slower).")
+def modes(flight, window, json_path, plot_path, spectral_fit):
     """Structural modes in flight from the strain gauges and gyros.
 
     Output-only modal analysis (SSI-COV with a stabilisation diagram, bootstrap bounds):
@@ -95,12 +99,14 @@ def modes(flight, window, json_path, plot_path):
     from ..analysis.flightdata import load_flight
     from ..analysis.frequency import output, plots
     from ..analysis.frequency.modes import flight_modes
+    from ..analysis.frequency.settings import MODAL
 
     json_path = _output(json_path, flight)
     plot_path = _output(plot_path, flight) or \
         Path(flight).with_name(f"{Path(flight).stem}-stabilisation.png")
     fl = load_flight(flight)
-    res = flight_modes(fl, parse_window(window))
+    settings = dataclasses.replace(MODAL, ml_pass=1) if spectral_fit else MODAL
+    res = flight_modes(fl, parse_window(window), settings)
     click.echo(output.modes_text(flight, res))
     if json_path:
         output.write_json(output.modes_dict(flight, res), json_path)
