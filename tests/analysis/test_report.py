@@ -195,7 +195,7 @@ def test_numpy_welch_and_peaks_are_scipys():
     for n, nper in ((6200, 512), (333, 100), (64, 17)):
         x = np.cumsum(rng.normal(size=n)) + 3 * np.sin(0.3 * np.arange(n))
         f1, p1 = welch(x, fs=20.0, nperseg=nper, detrend="linear")
-        f2, p2 = spectra._welch(x, 20.0, nper)
+        f2, p2 = spectra.welch(x, 20.0, nper)
         assert np.array_equal(f1, f2) and np.allclose(p1, p2, rtol=1e-10, atol=0)
     for _ in range(20):
         y = np.round(rng.normal(size=200), 1)           # ties: flat tops and bases

@@ -17,7 +17,7 @@ import re
 
 import numpy as np
 
-from ..analysis.frequency.spectra import SEGMENT_S
+from ..analysis.frequency.spectra import SEGMENT_S, welch
 
 LEAD_S = 5.0                      # s before an input: the trim it starts from
 PEDAL_BAND = (1.5, 2.6)           # Hz: the seed's ~2 Hz cadence, with room either way
@@ -83,9 +83,7 @@ def _line(freq, psd):
 
 def _spectra(channels, rate_hz):
     """(freq, psd rows) of the SPECTRUM_CHANNELS the flight has, by Welch (the debrief's
-    segment length) over its longest stretch where all of them have data: one call."""
-    from scipy.signal import welch
-
+    segment length and estimator) over its longest stretch where all of them have data."""
     names = [n for n in SPECTRUM_CHANNELS if channels.get(n) is not None]
     if len(names) < PEDAL_CHANNELS:
         return None, None
@@ -98,9 +96,8 @@ def _spectra(channels, rate_hz):
     nper = min(int(SEGMENT_S * rate_hz), b - a)
     if nper < MIN_SEGMENT:
         return None, None
-    # the mean taken out of each segment, not a line: the same peaks for a 2 Hz line in
-    # 25.6-s segments, at a fifth of the cost (scipy fits the line per segment)
-    return welch(x[:, a:b], fs=rate_hz, nperseg=nper, detrend="constant", axis=-1)
+    rows = [welch(row, rate_hz, nper) for row in x[:, a:b]]
+    return rows[0][0], np.vstack([p for _, p in rows])
 
 
 def pedalling(channels, rate_hz):

@@ -64,15 +64,16 @@ def welch_psd(x, rate_hz, segment_s=SEGMENT_S):
         return None, None
     total, weight, freq = 0.0, 0, None
     for a, b in spans:
-        freq, p = _welch(x[a:b], rate_hz, nper)
+        freq, p = welch(x[a:b], rate_hz, nper)
         total = total + p * (b - a)
         weight += b - a
     return freq, total / weight
 
 
-def _welch(x, rate_hz, nper):
-    """scipy.signal.welch(x, rate_hz, nperseg=nper, detrend="linear"): periodic Hann
-    window, half-overlapping segments, each detrended, one-sided density."""
+def welch(x, rate_hz, nper):
+    """scipy.signal.welch(x, rate_hz, nperseg=nper, detrend="linear") of a 1-d x:
+    periodic Hann window, half-overlapping segments, each detrended, one-sided density
+    (importing scipy.signal costs ~0.7 s, most of a catalogue update)."""
     step = nper - nper // 2
     segs = np.lib.stride_tricks.sliding_window_view(x, nper)[::step]
     t = np.arange(nper) - (nper - 1) / 2
