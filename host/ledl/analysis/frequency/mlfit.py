@@ -69,14 +69,21 @@ def _pairs(nch):
     return tuple((i, j) for i in range(nch) for j in range(i, nch))
 
 
+def _blocks(pairs):
+    """(i, j, imaginary) of each block of the observation vector, in its order: the
+    real part of every pair, then its imaginary part off the diagonal."""
+    out = []
+    for i, j in pairs:
+        out.append((i, j, False))
+        if i != j:
+            out.append((i, j, True))
+    return out
+
+
 def _stack(G, pairs):
     """(nf, l, l) complex -> the real observation vector."""
-    parts = []
-    for i, j in pairs:
-        parts.append(G[:, i, j].real)
-        if i != j:
-            parts.append(G[:, i, j].imag)
-    return np.concatenate(parts)
+    return np.concatenate([G[:, i, j].imag if imaginary else G[:, i, j].real
+                           for i, j, imaginary in _blocks(pairs)])
 
 
 def fit_data(sp, band_hz, excluded=()):
@@ -130,19 +137,15 @@ def _pole_bases(sp, keep, freq_hz, damping, derivatives=False):
 def _template(pairs, nch):
     """(observation blocks, l*l, 2): how a residue R_ab of a pole adds Re B and Im B of
     its basis B to each block (G = G+ + G+^H: R_ab in G+_ab, its conjugate in G_ba)."""
-    blocks = []
-    for i, j in pairs:
-        blocks.append((i, j, "re"))
-        if i != j:
-            blocks.append((i, j, "im"))
+    blocks = _blocks(pairs)
     T = np.zeros((len(blocks), nch * nch, 2))
-    for k, (i, j, part) in enumerate(blocks):
+    for k, (i, j, imaginary) in enumerate(blocks):
         for a in range(nch):
             for b in range(nch):
                 p = a * nch + b
                 direct = (a, b) == (i, j)
                 mirrored = (b, a) == (i, j)
-                if part == "re":
+                if not imaginary:
                     T[k, p, 0] = direct + mirrored
                 else:                       # Im(B) from R_ij, -Im(B) from conj R_ji
                     T[k, p, 1] = direct - mirrored
@@ -215,15 +218,12 @@ def model_weights(sp, data, model):
 
 
 def _unstack(v, pairs, nch):
-    nk = len(v) // sum(1 if i == j else 2 for i, j in pairs)
+    blocks = _blocks(pairs)
+    nk = len(v) // len(blocks)
     G = np.zeros((nk, nch, nch), complex)
-    k = 0
+    for k, (i, j, imaginary) in enumerate(blocks):
+        G[:, i, j] += (1j if imaginary else 1.0) * v[k * nk:(k + 1) * nk]
     for i, j in pairs:
-        G[:, i, j] = v[k * nk:(k + 1) * nk]
-        k += 1
-        if i != j:
-            G[:, i, j] = G[:, i, j] + 1j * v[k * nk:(k + 1) * nk]
-            k += 1
         G[:, j, i] = np.conj(G[:, i, j])
     return G
 
@@ -285,20 +285,11 @@ def _shares(sp, data, f, z, beta):
     """Each pole's share of the sum over the fitted bins of the model's auto spectra."""
     A = design(sp, data, f, z)
     nk = len(data.keep)
-    diag = np.concatenate([np.arange(nk) + k * nk for k, (i, j) in enumerate(_obs_blocks(
-        data.pairs)) if i == j])
+    diag = np.concatenate([np.arange(nk) + k * nk for k, (i, j, imaginary)
+                           in enumerate(_blocks(data.pairs)) if i == j and not imaginary])
     per = 2 * sp.segments.shape[2] ** 2
     total = max(float(np.sum(np.abs(data.y[diag]))), 1e-300)
     return np.array([float(np.sum(np.abs(A[diag, r * per:(r + 1) * per] @
                                          beta[r * per:(r + 1) * per]))) / total
                      for r in range(len(f))])
 
-
-def _obs_blocks(pairs):
-    """The (i, j) of each block of the observation vector, in order."""
-    out = []
-    for i, j in pairs:
-        out.append((i, j))
-        if i != j:
-            out.append((i, -j - 1))        # the imaginary part: never a diagonal
-    return out

@@ -76,16 +76,16 @@ def _fit(sp, data, starts, origins, weighted=None):
     return mlfit.fit(sp, weighted, f0, z0, fl, zl), weighted
 
 
-def identify(Y, rate_hz, ssi_results, lines, s, seed=0):
+def identify(Y, rate_hz, ssi_results, lines, s):
     """The PassResult of the group's columns Y (n, l), zero-mean, unit variance. BLAS
     on one thread (the matrices are narrow: threads only cost, as in oma.identify)."""
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return _identify(Y, rate_hz, ssi_results, lines, s, seed)
+        return _identify(Y, rate_hz, ssi_results, lines, s)
 
 
-def _identify(Y, rate_hz, ssi_results, lines, s, seed):
+def _identify(Y, rate_hz, ssi_results, lines, s):
     starts = candidates(ssi_results, lines, s)
     if not starts:
         return PassResult([], [], None)

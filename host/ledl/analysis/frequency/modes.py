@@ -191,6 +191,12 @@ def group_records(fl, pedal, sl, s=MODAL):
                    [(g, g.columns(columns)) for g in channel_groups(names, fl.axes)])
 
 
+def _unit_variance(Y):
+    """Each column over its standard deviation (a dead one left as it is)."""
+    sd = Y.std(axis=0)
+    return Y / np.where(sd > 0, sd, 1.0)
+
+
 def identify_group(Y, rate, s=MODAL, rows=None):
     """oma.identify on one group's columns as flight_modes runs it (prewhitened as the
     settings say, each column scaled to unit variance, the group's block rows, or
@@ -198,8 +204,7 @@ def identify_group(Y, rate, s=MODAL, rows=None):
     gs = _group_settings(s, Y.shape[1], rows)
     for _ in range(s.prewhiten):
         Y = np.diff(Y, axis=0)
-    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
-    return oma.identify(Y, rate, int(s.segment_s * rate), gs)
+    return oma.identify(_unit_variance(Y), rate, int(s.segment_s * rate), gs)
 
 
 def short_lag_pass(Y, rate, s=MODAL):
@@ -218,8 +223,7 @@ def spectral_pass(Y, rate, ssi_results, lines, s=MODAL):
     started from the SSI passes' clusters; None when the settings ask none."""
     if s.ml_pass < 1:
         return None
-    Y = Y / np.where(Y.std(axis=0) > 0, Y.std(axis=0), 1.0)
-    return mlpass.identify(Y, rate, ssi_results, lines, s)
+    return mlpass.identify(_unit_variance(Y), rate, ssi_results, lines, s)
 
 
 def _modes_of_group(group, Y, rate, lines, seconds, s):
@@ -315,7 +319,7 @@ def flight_modes(fl, window=None, s=MODAL):
     seconds = (sl.stop - sl.start) / rate
     found, points, stack = [], [], []
     for group, Z in grouped:
-        stack.append(Z / np.where(Z.std(axis=0) > 0, Z.std(axis=0), 1.0))
+        stack.append(_unit_variance(Z))
         got, pts = _modes_of_group(group, Z, rate, lines, seconds, s)
         found += got
         points += pts
