@@ -201,16 +201,16 @@ def main():
     ap.add_argument("--seeds", default="0-7", help="first-last")
     ap.add_argument("--rule", action="append", choices=list(RULES), help="rules: only these")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/modes-evidence"))
-    ap.add_argument("--amplitude-band", type=float,
-                    help="harmonics.AMPLITUDE_BAND_HZ for the dump (default the module's)")
+    ap.add_argument("--phase-smooth", type=float,
+                    help="harmonics.PHASE_SMOOTH_HZ for the dump (default the module's)")
     ap.add_argument("--segment", type=float, help="dump: the bootstrap's block length, s")
     ap.add_argument("--first-match", action="store_true",
                     help="the bootstrap's old matching (first_match)")
     a = ap.parse_args()
     if a.first_match:
         oma._match = first_match
-    if a.amplitude_band:
-        harmonics.AMPLITUDE_BAND_HZ = a.amplitude_band
+    if a.phase_smooth:
+        harmonics.PHASE_SMOOTH_HZ = a.phase_smooth
     if a.what == "rules":
         rules(seeds_of(a.seeds), a.cache, a.rule)
     elif a.what == "dump":

@@ -29,8 +29,8 @@ from ledl.analysis.frequency.settings import MODAL  # noqa: E402
 # name: (ModalSettings fields, {(module, constant): value})
 VARIANTS = {
     "default": ({}, {}),
-    "pedalling amplitude band 0.02 Hz": ({}, {(harmonics, "AMPLITUDE_BAND_HZ"): 0.02}),
-    "pedalling amplitude band 0.01 Hz": ({}, {(harmonics, "AMPLITUDE_BAND_HZ"): 0.01}),
+    "pedalling amplitude linear in the cadence": ({}, {(harmonics, "CADENCE_DEGREE"): 1}),
+    "pedalling phase smoothed at 0.1 Hz": ({}, {(harmonics, "PHASE_SMOOTH_HZ"): 0.1}),
     "pedalling left in": ({}, {(harmonics, "remove"): lambda Y, rate, lines: Y}),
     "orders to 40": ({"orders": tuple(range(4, 41, 2))}, {}),
     "block rows 60 (120 wide)": ({"block_rows": 60}, {(modes, "MIN_TOEPLITZ"): 120}),

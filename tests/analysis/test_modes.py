@@ -2,10 +2,10 @@
 structural modes (the truth file's /modes; issue 23), through the command a user runs.
 
 The default "calm dawn" air and its local gusts shake the structure; the pilot pedals at
-~2 Hz. One seed here (the suite's budget): the issue's goal holds on 5 of 16 seeds at five
-minutes (on 5 of 5 at twenty), and this is one of them, so the test guards the method
-against regressions, not its recall; bench/bench_frequency.py flies more and prints the
-table docs/FREQUENCY.md quotes.
+~2 Hz. One seed here (the suite's budget): the issue's goal holds on 28 of 36 seeds at
+five minutes (docs/FREQUENCY.md "Modes now"), and this is one of them, so the test guards
+the method against regressions, not its recall; bench/modes_second.py flies more and
+scores them.
 """
 import json
 
@@ -15,7 +15,7 @@ from click.testing import CliRunner
 import freqtruth
 from ledl.cli import cli
 
-SEED = 6     # a seed the goal holds on (docs/FREQUENCY.md "Measured": 2, 6, 11, 12, 15)
+SEED = 8     # a seed the goal holds on (6 matched, none false: docs/FREQUENCY.md)
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +85,8 @@ def test_window_and_bad_requests(cruise, tmp_path):
 
 
 def test_the_spectral_fit_is_asked_for_by_its_flag(cruise, monkeypatch):
-    """--spectral-fit turns the spectral-fit pass on (off by default: FREQUENCY.md 5b);
-    the pass itself is tested on arrays (test_mlfit.py)."""
+    """The spectral-fit pass runs by default and --no-spectral-fit turns it off
+    (FREQUENCY.md 5b); the pass itself is tested on arrays (test_mlfit.py)."""
     from ledl.analysis.frequency import modes
 
     _, _, _, path, _ = cruise
@@ -97,7 +97,7 @@ def test_the_spectral_fit_is_asked_for_by_its_flag(cruise, monkeypatch):
         return real(fl, window, s)
 
     monkeypatch.setattr(modes, "flight_modes", spy)
-    for flag in (["--spectral-fit"], []):   # a short window: refused, cheaply
+    for flag in ([], ["--no-spectral-fit"], ["--spectral-fit"]):   # a short window:
         r = CliRunner().invoke(cli, ["modes", str(path), "--window", "10:40", *flag])
-        assert r.exit_code == 1 and "too short a stretch" in r.output
-    assert asked == [1, 0]
+        assert r.exit_code == 1 and "too short a stretch" in r.output     # refused, cheaply
+    assert asked == [1, 0, 1]

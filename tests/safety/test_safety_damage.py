@@ -155,8 +155,8 @@ COMMANDS = {
     "estimate": lambda p, o: ["estimate", p, "--no-save"],
     "frequency": lambda p, o: ["frequency", p, "--json", o / "f.json"],
     "modes": lambda p, o: ["modes", p, "--window", "0:150", "--json", o / "m.json"],
-    "modes --spectral-fit": lambda p, o: ["modes", p, "--window", "0:150", "--spectral-fit",
-                                          "--json", o / "m.json"],
+    "modes --no-spectral-fit": lambda p, o: ["modes", p, "--window", "0:150",
+                                             "--no-spectral-fit", "--json", o / "m.json"],
     "calibrate": lambda p, o: ["calibrate", p, "--channel", "rudder", "--points", "-10,0,10",
                                "--units", "deg", "-o", o / "cal.toml"],
 }

@@ -82,9 +82,10 @@ def frequency(flight, number, json_path, plot_path):
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="The stabilisation diagram (default: FLIGHT-stabilisation.png beside "
                    "the flight file).")
-@click.option("--spectral-fit", is_flag=True,
+@click.option("--spectral-fit/--no-spectral-fit", default=True, show_default=True,
               help="Also fit the channel groups' spectra with modal terms: modes SSI "
-                   "misses, with wide frequency bounds (docs/FREQUENCY.md, 5b; slower).")
+                   "misses, with wider frequency bounds (docs/FREQUENCY.md, 5b; "
+                   "--no-spectral-fit: SSI alone, ~25 % faster).")
 def modes(flight, window, json_path, plot_path, spectral_fit):
     """Structural modes in flight from the strain gauges and gyros.
 
@@ -105,7 +106,7 @@ def modes(flight, window, json_path, plot_path, spectral_fit):
     plot_path = _output(plot_path, flight) or \
         Path(flight).with_name(f"{Path(flight).stem}-stabilisation.png")
     fl = load_flight(flight)
-    settings = dataclasses.replace(MODAL, ml_pass=1) if spectral_fit else MODAL
+    settings = dataclasses.replace(MODAL, ml_pass=int(spectral_fit))
     res = flight_modes(fl, parse_window(window), settings)
     click.echo(output.modes_text(flight, res))
     if json_path:

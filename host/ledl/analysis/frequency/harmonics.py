@@ -7,8 +7,14 @@ once, a multiple of a fundamental in the pedalling band, and (Brincker's test) a
 band-passed signal whose distribution is that of a sine (kurtosis near 1.5) rather than
 of a random response (3). The cadence wanders by a few per cent, so the line is followed
 in time: the fundamental's phase from the strongest channel band-passed around it
-(Hilbert), each harmonic's slowly varying complex amplitude by demodulation, then
-subtracted from every channel.
+(Hilbert), smoothed; then every channel regressed on each harmonic's carrier times a
+few powers of the instantaneous cadence, and the fit subtracted. The response to a line
+that wanders across a resonance changes in amplitude and phase with where the line is,
+as fast as the cadence wanders (0.01-0.05 Hz): a function of the cadence, not of time.
+A low-pass of the demodulated amplitude (the removal before, 0.02 Hz) was too slow for
+that and left the 4-Hz line 4-14 dB above its neighbourhood on the simulator's cruises
+(a wider one notches the modes); the regression leaves 0-4 dB, with 8 numbers a
+harmonic and channel, so next to nothing of the modes' random response is taken.
 """
 from dataclasses import dataclass
 
@@ -20,10 +26,10 @@ LINE_RESOLUTION_HZ = 0.02     # the spectra that find the lines: 50-s segments
 LINE_PROMINENCE = 8.0         # a line stands this many times above its neighbourhood
 NEIGHBOURHOOD_HZ = 0.4        # ... the median of the spectrum within +-this
 TRACK_HALF_BAND_HZ = 0.25     # band-pass around the fundamental for its phase
-AMPLITUDE_BAND_HZ = 0.02      # how fast a harmonic's amplitude may change (low-pass): the
-#                               notch it cuts around the tracked line is this wide either
-#                               side (0.08 notched 12 and 13's half-power bands; 0.02 found
-#                               more modes and fewer false ones: docs/FREQUENCY.md)
+PHASE_SMOOTH_HZ = 0.2         # the tracked phase low-passed here (the cadence wanders at
+#                               0.01-0.05 Hz; faster is the band-pass's noise)
+CADENCE_DEGREE = 3            # each harmonic's amplitude: a cubic in the cadence (1 and 5
+#                               measured alike on the 4-Hz line's residue)
 MAX_HARMONIC = 3              # fundamental, 2nd, 3rd (the crank's kinematics)
 SINE_KURTOSIS = 2.2           # below: a sine's band (1.5); a random response's is 3
 
@@ -107,24 +113,32 @@ def find(Y, names, rate_hz, s=MODAL):
 
 
 def remove(Y, rate_hz, harmonics):
-    """Y less its pedalling: every harmonic's slowly varying complex amplitude times
-    the tracked phase, per channel."""
-    from scipy.signal import butter, hilbert, sosfiltfilt
-
+    """Y less its pedalling: per channel, the least-squares fit of every harmonic's
+    carrier (the tracked phase times its number) times powers of the instantaneous
+    cadence, subtracted."""
     if not harmonics:
         return Y
-    f0 = harmonics[0].freq_hz
-    # the phase reference: the channel where the fundamental is strongest
+    phase = _tracked_phase(Y, rate_hz, harmonics[0].freq_hz)
+    cadence = np.gradient(phase) * rate_hz / (2.0 * np.pi)
+    x = (cadence - cadence.mean()) / max(float(cadence.std()), 1e-9)
+    powers = [x ** d for d in range(CADENCE_DEGREE + 1)]
+    X = np.column_stack([b * trig(h.number * phase) for h in harmonics for b in powers
+                         for trig in (np.cos, np.sin)])
+    coef, *_ = np.linalg.lstsq(X, Y, rcond=None)
+    return Y - X @ coef
+
+
+def _tracked_phase(Y, rate_hz, f0):
+    """The crank's phase (rad, per sample): the channel where the fundamental stands
+    strongest, band-passed around it, its Hilbert phase low-passed about its trend."""
+    from scipy.signal import butter, hilbert, sosfiltfilt
+
     band = [f0 - TRACK_HALF_BAND_HZ, f0 + TRACK_HALF_BAND_HZ]
     sos = butter(4, band, "bandpass", fs=rate_hz, output="sos")
     narrow = sosfiltfilt(sos, Y, axis=0)
     ref = narrow[:, int(np.argmax(np.std(narrow, axis=0) / np.std(Y, axis=0)))]
     phase = np.unwrap(np.angle(hilbert(ref)))
-    lp = butter(2, AMPLITUDE_BAND_HZ, "lowpass", fs=rate_hz, output="sos")
-    out = Y.copy()
-    for h in harmonics:
-        carrier = np.exp(-1j * h.number * phase)[:, None]
-        amp = sosfiltfilt(lp, (Y * carrier).real, axis=0) + \
-            1j * sosfiltfilt(lp, (Y * carrier).imag, axis=0)
-        out = out - 2.0 * (amp * np.conj(carrier)).real
-    return out
+    t = np.arange(len(phase)) / rate_hz
+    trend = np.polyval(np.polyfit(t, phase, 1), t)
+    lp = butter(2, PHASE_SMOOTH_HZ, "lowpass", fs=rate_hz, output="sos")
+    return trend + sosfiltfilt(lp, phase - trend)

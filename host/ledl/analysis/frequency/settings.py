@@ -54,7 +54,11 @@ class ModalSettings:
     Roeck 1999), per channel group (groups.py), bootstrap bounds (oma.py). Measured on
     the simulator's powered cruise (bench/bench_frequency.py, docs/FREQUENCY.md)."""
     band_hz: tuple = (0.4, 5.0)     # structural modes live here; below are the rigid ones
-    highpass_hz: float = 0.25       # removes the rigid-body drift before the covariances
+    highpass_hz: float = 0.2        # removes the rigid-body drift before the covariances
+    #                                 (its Butterworth poles, run both ways, sit under mode
+    #                                 7's bell: 0.25 matched 150 and found 14 false modes
+    #                                 over 36 seeds, 0.2 160 and 9, 0.15-0.18 alike;
+    #                                 docs/FREQUENCY.md "Modes now")
     block_rows: int = 40            # i: lags in the Toeplitz matrix (2 s at 20 Hz: > two
     #                                 periods of the slowest mode, 0.56 Hz)
     orders: tuple = tuple(range(4, 81, 2))   # model orders of the stabilisation diagram
@@ -89,12 +93,11 @@ class ModalSettings:
     short_lag_max_hz: float = 5.0   # ... its band up to this
     short_lag_min_support: float = 0.95  # ... its modes found in this share of the
     #                                      resamples (0.85 as SSI's: 61 / 12, 7 of 16)
-    ml_pass: int = 0                # 1: the spectral-fit pass (mlpass.py) adds its modes
+    ml_pass: int = 1                # 1: the spectral-fit pass (mlpass.py) adds its modes
     #                                 where the SSI passes have none (`ledl modes
-    #                                 --spectral-fit`). Off by default: goal on 15 of 24
-    #                                 seeds with it (13 without), but all its gain on the
-    #                                 16 seeds it was chosen on, none on the 8 held out,
-    #                                 and its modes lie 3-10 % off (bounds > 3 %)
+    #                                 --no-spectral-fit`: without). Over 36 seeds with the
+    #                                 pedalling's regression removal: the goal on 28 (26
+    #                                 without), matched 160 (150), false 9 (9)
     ml_segment_s: float = 30.0      # ... its Welch segments (0.033 Hz bins, 19 in five
     #                                 minutes at 50 % overlap; 20 or 40 s: no better)
     ml_min_share: float = 0.1       # ... its modes carry this share of the group's spectra
