@@ -55,8 +55,20 @@ def _beyond(reported, truth, share):
                min(abs(m["frequency_hz"] / f0 - 1) for _, f0, _ in truth) > share)
 
 
+def _pedalling_ok(reported):
+    """The issue's harmonic check (as tests/analysis/test_modes.py): the pedalling near
+    2 Hz and its ~4 Hz harmonic reported as harmonics, no lightly damped mode at them."""
+    lines = [m["frequency_hz"] for m in reported if m["kind"] == "harmonic"]
+    f0 = next((f for f in lines if abs(f - 2.0) < 0.15), None)
+    if f0 is None or not any(abs(f - 4.0) < 0.3 for f in lines):
+        return False
+    return not any(m["kind"] == "mode" and m["damping"] <= 0.06 and
+                   abs(m["frequency_hz"] - k * f0) <= 0.03 * k * f0
+                   for m in reported for k in (1, 2))
+
+
 def score(seeds, cache, s):
-    found, wrong, times = [], [], []
+    found, wrong, times, pedalling = [], [], [], []
     strict = {share: [] for share in STRICT}
     for seed in seeds:
         truth = json.loads((cache / f"truth-{seed}.json").read_text())
@@ -66,16 +78,19 @@ def score(seeds, cache, s):
         times.append(time.process_time() - t0)
         reported = [as_json(m) for m in res.modes]
         matched, false = freqtruth.score_modes(reported, truth)
+        pedalling.append(_pedalling_ok(reported))
         found.append(len(matched))
         wrong.append(len(false))
         for share in STRICT:
             strict[share].append(_beyond(reported, truth, share))
         print(f"seed {seed}: matched {sorted(matched)} not true "
-              f"{[round(m['frequency_hz'], 2) for m in false]} ({times[-1]:.1f} s CPU)",
+              f"{[round(m['frequency_hz'], 2) for m in false]}"
+              f"{'' if pedalling[-1] else ' PEDALLING NOT AS HARMONICS'} ({times[-1]:.1f} s CPU)",
               flush=True)
     goal = sum(f >= 4 and x <= 1 for f, x in zip(found, wrong))
     print(f"matched {found} ({sum(found)}), not true {wrong} ({sum(wrong)}); goal on "
-          f"{goal} of {len(found)}; CPU max {max(times):.1f} s", flush=True)
+          f"{goal} of {len(found)}; CPU max {max(times):.1f} s; pedalling as harmonics "
+          f"on {sum(pedalling)} of {len(found)}", flush=True)
     for share, beyond in strict.items():
         goal = sum(f >= 4 and x <= 1 for f, x in zip(found, beyond))
         print(f"  'not true' = no true mode within {share:.0%}: {sum(beyond)} such modes, "

@@ -211,6 +211,35 @@ def test_pedalling_lines_are_found_as_harmonics_and_taken_out():
                           MODAL) == []
 
 
+def test_pedalling_that_stops_halfway_is_taken_out_where_it_was():
+    """A pilot who stops pedalling: the line's strength changes, so the removal's
+    amplitudes follow time as well as the cadence (harmonics.STRENGTH_CHANGE)."""
+    rng = np.random.default_rng(8)
+    n = int(300 * FS)
+    t = np.arange(n) / FS
+    phase = 2 * np.pi * 2.0 * (t + 0.02 * np.sin(2 * np.pi * 0.03 * t) / (2 * np.pi * 0.03))
+    pedalling = (t < 150).astype(float)
+    Y = synthetic([(1.1, 0.05), (2.6, 0.04)], seconds=300, channels=4, seed=9)
+    line = np.column_stack([pedalling * (3 * np.sin(phase + k) + 0.8 * np.sin(2 * phase))
+                            for k in range(4)])
+    Y = Y + line + 0.05 * rng.standard_normal(Y.shape)
+    found = harmonics.find(Y, list("abcd"), FS, MODAL)
+    assert [h.number for h in found] == [1, 2]
+    clean = harmonics.remove(Y, FS, found)
+    first = slice(0, n // 2)
+    f, before = harmonics._psd(Y[first], FS)
+    _, after = harmonics._psd(clean[first], FS)
+    for h in found:
+        at = np.argmin(np.abs(f - h.freq_hz))
+        assert np.all(after[at] < 0.05 * before[at]), h      # gone where it was
+    _, quiet = harmonics._psd(Y[n // 2:], FS)
+    _, quiet_after = harmonics._psd(clean[n // 2:], FS)
+    at11 = np.argmin(np.abs(f - 1.1))
+    assert np.allclose(quiet_after[at11], quiet[at11], rtol=0.2)     # the mode is kept
+    at2 = np.argmin(np.abs(f - found[0].freq_hz))
+    assert np.all(quiet_after[at2] < 3 * quiet[at2])        # nothing put where it was not
+
+
 def test_bode_page_leaves_out_a_response_with_nothing_reliable_and_says_so():
     from types import SimpleNamespace
 

@@ -2,7 +2,7 @@
 structural modes (the truth file's /modes; issue 23), through the command a user runs.
 
 The default "calm dawn" air and its local gusts shake the structure; the pilot pedals at
-~2 Hz. One seed here (the suite's budget): the issue's goal holds on 28 of 36 seeds at
+~2 Hz. One seed here (the suite's budget): the issue's goal holds on 27 of 36 seeds at
 five minutes (docs/FREQUENCY.md "Modes now"), and this is one of them, so the test guards
 the method against regressions, not its recall; bench/modes_second.py flies more and
 scores them.
@@ -15,7 +15,7 @@ from click.testing import CliRunner
 import freqtruth
 from ledl.cli import cli
 
-SEED = 8     # a seed the goal holds on (6 matched, none false: docs/FREQUENCY.md)
+SEED = 8     # a seed the goal holds on (5 matched, none false: docs/FREQUENCY.md)
 
 
 @pytest.fixture(scope="module")

@@ -96,8 +96,9 @@ class ModalSettings:
     ml_pass: int = 1                # 1: the spectral-fit pass (mlpass.py) adds its modes
     #                                 where the SSI passes have none (`ledl modes
     #                                 --no-spectral-fit`: without). Over 36 seeds with the
-    #                                 pedalling's regression removal: the goal on 28 (26
-    #                                 without), matched 160 (150), false 9 (9)
+    #                                 pedalling's regression removal (unclipped cadence):
+    #                                 the goal on 28 (26 without), matched 160 (150),
+    #                                 false 9 (9)
     ml_segment_s: float = 30.0      # ... its Welch segments (0.033 Hz bins, 19 in five
     #                                 minutes at 50 % overlap; 20 or 40 s: no better)
     ml_min_share: float = 0.1       # ... its modes carry this share of the group's spectra
