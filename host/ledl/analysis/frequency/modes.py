@@ -38,6 +38,13 @@ FIT_NOTE = ("spectral fit (no resamples: bounds from its curvature and its dista
 MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
 MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
 #                                      closest pair is 3 % apart)
+COLOUR_BIAS = 0.5                    # a frequency bound of at least this times zeta^2 of
+#   the frequency: output-only methods take the loads as white, and a load spectrum
+#   falling as f^s moves a mode's apparent resonance by ~ s zeta^2 / 2 of its frequency
+#   (the peak of f^s |H|^2), nothing for a 4 %-damped mode, 3 % for a 25 %-damped one.
+#   Measured over 36 seeds: the simulator's modes damped > 15 % lay within 1/2/3 of
+#   their bounds for 56/87/97 % of the reported modes without this term, 69/97/100 %
+#   with it; those damped less, 60/90/97 % either way
 
 
 @dataclass
@@ -246,11 +253,12 @@ def _modes_of_group(group, Y, rate, lines, seconds, s):
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
         kind = "harmonic" if line is not None else "mode"
         zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
+        fb = float(np.hypot(m.freq_bound, COLOUR_BIAS * m.damping ** 2 * m.freq_hz))
         t4, f4 = _nearest_table4(m.freq_hz, s, group.name) if kind == "mode" else (None, None)
         note = f"pedalling harmonic {line.number}" if line is not None else ""
         if by_fit:
             note = (note + "; " if note else "") + FIT_NOTE
-        found.append(ModalResult(kind, m.freq_hz, m.damping, m.freq_bound, zb,
+        found.append(ModalResult(kind, m.freq_hz, m.damping, fb, zb,
                                  group.seen_by(m.shape, SHAPE_SHARE), t4, f4,
                                  None if by_fit else m.support, m.orders, note,
                                  group=group.name))
