@@ -206,12 +206,22 @@ def _unit_variance(Y):
 
 def identify_group(Y, rate, s=MODAL, rows=None):
     """oma.identify on one group's columns as flight_modes runs it (prewhitened as the
-    settings say, each column scaled to unit variance, the group's block rows, or
-    `rows` of them)."""
+    settings say, and once more when the group's spectrum is steep, each column scaled
+    to unit variance, the group's block rows, or `rows` of them)."""
     gs = _group_settings(s, Y.shape[1], rows)
-    for _ in range(s.prewhiten):
+    for _ in range(s.prewhiten + (spectral_slope(Y, rate, s) < s.whiten_slope)):
         Y = np.diff(Y, axis=0)
     return oma.identify(_unit_variance(Y), rate, int(s.segment_s * rate), gs)
+
+
+def spectral_slope(Y, rate, s=MODAL):
+    """The log-log slope of the columns' summed spectrum (each at unit variance) over
+    the modal band: -2 is a spectrum falling as f^-2."""
+    from scipy.signal import welch
+
+    f, P = welch(_unit_variance(Y), fs=rate, nperseg=min(len(Y), int(25.6 * rate)), axis=0)
+    band = (f >= s.band_hz[0]) & (f <= s.band_hz[1])
+    return float(np.polyfit(np.log(f[band]), np.log(P[band].sum(axis=1) + 1e-300), 1)[0])
 
 
 def short_lag_pass(Y, rate, s=MODAL):

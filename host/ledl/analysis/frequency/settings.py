@@ -70,6 +70,12 @@ class ModalSettings:
     cluster_freq: float = 0.02      # stable poles within 2 % are one mode
     prewhiten: int = 0              # differences taken before the SSI (2 found a few more
     #                                 modes and seven times the false ones: measured)
+    whiten_slope: float = -3.0      # a group whose spectrum falls faster than f^-3 over the
+    #                                 band is differenced once more first (modes.
+    #                                 spectral_slope): the loads' colour moves heavily
+    #                                 damped modes (COLOUR_BIAS) and SSI fits it with
+    #                                 spurious poles. The simulator's wing gauges' sum
+    #                                 falls as f^-3.8, the other groups f^-1.2 to -2.4
     segment_s: float = 60.0         # bootstrap: the record in blocks of this length (30 s:
     #                                 as many modes, twice the false ones: measured)
     bootstrap: int = 40             # resamples of the segments' covariances for the bounds
