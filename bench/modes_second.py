@@ -56,11 +56,12 @@ def _beyond(reported, truth, share):
 
 
 def _pedalling_ok(reported):
-    """The issue's harmonic check (as tests/analysis/test_modes.py): the pedalling near
-    2 Hz and its ~4 Hz harmonic reported as harmonics, no lightly damped mode at them."""
+    """The issue's harmonic check (as tests/analysis/test_modes.py, whatever the
+    cadence): a pedalling line in 1.5-2.6 Hz and its second harmonic reported as
+    harmonics, no lightly damped mode at them."""
     lines = [m["frequency_hz"] for m in reported if m["kind"] == "harmonic"]
-    f0 = next((f for f in lines if abs(f - 2.0) < 0.15), None)
-    if f0 is None or not any(abs(f - 4.0) < 0.3 for f in lines):
+    f0 = next((f for f in lines if 1.5 <= f <= 2.6), None)
+    if f0 is None or not any(abs(f - 2 * f0) < 0.05 * 2 * f0 for f in lines):
         return False
     return not any(m["kind"] == "mode" and m["damping"] <= 0.06 and
                    abs(m["frequency_hz"] - k * f0) <= 0.03 * k * f0

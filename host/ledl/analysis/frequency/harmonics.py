@@ -64,7 +64,9 @@ def _prominence(f, p, i):
 
 
 def _width_damping(f, p, i):
-    """Half-power bandwidth damping of the peak at i (interpolated edges)."""
+    """Half-power bandwidth damping of the peak at i (interpolated edges), on the
+    channel where the line stands strongest (in the sum a weak harmonic sits on the
+    modes' bells, and their width is not its own)."""
     half = p[i] / 2.0
     lo = i
     while lo > 0 and p[lo] > half:
@@ -133,7 +135,7 @@ def find(Y, names, rate_hz, s=MODAL):
             if k == 1:
                 return []                # a lightly damped mode, not a pilot pedalling
             continue                     # a resonance near the multiple, not a line
-        out.append(Harmonic(k, float(f[i]), _width_damping(f, total, i), seen, kurt))
+        out.append(Harmonic(k, float(f[i]), _width_damping(f, P[:, best], i), seen, kurt))
     return out
 
 
