@@ -71,8 +71,9 @@ def test_sigkill_mid_stream_then_run_again(tmp_path):
     assert f"{verified_before} already in the dump" in r.output, r.output
     payload = 2048 * (len(pages) + 1)  # the ring pages and the configuration area
     # a small memory: the killed run's partial page and what the port drops when it is
-    # opened (up to 2 KiB waiting) weigh ~5 % here; a full memory's figure is the bench's
-    assert line <= 1.10 * payload, (line, payload, r.output)
+    # opened (up to 2 KiB waiting) weigh ~5 % here, 10.1 % once in a loaded suite (the
+    # kill landing later in a page); a full memory's figure is the bench's (1.014)
+    assert line <= 1.12 * payload, (line, payload, r.output)
 
 
 def test_ctrl_c_exits_cleanly_and_the_next_run_continues(tmp_path):
