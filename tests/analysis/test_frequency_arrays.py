@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from scipy.signal import cont2discrete, lfilter
+from scipy.signal import butter, cont2discrete, lfilter
 
 from ledl.analysis.frequency import composite, harmonics, modes, oma, ssi, tffit
 from ledl.analysis.frequency.response import FrequencyResponse
@@ -209,6 +209,36 @@ def test_pedalling_lines_are_found_as_harmonics_and_taken_out():
     assert np.allclose(after[at11], before[at11], rtol=0.2)  # ... the mode is not
     assert harmonics.find(synthetic(KNOWN, seconds=120, seed=7), list("abcdef"), FS,
                           MODAL) == []
+
+
+def test_a_steep_spectrum_is_whitened_and_its_modes_found_where_they_are():
+    """spectral_slope reads a spectrum's fall (white 0, a random walk -2); a group under
+    a load falling as f^-4 above 0.25 Hz is differenced first (whiten_slope) and both
+    its modes come out within 3 % on each of six records, their damping within 40 %
+    on most (the simulator's wing gauges are where the difference gains: FREQUENCY.md)."""
+    rng = np.random.default_rng(4)
+    n = int(300 * FS)
+    assert modes.spectral_slope(rng.standard_normal((n, 2)), FS) == pytest.approx(0, abs=0.2)
+    walk = np.cumsum(rng.standard_normal((n, 2)), axis=0)
+    assert modes.spectral_slope(walk, FS) == pytest.approx(-2, abs=0.3)
+    b, a = butter(2, 0.25, fs=FS)
+    truth = [(1.3, 0.06), (2.6, 0.04)]
+    damped = []
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        load = lfilter(b, a, rng.standard_normal(n + 4000))
+        Y = np.zeros((n, 2))
+        for f0, zeta in truth:
+            x = lfilter(*_second_order(f0, zeta), load)[4000:]
+            Y += np.outer(x / x.std(), rng.standard_normal(2))
+        Y += 0.02 * Y.std(axis=0) * rng.standard_normal(Y.shape)
+        assert modes.spectral_slope(Y, FS) < MODAL.whiten_slope
+        found = modes.identify_group(Y, FS).modes
+        for f0, zeta in truth:
+            m = min(found, key=lambda m: abs(m.freq_hz - f0))
+            assert m.freq_hz == pytest.approx(f0, rel=0.03), (seed, f0, found)
+            damped.append(abs(m.damping / zeta - 1) <= 0.4)
+    assert sum(damped) >= 10, damped
 
 
 def test_pedalling_that_stops_halfway_is_taken_out_where_it_was():

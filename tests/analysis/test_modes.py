@@ -41,6 +41,8 @@ def test_modes_of_the_simulator_are_found_with_their_damping(cruise):
                 "table4", "channels"} <= set(m)
         if m["kind"] == "mode":
             assert 0 < m["damping"] < 0.35 and m["damping_bound"] > 0
+            # never below the loads' colour term (modes.COLOUR_BIAS)
+            assert m["frequency_bound"] >= 0.5 * m["damping"] ** 2 * m["frequency_hz"] * 0.999
             assert m["channels"] and set(m["channels"]) <= set(data["channels"])
             assert m["table4"] is None or abs(
                 dict((n, f) for n, f, _ in truth)[m["table4"]] / m["frequency_hz"] - 1) < 0.15
