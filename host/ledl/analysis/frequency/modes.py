@@ -38,6 +38,11 @@ FIT_NOTE = ("spectral fit (no resamples: bounds from its curvature and its dista
 MIN_TOEPLITZ = 80                    # rows of a group's Toeplitz matrix, at least
 MERGE_FREQ = 0.015                   # two groups' modes this close are one (Table 4's
 #                                      closest pair is 3 % apart)
+SHARP_DAMPING = 0.05                 # a mode damped less is a sharp peak, whose frequency
+WANDER_LIMIT = 6.0                   # spread stays within this many of Au's law (its
+#   CoV ~ sqrt(zeta / (2 pi N_c))). Measured over 48 seeds: the true modes damped under
+#   3.5 % (Table 4's 10) spread 0.8-4.3 times it, the noise poles there 7-16 times
+#   (lightly damped poles in a gauge with no such mode: tail_up at 3.2-4.9 Hz)
 COLOUR_BIAS = 0.5                    # a frequency bound of at least this times zeta^2 of
 #   the frequency: output-only methods take the loads as white, and a load spectrum
 #   falling as f^s moves a mode's apparent resonance by ~ s zeta^2 / 2 of its frequency
@@ -112,6 +117,19 @@ def au_damping_bound(freq_hz, damping, seconds):
     """Au's asymptotic 1-sigma damping bound for a record of that length."""
     cycles = max(freq_hz * seconds, 1.0)
     return damping / np.sqrt(2.0 * np.pi * max(damping, 1e-4) * cycles)
+
+
+def au_frequency_share(freq_hz, damping, seconds):
+    """Au's asymptotic 1-sigma frequency bound, as a share of the frequency."""
+    cycles = max(freq_hz * seconds, 1.0)
+    return np.sqrt(max(damping, 1e-4) / (2.0 * np.pi * cycles))
+
+
+def _wanders(m, seconds):
+    """A lightly damped pole whose frequency wanders over the resamples and orders far
+    more than Au's uncertainty law lets a mode that sharp: a noise pole."""
+    return m.damping < SHARP_DAMPING and \
+        m.freq_bound > WANDER_LIMIT * au_frequency_share(m.freq_hz, m.damping, seconds) * m.freq_hz
 
 
 def _harmonic_of(freq, damping, lines, s):
@@ -262,6 +280,8 @@ def _modes_of_group(group, Y, rate, lines, seconds, s):
         by_fit = id(m) in fitted
         line = _harmonic_of(m.freq_hz, m.damping, lines, s)
         kind = "harmonic" if line is not None else "mode"
+        if kind == "mode" and _wanders(m, seconds):
+            continue
         zb = max(m.damping_bound, au_damping_bound(m.freq_hz, m.damping, seconds))
         fb = float(np.hypot(m.freq_bound, COLOUR_BIAS * m.damping ** 2 * m.freq_hz))
         t4, f4 = _nearest_table4(m.freq_hz, s, group.name) if kind == "mode" else (None, None)
