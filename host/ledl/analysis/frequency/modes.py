@@ -233,13 +233,11 @@ def identify_group(Y, rate, s=MODAL, rows=None):
 
 
 def spectral_slope(Y, rate, s=MODAL):
-    """The log-log slope of the columns' summed spectrum (each at unit variance) over
-    the modal band: -2 is a spectrum falling as f^-2."""
-    from scipy.signal import welch
-
-    f, P = welch(_unit_variance(Y), fs=rate, nperseg=min(len(Y), int(25.6 * rate)), axis=0)
+    """The log-log slope of the columns' summed spectrum (each at unit variance, as the
+    diagram's) over the modal band: -2 is a spectrum falling as f^-2."""
+    f, P = _summed_spectrum(_unit_variance(Y), rate)
     band = (f >= s.band_hz[0]) & (f <= s.band_hz[1])
-    return float(np.polyfit(np.log(f[band]), np.log(P[band].sum(axis=1) + 1e-300), 1)[0])
+    return float(np.polyfit(np.log(f[band]), np.log(P[band] + 1e-300), 1)[0])
 
 
 def short_lag_pass(Y, rate, s=MODAL):
@@ -371,6 +369,7 @@ def flight_modes(fl, window=None, s=MODAL):
 
 
 def _summed_spectrum(Y, rate):
+    """(freq, the columns' spectra summed): Welch, 25.6-s segments."""
     from scipy.signal import welch
 
     f, P = welch(Y, fs=rate, nperseg=min(len(Y), int(25.6 * rate)), axis=0)
