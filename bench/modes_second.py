@@ -63,9 +63,7 @@ def _pedalling_ok(reported):
     f0 = next((f for f in lines if 1.5 <= f <= 2.6), None)
     if f0 is None or not any(abs(f - 2 * f0) < 0.05 * 2 * f0 for f in lines):
         return False
-    return not any(m["kind"] == "mode" and m["damping"] <= 0.06 and
-                   abs(m["frequency_hz"] - k * f0) <= 0.03 * k * f0
-                   for m in reported for k in (1, 2))
+    return not freqtruth.modes_at_lines(reported, f0)
 
 
 def score(seeds, cache, s):

@@ -40,6 +40,13 @@ def structural_modes(truth_path):
     return [(int(r["number"]), float(r["freq_hz"]), float(r["zeta"])) for r in rows]
 
 
+def modes_at_lines(reported, f0):
+    """The reported modes lightly damped (<= 6 %) within 3 % of the pedalling's first
+    two multiples of f0: what should have been a harmonic (issue 23)."""
+    return [m for m in reported if m["kind"] == "mode" and m["damping"] <= 0.06 and
+            any(abs(m["frequency_hz"] - k * f0) <= 0.03 * k * f0 for k in (1, 2))]
+
+
 def score_modes(reported, truth, tolerance=0.03, damping_tolerance=0.4):
     """(matched Table 4 numbers, reported modes that are not true ones) for a list of
     reported dicts (the JSON's modes): matched = within 3 % in frequency and 40 % in

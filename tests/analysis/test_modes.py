@@ -55,11 +55,7 @@ def test_pedalling_and_its_harmonic_are_harmonics_not_modes(cruise):
     second = [h for h in harmonics if abs(h["frequency_hz"] - 4.0) < 0.3]
     assert fundamental and second, harmonics
     f0 = fundamental[0]["frequency_hz"]
-    for m in data["modes"]:
-        if m["kind"] == "mode":
-            for k in (1, 2):          # nothing lightly damped left at the lines
-                assert abs(m["frequency_hz"] - k * f0) > 0.03 * k * f0 or \
-                    m["damping"] > 0.06, m
+    assert not freqtruth.modes_at_lines(data["modes"], f0)  # nothing lightly damped there
     assert "harmonic" in text
 
 
